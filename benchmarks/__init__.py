@@ -1,0 +1,1 @@
+"""What ``alan bench`` measures; results are written up in docs/benchmarks.md."""

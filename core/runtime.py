@@ -1,0 +1,38 @@
+"""Device selection, seeding and thread settings shared by every torch user in core."""
+
+from __future__ import annotations
+
+import os
+import random
+from pathlib import Path
+
+import numpy as np
+import torch
+
+
+def select_device(requested: str | None = None) -> torch.device:
+    """CUDA when present (or when asked for), CPU otherwise; ``ALAN_DEVICE`` overrides."""
+    name = requested or os.environ.get("ALAN_DEVICE") or ("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def seed_everything(seed: int) -> np.random.Generator:
+    """Seed Python, NumPy and torch; returns a NumPy generator for the caller's own draws."""
+    random.seed(seed)
+    np.random.seed(seed % (2**32))
+    torch.manual_seed(seed)
+    return np.random.default_rng(seed)
+
+
+def configure_threads(threads: int | None = None) -> int:
+    """Set torch's intra-op threads (``ALAN_TORCH_THREADS`` or all cores); returns the count in use."""
+    count = threads or int(os.environ.get("ALAN_TORCH_THREADS", "0")) or os.cpu_count() or 1
+    torch.set_num_threads(count)
+    return count
+
+
+def data_dir() -> Path:
+    """The lab's data directory: ``$ALAN_DATA`` or ``./data`` (created on first use)."""
+    path = Path(os.environ.get("ALAN_DATA", "data")).resolve()
+    path.mkdir(parents=True, exist_ok=True)
+    return path

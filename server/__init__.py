@@ -1,0 +1,1 @@
+"""ALAN Lab's server: FastAPI app, job manager, Viser operator view and the ``alan`` CLI."""

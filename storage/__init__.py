@@ -1,0 +1,1 @@
+"""ALAN Lab's storage: SQLAlchemy models, migrations, codecs and the trajectory store."""
