@@ -1,0 +1,197 @@
+"""Exploration run configuration: frozen dataclasses, layered defaults and the smoke/small/paper overlays."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import typing
+from dataclasses import dataclass, field
+from typing import Any
+
+from core.change.metric import ChangeConfig
+from core.explore.methods import get_method
+from core.models.config import AWRConfig, EnsembleConfig, WorldModelConfig
+from core.planning.cem import CEMConfig
+from core.planning.objectives import ObjectiveWeights
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """How the kitchen is set up for every trajectory."""
+
+    image_size: int = 128
+    episode_length: int = 20
+    reset_mode: str = "prior"
+
+
+@dataclass(frozen=True)
+class ScheduleConfig:
+    """How many trajectories, how much training, how often to checkpoint (Algorithm 1's two loops).
+
+    The trainer starts once ``random_trajectories`` are stored, runs ``pretrain_updates`` before the
+    first explored trajectory, then keeps to ``updates_per_trajectory`` updates per stored trajectory.
+    ``synchronous`` makes the sampler wait until the trainer has caught up with that ratio before each
+    explored trajectory, so a seeded run is reproducible; otherwise the two threads run freely.
+    """
+
+    random_trajectories: int = 25
+    explore_trajectories: int = 125
+    pretrain_updates: int = 200
+    updates_per_trajectory: int = 10
+    batch_size: int = 16
+    batch_length: int = 20
+    awr_top_n: int = 10
+    awr_every: int = 5
+    publish_every: int = 5
+    checkpoint_every: int = 5
+    synchronous: bool = False
+
+    @property
+    def total_trajectories(self) -> int:
+        return self.random_trajectories + self.explore_trajectories
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """CEM's budget and how the objective's terms add up (Eq. max_ec, Eq. disag_rew, latent disagreement)."""
+
+    cem: CEMConfig = field(default_factory=CEMConfig)
+    weights: ObjectiveWeights = field(default_factory=ObjectiveWeights)
+
+
+@dataclass(frozen=True)
+class ExploreConfig:
+    """Everything that defines one exploration run; saved as JSON beside the run so it can be resumed."""
+
+    preset: str = "paper"
+    kitchen: str = "kitchen1"
+    target: str = "cabinet"
+    method: str = "alan"
+    seed: int = 0
+    device: str | None = None
+    env: EnvConfig = field(default_factory=EnvConfig)
+    schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    world_model: WorldModelConfig = field(default_factory=WorldModelConfig)
+    ensemble: EnsembleConfig = field(default_factory=EnsembleConfig)
+    awr: AWRConfig = field(default_factory=AWRConfig)
+    change: ChangeConfig = field(default_factory=ChangeConfig)
+
+    def __post_init__(self) -> None:
+        get_method(self.method)
+        assert self.change.change_size == self.world_model.change_size, (
+            "the change head predicts the labeller's change image",
+            self.change.change_size,
+            self.world_model.change_size,
+        )
+        assert self.env.episode_length >= self.schedule.batch_length, (
+            "batch_length must fit in one trajectory",
+            self.env.episode_length,
+            self.schedule.batch_length,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2, sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ExploreConfig:
+        return _build(cls, data)
+
+
+# Overlays are nested dicts applied on top of the defaults (which are the paper's settings).
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "small": {
+        "env": {"image_size": 64},
+        "schedule": {
+            "random_trajectories": 10,
+            "explore_trajectories": 30,
+            "pretrain_updates": 60,
+            "updates_per_trajectory": 4,
+            "batch_size": 8,
+            "awr_top_n": 5,
+        },
+        "planner": {"cem": {"candidates": 256, "horizon": 8, "iterations": 3, "elites": 24}},
+        "world_model": dataclasses.asdict(WorldModelConfig.small()),
+    },
+    "smoke": {
+        "env": {"image_size": 64, "episode_length": 6},
+        "schedule": {
+            "random_trajectories": 2,
+            "explore_trajectories": 2,
+            "pretrain_updates": 2,
+            "updates_per_trajectory": 1,
+            "batch_size": 2,
+            "batch_length": 4,
+            "awr_top_n": 2,
+            "awr_every": 1,
+            "publish_every": 1,
+            "checkpoint_every": 1,
+            "synchronous": True,
+        },
+        "planner": {"cem": {"candidates": 16, "horizon": 3, "iterations": 2, "elites": 4}},
+        "world_model": dataclasses.asdict(WorldModelConfig.tiny()),
+        "ensemble": {"members": 2, "hidden_dim": 32, "layers": 1},
+        "awr": {"hidden_dim": 32},
+    },
+}
+
+
+def resolve(preset: str = "paper", **overrides: Any) -> ExploreConfig:
+    """The defaults, then the named preset's overlay, then ``overrides`` (nested dicts or values)."""
+    if preset not in PRESETS:
+        raise KeyError(f"unknown preset {preset!r}; known: {', '.join(PRESETS)}")
+    data = ExploreConfig().to_dict()
+    _merge(data, PRESETS[preset])
+    _merge(data, {"preset": preset, **overrides})
+    return ExploreConfig.from_dict(data)
+
+
+def _merge(base: dict[str, Any], overlay: dict[str, Any]) -> None:
+    for key, value in overlay.items():
+        if key not in base:
+            raise KeyError(f"unknown config key {key!r}; known: {', '.join(base)}")
+        if isinstance(value, dict) and isinstance(base[key], dict):
+            _merge(base[key], value)
+        else:
+            base[key] = value
+
+
+def _build(cls: type, data: dict[str, Any]) -> Any:
+    """Rebuild a (nested) frozen dataclass from plain JSON data, turning lists back into tuples."""
+    hints = typing.get_type_hints(cls)
+    values = {}
+    for item in dataclasses.fields(cls):
+        if item.name not in data:
+            continue
+        value, kind = data[item.name], hints[item.name]
+        if dataclasses.is_dataclass(kind) and isinstance(value, dict):
+            value = _build(kind, value)
+        elif isinstance(value, list):
+            value = tuple(value)
+        values[item.name] = value
+    unknown = set(data) - {item.name for item in dataclasses.fields(cls)}
+    assert not unknown, f"unknown keys for {cls.__name__}: {sorted(unknown)}"
+    return cls(**values)
+
+
+def explore_config(
+    preset: str,
+    kitchen: str,
+    target: str,
+    method: str,
+    seed: int = 0,
+    trajectories: int | None = None,
+    device: str | None = None,
+) -> ExploreConfig:
+    """The resolved config of one run, as ``alan explore`` builds it: ``trajectories`` is the total,
+    the preset's random phase included (a total below it shortens the random phase)."""
+    overrides: dict[str, Any] = {"kitchen": kitchen, "target": target, "method": method, "seed": seed, "device": device}
+    if trajectories is not None:
+        base = resolve(preset)
+        random_count = min(base.schedule.random_trajectories, trajectories)
+        overrides["schedule"] = {"random_trajectories": random_count, "explore_trajectories": trajectories - random_count}
+    return resolve(preset, **overrides)
