@@ -1,0 +1,1 @@
+"""Tests of storage/: schema and migrations, crud, labels, the trajectory store, durability, concurrency."""

@@ -1,0 +1,49 @@
+"""Fixtures: a fresh migrated SQLite database per test under tmp_path, sessions and a store over it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sqlalchemy as sa
+from sqlalchemy.orm import Session, sessionmaker
+
+from storage import crud
+from storage.db import make_engine, session_factory, upgrade
+from storage.models import Run
+from storage.store import TrajectoryStore
+
+
+@pytest.fixture
+def engine(tmp_path, monkeypatch) -> sa.Engine:
+    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
+    monkeypatch.delenv("ALAN_DB_URL", raising=False)
+    engine = make_engine()
+    upgrade(engine)
+    yield engine
+    engine.dispose()
+
+
+@pytest.fixture
+def sessions(engine) -> sessionmaker[Session]:
+    return session_factory(engine)
+
+
+@pytest.fixture
+def session(sessions) -> Session:
+    with sessions() as session:
+        yield session
+
+
+@pytest.fixture
+def store(engine) -> TrajectoryStore:
+    return TrajectoryStore(engine)
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(0)
+
+
+@pytest.fixture
+def run(session) -> Run:
+    return crud.create_run(session, kitchen="kitchen1", target="cabinet", method="alan", preset="smoke", seed=3)

@@ -1,0 +1,58 @@
+"""The migrations build exactly the models' schema, and the engine is configured as promised."""
+
+from __future__ import annotations
+
+import io
+
+import sqlalchemy as sa
+from alembic import command
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
+
+from storage.db import alembic_config, database_url, make_engine, upgrade
+from storage.models import Base
+
+
+def test_migrated_database_matches_models(engine):
+    with engine.connect() as connection:
+        context = MigrationContext.configure(connection, opts={"compare_type": True})
+        assert compare_metadata(context, Base.metadata) == []
+        assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").scalar_one() == "0001"
+
+
+def test_upgrade_twice_is_a_no_op(engine):
+    upgrade(engine)
+    with engine.connect() as connection:
+        tables = set(sa.inspect(connection).get_table_names())
+    assert set(Base.metadata.tables) <= tables
+
+
+def test_sqlite_pragmas(engine, tmp_path):
+    assert database_url() == f"sqlite:///{tmp_path / 'alan.db'}"
+    with engine.connect() as connection:
+        assert connection.exec_driver_sql("PRAGMA journal_mode").scalar_one() == "wal"
+        assert connection.exec_driver_sql("PRAGMA foreign_keys").scalar_one() == 1
+        assert connection.exec_driver_sql("PRAGMA busy_timeout").scalar_one() == 30_000
+
+
+def test_db_url_override(tmp_path, monkeypatch):
+    url = f"sqlite:///{tmp_path / 'elsewhere.db'}"
+    monkeypatch.setenv("ALAN_DB_URL", url)
+    assert database_url() == url
+    engine = make_engine()
+    upgrade(engine)
+    assert (tmp_path / "elsewhere.db").exists()
+    engine.dispose()
+
+
+def test_migrations_render_for_postgresql():
+    config = alembic_config()
+    config.set_main_option("sqlalchemy.url", "postgresql://lab@localhost/alan")
+    output = io.StringIO()
+    config.output_buffer = output
+    command.upgrade(config, "head", sql=True)
+    sql = output.getvalue()
+    for table in Base.metadata.tables:
+        assert f"CREATE TABLE {table} " in sql, table
+    assert "TIMESTAMP WITH TIME ZONE" in sql and "BYTEA" in sql
+    assert "sqlite" not in sql.lower()
