@@ -1,0 +1,162 @@
+"""Goal features phi: the FeatureExtractor protocol, the extractor registry and the simple extractors.
+
+phi maps frames to vectors in which Eq. (gc-policy)'s nearest neighbour is taken (``knn.py``).
+Three extractors ship with the lab:
+
+- ``"tcn"`` (the default): ``TimeContrastiveEncoder`` in ``contrastive.py``, a small conv encoder
+  trained self-supervised (R3M-like time-contrastive objective with augmentation) on the lab's own
+  exploration frames, cached per kitchen under ``$ALAN_DATA/features/<kitchen>.pt``.
+- ``"world_model"``: ``WorldModelEmbedding``, the run's world model's encoder embedding of a frame.
+- ``"pixels"``: ``PixelFeatures``, downsampled raw pixels (the weakest baseline, needs no training).
+
+Plugging in another extractor (for example R3M with weights you have on disk)::
+
+    from core.goals.features import ExtractorContext, register_extractor
+
+    class R3MFeatures:
+        name = "r3m"
+        def __init__(self, weights_path, device):
+            from r3m import load_r3m_from_path          # your own loader, no hub download
+            self.model = load_r3m_from_path(weights_path).to(device).eval()
+            self.device = device
+        def fit(self, trajectories):                     # pretrained: nothing to fit
+            pass
+        def embed(self, frames):                          # (N, H, W, 3) uint8 -> (N, D) float32
+            with torch.no_grad():
+                x = torch.as_tensor(frames, device=self.device).permute(0, 3, 1, 2).float()
+                return self.model(x).cpu().numpy().astype(np.float32)
+
+    register_extractor("r3m", lambda context: R3MFeatures("/models/r3m.pt", context.device))
+
+Import the module that registers it before the lab starts (for example from a ``sitecustomize``
+or your own entry point); then ``alan reach --features r3m`` and the server's reach job use it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+
+@runtime_checkable
+class FeatureExtractor(Protocol):
+    """Maps frames to goal features; ``fit`` may train on exploration data (a no-op when pretrained)."""
+
+    name: str
+
+    def fit(self, trajectories: Sequence[np.ndarray]) -> None:
+        """Adapt to the exploration data: one (T+1, H, W, 3) uint8 array per trajectory."""
+        ...
+
+    def embed(self, frames: np.ndarray) -> np.ndarray:
+        """(N, H, W, 3) uint8 frames -> (N, D) float32 features."""
+        ...
+
+
+@dataclass(frozen=True)
+class ExtractorContext:
+    """What a factory may use to build an extractor: the kitchen (for per-kitchen caches), the data
+    directory, the device, the run's world model (None when the run has none) and a progress callback."""
+
+    kitchen: str
+    data_dir: Path
+    device: torch.device
+    world_model: Any = None
+    progress: Callable[[dict[str, Any]], None] | None = None
+
+
+ExtractorFactory = Callable[[ExtractorContext], FeatureExtractor]
+_REGISTRY: dict[str, ExtractorFactory] = {}
+
+
+def register_extractor(name: str, factory: ExtractorFactory) -> None:
+    """Make ``factory`` available as extractor ``name`` (re-registering a name replaces it)."""
+    _REGISTRY[name] = factory
+
+
+def extractor_names() -> tuple[str, ...]:
+    """The registered extractor names."""
+    return tuple(sorted(_REGISTRY))
+
+
+def make_extractor(name: str, context: ExtractorContext) -> FeatureExtractor:
+    """Build the registered extractor ``name``."""
+    if name not in _REGISTRY:
+        raise KeyError(f"unknown feature extractor {name!r}; registered: {', '.join(extractor_names())}")
+    return _REGISTRY[name](context)
+
+
+def frames_to_tensor(frames: np.ndarray, size: int, device: torch.device) -> torch.Tensor:
+    """(N, H, W, 3) uint8 -> (N, 3, size, size) float32 in [0, 1], area-resized."""
+    assert frames.ndim == 4 and frames.shape[-1] == 3, frames.shape
+    assert frames.dtype == np.uint8, frames.dtype
+    images = torch.as_tensor(frames, device=device).permute(0, 3, 1, 2).float() / 255.0
+    if images.shape[-2:] != (size, size):
+        images = F.interpolate(images, size=(size, size), mode="area")
+    return images
+
+
+class PixelFeatures:
+    """Downsampled raw pixels, centred per image: the baseline phi that needs no training."""
+
+    name = "pixels"
+
+    def __init__(self, size: int = 16, device: torch.device | None = None) -> None:
+        self.size = size
+        self.device = device or torch.device("cpu")
+
+    def fit(self, trajectories: Sequence[np.ndarray]) -> None:
+        """Nothing to learn."""
+
+    def embed(self, frames: np.ndarray) -> np.ndarray:
+        images = frames_to_tensor(frames, self.size, self.device)
+        flat = images.flatten(1)
+        return (flat - flat.mean(dim=1, keepdim=True)).cpu().numpy().astype(np.float32)
+
+
+class WorldModelEmbedding:
+    """phi from the run's world model: its image encoder's embedding h = enc(x) of each frame (the
+    space in which ``reach.py`` also measures the distance of imagined states to the goal)."""
+
+    name = "world_model"
+
+    def __init__(self, world_model: Any, batch: int = 64) -> None:
+        self.world_model = world_model
+        self.batch = batch
+
+    def fit(self, trajectories: Sequence[np.ndarray]) -> None:
+        """The world model was trained by the exploration run; nothing more to fit."""
+
+    @torch.no_grad()
+    def embed(self, frames: np.ndarray) -> np.ndarray:
+        assert frames.ndim == 4 and frames.dtype == np.uint8, (frames.shape, frames.dtype)
+        parts = [self._embed_batch(frames[start : start + self.batch]) for start in range(0, len(frames), self.batch)]
+        return np.concatenate(parts, axis=0)
+
+    def _embed_batch(self, frames: np.ndarray) -> np.ndarray:
+        embeds = self.world_model.encode(torch.as_tensor(frames, device=self.world_model.device))
+        assert embeds.shape[0] == len(frames), (embeds.shape, len(frames))
+        return embeds.float().cpu().numpy().astype(np.float32)
+
+
+def _tcn_factory(context: ExtractorContext) -> FeatureExtractor:
+    from core.goals.contrastive import CachedTimeContrastive
+
+    return CachedTimeContrastive(context)
+
+
+def _world_model_factory(context: ExtractorContext) -> FeatureExtractor:
+    if context.world_model is None:
+        raise ValueError("the 'world_model' extractor needs the run's world model")
+    return WorldModelEmbedding(context.world_model)
+
+
+register_extractor("tcn", _tcn_factory)
+register_extractor("world_model", _world_model_factory)
+register_extractor("pixels", lambda context: PixelFeatures(device=context.device))

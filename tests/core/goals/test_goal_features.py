@@ -1,0 +1,125 @@
+"""Goal features: the time-contrastive encoder learns and caches per kitchen; the registry plugs in others."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from core.goals.contrastive import (
+    CachedTimeContrastive,
+    TimeContrastiveConfig,
+    TimeContrastiveEncoder,
+    augment,
+    cache_path,
+    sample_triplets,
+    train_encoder,
+)
+from core.goals.features import (
+    ExtractorContext,
+    FeatureExtractor,
+    PixelFeatures,
+    extractor_names,
+    make_extractor,
+    register_extractor,
+)
+from tests.core.goals.synthetic import synthetic_trajectories
+
+TINY = TimeContrastiveConfig(image_size=32, channels=(8, 16, 16), embed_dim=16, steps=60, batch=8,
+                             learning_rate=1e-3)
+
+
+def _context(data_dir, world_model=None) -> ExtractorContext:
+    return ExtractorContext(kitchen="kitchen1", data_dir=data_dir, device=torch.device("cpu"),
+                            world_model=world_model)
+
+
+def test_triplets_respect_the_window_and_put_the_negative_farther():
+    rows = sample_triplets(np.array([5, 9, 2]), 200, window=2, rng=np.random.default_rng(0))
+    lengths = np.array([5, 9, 2])[rows[:, 0]]
+    assert (rows[:, 1:3] < lengths[:, None]).all() and (rows[:, 1:3] >= 0).all()
+    near = np.abs(rows[:, 2] - rows[:, 1])
+    assert ((near >= 1) & (near <= 2)).all()
+    has_negative = rows[:, 3] >= 0
+    assert (np.abs(rows[has_negative, 3] - rows[has_negative, 1]) > near[has_negative]).all()
+    assert (rows[rows[:, 0] == 2, 3] == -1).all(), "a two-frame trajectory has no farther frame"
+
+
+def test_augment_keeps_shape_and_range_and_changes_pixels():
+    images = torch.rand(6, 3, 32, 32)
+    augmented = augment(images, shift=3, jitter=0.3, generator=torch.Generator().manual_seed(0))
+    assert augmented.shape == images.shape
+    assert augmented.min() >= 0.0 and augmented.max() <= 1.0
+    assert not torch.allclose(augmented, images)
+
+
+def test_training_lowers_the_time_contrastive_loss():
+    torch.manual_seed(0)
+    encoder = TimeContrastiveEncoder(TINY)
+    metadata = train_encoder(encoder, synthetic_trajectories(6, 10, size=32))
+    assert metadata["frames"] == 66 and metadata["trajectories"] == 6 and metadata["steps"] == TINY.steps
+    assert metadata["loss_last"] < metadata["loss_first"]
+    embeddings = encoder.embed(synthetic_trajectories(1, 4, size=32, seed=9)[0])
+    assert embeddings.shape == (5, 16) and embeddings.dtype == np.float32
+    np.testing.assert_allclose(np.linalg.norm(embeddings, axis=1), 1.0, atol=1e-5)
+
+
+def test_the_tcn_extractor_trains_once_then_loads_the_kitchen_cache(tmp_path):
+    trajectories = synthetic_trajectories(4, 6, size=32)
+    first = CachedTimeContrastive(_context(tmp_path), TINY)
+    assert first.encoder is None
+    first.fit(trajectories)
+    path = cache_path(tmp_path, "kitchen1")
+    assert path.exists()
+    assert first.metadata["kitchen"] == "kitchen1" and first.metadata["frames"] == 28
+    second = CachedTimeContrastive(_context(tmp_path), TINY)
+    assert second.encoder is not None and second.metadata == first.metadata
+    second.fit(trajectories)  # loaded from the cache: no retraining, same weights
+    frames = trajectories[0]
+    np.testing.assert_allclose(first.embed(frames), second.embed(frames), atol=1e-6)
+    refit = CachedTimeContrastive(_context(tmp_path), TINY, refit=True)
+    assert refit.encoder is None
+
+
+def test_the_registry_builds_the_builtin_and_plugged_in_extractors(tmp_path):
+    assert {"tcn", "pixels", "world_model"} <= set(extractor_names())
+    pixels = make_extractor("pixels", _context(tmp_path))
+    assert isinstance(pixels, FeatureExtractor)
+    assert pixels.embed(np.zeros((3, 40, 40, 3), np.uint8)).shape == (3, 16 * 16 * 3)
+
+    class MeanColour:
+        name = "mean_colour"
+
+        def fit(self, trajectories):
+            pass
+
+        def embed(self, frames):
+            return frames.reshape(len(frames), -1, 3).mean(axis=1).astype(np.float32)
+
+    register_extractor("mean_colour", lambda context: MeanColour())
+    plugged = make_extractor("mean_colour", _context(tmp_path))
+    assert plugged.embed(np.full((2, 8, 8, 3), 10, np.uint8)).tolist() == [[10.0] * 3] * 2
+    with pytest.raises(KeyError, match="unknown feature extractor"):
+        make_extractor("r3m-not-installed", _context(tmp_path))
+    with pytest.raises(ValueError, match="world model"):
+        make_extractor("world_model", _context(tmp_path))
+
+
+def test_world_model_embedding_is_the_encoder_embedding(tmp_path):
+    from core.models import WorldModel
+    from core.models.config import WorldModelConfig
+
+    torch.manual_seed(0)
+    model = WorldModel(WorldModelConfig.tiny())
+    extractor = make_extractor("world_model", _context(tmp_path, model))
+    frames = synthetic_trajectories(1, 3, size=32)[0]
+    embeddings = extractor.embed(frames)
+    assert embeddings.shape == (4, model.config.embed_dim)
+    with torch.no_grad():
+        expected = model.encode(torch.as_tensor(frames)).numpy()
+    np.testing.assert_allclose(embeddings, expected, atol=1e-5)
+
+
+def test_pixel_features_centre_each_image():
+    features = PixelFeatures(size=4).embed(np.full((1, 8, 8, 3), 200, np.uint8))
+    np.testing.assert_allclose(features, 0.0, atol=1e-6)
