@@ -1,0 +1,147 @@
+"""The recurrent state-space model: GRU deterministic state plus a discrete stochastic latent."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from core.models.config import WorldModelConfig
+
+
+@dataclass
+class RSSMState:
+    """A batch of model states; every field shares the same leading shape (e.g. (L, B) or (B,)).
+
+    deter (..., D) the GRU state; stoch (..., G*K) the sampled one-hot latent, flattened;
+    logits (..., G, K) the logits of the distribution stoch was drawn from.
+    """
+
+    deter: torch.Tensor
+    stoch: torch.Tensor
+    logits: torch.Tensor
+
+    @property
+    def shape(self) -> torch.Size:
+        return self.deter.shape[:-1]
+
+    def features(self) -> torch.Tensor:
+        return torch.cat([self.deter, self.stoch], -1)
+
+    def __getitem__(self, index) -> RSSMState:
+        return RSSMState(self.deter[index], self.stoch[index], self.logits[index])
+
+    def detach(self) -> RSSMState:
+        return RSSMState(self.deter.detach(), self.stoch.detach(), self.logits.detach())
+
+    def expand(self, count: int) -> RSSMState:
+        """A (1,)-batched state repeated to (count,) (for scoring CEM candidates from one start)."""
+        assert self.shape == (1,), self.shape
+        return RSSMState(self.deter.expand(count, -1), self.stoch.expand(count, -1),
+                         self.logits.expand(count, -1, -1))
+
+    def to(self, device: torch.device) -> RSSMState:
+        return RSSMState(self.deter.to(device), self.stoch.to(device), self.logits.to(device))
+
+    @staticmethod
+    def stack(states: list[RSSMState], dim: int = 0) -> RSSMState:
+        return RSSMState(torch.stack([s.deter for s in states], dim), torch.stack([s.stoch for s in states], dim),
+                         torch.stack([s.logits for s in states], dim))
+
+
+class LayerNormGRUCell(nn.Module):
+    """DreamerV2's GRU cell: one linear over [input, state], layer-normed, update gate biased to keep state."""
+
+    def __init__(self, input_dim: int, state_dim: int):
+        super().__init__()
+        self.linear = nn.Linear(input_dim + state_dim, 3 * state_dim, bias=False)
+        self.norm = nn.LayerNorm(3 * state_dim)
+
+    def forward(self, inputs: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+        reset, candidate, update = self.norm(self.linear(torch.cat([inputs, state], -1))).chunk(3, -1)
+        reset = torch.sigmoid(reset)
+        candidate = torch.tanh(reset * candidate)
+        update = torch.sigmoid(update - 1.0)
+        return update * candidate + (1.0 - update) * state
+
+
+class RSSM(nn.Module):
+    """Dynamics prior p(s_{t+1} | s_t, a_t) and posterior q(s_{t+1} | s_t, a_t, h_{t+1})."""
+
+    def __init__(self, config: WorldModelConfig):
+        super().__init__()
+        self.config = config
+        hidden = config.hidden_dim
+        self.input_layer = nn.Sequential(nn.Linear(config.stoch_dim + config.action_dim, hidden),
+                                         nn.LayerNorm(hidden), nn.SiLU())
+        self.cell = LayerNormGRUCell(hidden, config.deter_dim)
+        self.prior_head = nn.Sequential(nn.Linear(config.deter_dim, hidden), nn.LayerNorm(hidden), nn.SiLU(),
+                                        nn.Linear(hidden, config.stoch_dim))
+        self.posterior_head = nn.Sequential(nn.Linear(config.deter_dim + config.embed_dim, hidden),
+                                            nn.LayerNorm(hidden), nn.SiLU(), nn.Linear(hidden, config.stoch_dim))
+
+    def initial(self, batch: int, device: torch.device) -> RSSMState:
+        """The all-zeros state that precedes x_0 (the first step's prior is then learned)."""
+        config = self.config
+        return RSSMState(torch.zeros(batch, config.deter_dim, device=device),
+                         torch.zeros(batch, config.stoch_dim, device=device),
+                         torch.zeros(batch, config.stoch_groups, config.stoch_classes, device=device))
+
+    def _logits(self, raw: torch.Tensor) -> torch.Tensor:
+        """Raw head output -> group logits mixed with 1% uniform (keeps every class reachable, KL finite)."""
+        logits = raw.unflatten(-1, (self.config.stoch_groups, self.config.stoch_classes))
+        if self.config.unimix <= 0.0:
+            return logits
+        probs = (1.0 - self.config.unimix) * logits.softmax(-1) + self.config.unimix / self.config.stoch_classes
+        return probs.log()
+
+    def sample(self, logits: torch.Tensor) -> torch.Tensor:
+        """One-hot sample per group with straight-through gradients, flattened to (..., G*K)."""
+        probs = logits.softmax(-1)
+        # Gumbel-max: argmax(logits + Gumbel noise) is a categorical draw, and far cheaper than multinomial.
+        index = (logits - torch.empty_like(logits).exponential_().log()).argmax(-1)
+        one_hot = F.one_hot(index, self.config.stoch_classes).to(probs.dtype)
+        return (one_hot + probs - probs.detach()).flatten(-2)
+
+    def img_step(self, state: RSSMState, action: torch.Tensor) -> RSSMState:
+        """Prior step: s_t, a_t -> s_{t+1} ~ p(s_{t+1} | s_t, a_t)."""
+        assert action.shape == (*state.shape, self.config.action_dim), (action.shape, state.shape)
+        deter = self.cell(self.input_layer(torch.cat([state.stoch, action], -1)), state.deter)
+        logits = self._logits(self.prior_head(deter))
+        return RSSMState(deter, self.sample(logits), logits)
+
+    def posterior(self, prior: RSSMState, embed: torch.Tensor) -> RSSMState:
+        """Posterior given the prior step's deterministic state and the next frame's embedding h_{t+1}."""
+        assert embed.shape == (*prior.shape, self.config.embed_dim), (embed.shape, prior.shape)
+        logits = self._logits(self.posterior_head(torch.cat([prior.deter, embed], -1)))
+        return RSSMState(prior.deter, self.sample(logits), logits)
+
+    def filter(self, start: RSSMState, actions: torch.Tensor, embeds: torch.Tensor) -> tuple[RSSMState, RSSMState]:
+        """Posterior and prior states for every embedding: actions (L, B, A) (the action that led to each
+        embedding), embeds (L, B, E) -> (posterior, prior), fields (L, B, ...)."""
+        assert actions.shape[:2] == embeds.shape[:2], (actions.shape, embeds.shape)
+        posteriors, priors = [], []
+        state = start
+        for t in range(actions.shape[0]):
+            prior = self.img_step(state, actions[t])
+            state = self.posterior(prior, embeds[t])
+            posteriors.append(state)
+            priors.append(prior)
+        return RSSMState.stack(posteriors), RSSMState.stack(priors)
+
+    def rollout(self, start: RSSMState, actions: torch.Tensor) -> RSSMState:
+        """Prior rollout under actions (H, B, A) -> states s_1..s_H, fields (H, B, ...)."""
+        states = []
+        state = start
+        for t in range(actions.shape[0]):
+            state = self.img_step(state, actions[t])
+            states.append(state)
+        return RSSMState.stack(states)
+
+
+def categorical_kl(lhs_logits: torch.Tensor, rhs_logits: torch.Tensor) -> torch.Tensor:
+    """KL(lhs || rhs) of group categoricals (..., G, K), summed over groups -> (...)."""
+    lhs_log = lhs_logits.log_softmax(-1)
+    return (lhs_log.exp() * (lhs_log - rhs_logits.log_softmax(-1))).sum((-1, -2))

@@ -1,0 +1,170 @@
+"""The ALAN world model: RSSM, image encoder and decoder, embed decoder and the change head r_theta."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from core.models.config import WorldModelConfig
+from core.models.networks import ImageDecoder, ImageEncoder, image_to_input, mlp
+from core.models.rssm import RSSM, RSSMState, categorical_kl
+
+
+def batch_to_tensors(batch: dict[str, np.ndarray], device: torch.device) -> dict[str, torch.Tensor]:
+    """A ``ReplaySource.sample`` batch (time-major NumPy) -> tensors on ``device``; frames stay uint8."""
+    tensors = {}
+    for key, value in batch.items():
+        tensor = torch.from_numpy(np.ascontiguousarray(value))
+        tensors[key] = tensor if tensor.dtype == torch.uint8 else tensor.float()
+    return {key: tensor.to(device, non_blocking=True) for key, tensor in tensors.items()}
+
+
+class WorldModel(nn.Module):
+    """RSSM world model of the paper (§World Model, §Environment Change) with a verb API.
+
+    The planner uses only ``initial``, ``observe``, ``obs_step``, ``imagine``, ``imagine_step``,
+    ``change`` and ``features``; the trainer uses ``loss`` / ``update``. Layout is time-major:
+    frames (L+1, B, H, W, 3) uint8, actions (L, B, A) with actions[t] leading from x_t to x_{t+1},
+    change (L+1, B, C, C) in {0, 1}.
+    """
+
+    def __init__(self, config: WorldModelConfig, device: torch.device | str = "cpu"):
+        super().__init__()
+        self.config = config
+        self.encoder = ImageEncoder(config.obs_size, config.conv_depth, config.embed_dim)
+        self.rssm = RSSM(config)
+        self.decoder = ImageDecoder(config.feature_dim, config.decode_size, config.conv_depth)
+        self.embed_decoder = mlp(config.feature_dim, config.hidden_dim, config.embed_dim, layers=1)
+        self.change_head = mlp(config.feature_dim, config.change_hidden, config.change_size**2, layers=2)
+        self.device = torch.device(device)
+        self.to(self.device, memory_format=torch.channels_last)
+        self.optimizer = torch.optim.Adam(self.parameters(), lr=config.learning_rate, eps=1e-5)
+
+    # Verbs used by the planner and the sampler.
+
+    def initial(self, batch: int) -> RSSMState:
+        """The state before the first frame of a trajectory, batch (B,)."""
+        return self.rssm.initial(batch, self.device)
+
+    def encode(self, frames: torch.Tensor) -> torch.Tensor:
+        """uint8 frames (..., H, W, 3) -> embeddings h (..., E)."""
+        lead = frames.shape[:-3]
+        embeds = self.encoder(image_to_input(frames.reshape(-1, *frames.shape[-3:]), self.config.obs_size))
+        return embeds.reshape(*lead, self.config.embed_dim)
+
+    def observe(self, frames: torch.Tensor, actions: torch.Tensor) -> RSSMState:
+        """Posterior states for frames (L+1, B, H, W, 3) and actions (L, B, A) -> fields (L+1, B, ...)."""
+        return self._filter(frames, actions)[0]
+
+    def obs_step(self, state: RSSMState, action: torch.Tensor, frame: torch.Tensor) -> RSSMState:
+        """One online filtering step: s_t (B,), a_t (B, A), x_{t+1} (B, H, W, 3) -> s_{t+1} (B,)."""
+        return self.rssm.posterior(self.rssm.img_step(state, action), self.encode(frame))
+
+    def imagine_step(self, state: RSSMState, action: torch.Tensor) -> RSSMState:
+        """One prior step: s_t (B,), a_t (B, A) -> s_{t+1} (B,)."""
+        return self.rssm.img_step(state, action)
+
+    def imagine(self, start: RSSMState, actions: torch.Tensor) -> RSSMState:
+        """Prior rollout from start (B,) under actions (H, B, A) -> s_1..s_H, fields (H, B, ...)."""
+        assert actions.ndim == 3 and actions.shape[1:] == (*start.shape, self.config.action_dim), (
+            actions.shape, start.shape)
+        return self.rssm.rollout(start, actions)
+
+    def features(self, state: RSSMState) -> torch.Tensor:
+        """The policy and ensemble input [deter, stoch], (..., F)."""
+        return state.features()
+
+    def change_logits(self, state: RSSMState) -> torch.Tensor:
+        size = self.config.change_size
+        return self.change_head(state.features()).unflatten(-1, (size, size))
+
+    def change(self, state: RSSMState) -> torch.Tensor:
+        """r_theta(c_t | s_t): per-pixel change probabilities (..., C, C)."""
+        return torch.sigmoid(self.change_logits(state))
+
+    def decode(self, state: RSSMState) -> torch.Tensor:
+        """Mean reconstruction at decode_size, (..., 3, S, S) in [-0.5, 0.5] units."""
+        lead = state.shape
+        images = self.decoder(state.features().reshape(-1, self.config.feature_dim))
+        return images.reshape(*lead, *images.shape[1:])
+
+    # Training.
+
+    def _filter(self, frames: torch.Tensor, actions: torch.Tensor) -> tuple[RSSMState, RSSMState, torch.Tensor]:
+        """Posterior and prior states for every frame (x_0 follows a zero action from the initial state)."""
+        steps, batch = actions.shape[:2]
+        assert frames.shape[:2] == (steps + 1, batch) and frames.shape[-1] == 3, (frames.shape, actions.shape)
+        assert actions.shape[-1] == self.config.action_dim, actions.shape
+        embeds = self.encode(frames)
+        actions = torch.cat([torch.zeros_like(actions[:1]), actions], 0)
+        posterior, prior = self.rssm.filter(self.initial(batch), actions, embeds)
+        return posterior, prior, embeds
+
+    def _loss_and_states(self, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict[str, float], RSSMState]:
+        config = self.config
+        frames, actions, change = batch["frames"], batch["actions"], batch["change"]
+        assert change.shape == (frames.shape[0], frames.shape[1], config.change_size, config.change_size), (
+            change.shape, frames.shape)
+        posterior, prior, embeds = self._filter(frames, actions)
+        features = posterior.features()
+        flat = features.reshape(-1, config.feature_dim)
+
+        # Image likelihood: unit-variance Gaussian at decode_size, summed over pixels.
+        target = image_to_input(frames.reshape(-1, *frames.shape[-3:]), config.decode_size)
+        image_loss = (self.decoder(flat) - target).square().sum((1, 2, 3)).mean()
+        # Embed decoder g(e_t | s_t) against the (stopped) encoder embedding.
+        embed_loss = (self.embed_decoder(features) - embeds.detach()).square().sum(-1).mean()
+        # Change head r_theta(c_t | s_t): Bernoulli likelihood of the binary change image.
+        change_logits = self.change_logits(posterior)
+        change_loss = F.binary_cross_entropy_with_logits(change_logits, change, reduction="none").sum((-1, -2)).mean()
+        # KL balancing (DreamerV2) with free nats applied to each side's batch mean.
+        kl_prior = categorical_kl(posterior.logits.detach(), prior.logits).mean()
+        kl_posterior = categorical_kl(posterior.logits, prior.logits.detach()).mean()
+        kl_loss = (config.kl_balance * kl_prior.clamp(min=config.free_nats)
+                   + (1.0 - config.kl_balance) * kl_posterior.clamp(min=config.free_nats))
+
+        total = (config.image_scale * image_loss + config.embed_scale * embed_loss
+                 + config.change_scale * change_loss + config.kl_scale * kl_loss)
+        with torch.no_grad():
+            accuracy = ((change_logits > 0) == (change > 0.5)).float().mean()
+            metrics = {
+                "loss/world_model": total.item(), "loss/image": image_loss.item(), "loss/embed": embed_loss.item(),
+                "loss/change": change_loss.item(), "loss/kl": kl_prior.item(), "loss/change_accuracy": accuracy.item(),
+                "loss/prior_entropy": _entropy(prior.logits).item(),
+                "loss/posterior_entropy": _entropy(posterior.logits).item(),
+            }
+        return total, metrics, posterior
+
+    def loss(self, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict[str, float]]:
+        """The ELBO terms on a time-major batch (see ``batch_to_tensors``) -> (total, named floats)."""
+        total, metrics, _ = self._loss_and_states(batch)
+        return total, metrics
+
+    def update(self, batch: dict[str, torch.Tensor]) -> tuple[dict[str, float], RSSMState]:
+        """One optimiser step on the batch -> (metrics, detached posterior states (L+1, B, ...)) so the
+        ensembles and the policy can train on the same pass."""
+        self.train()
+        total, metrics, posterior = self._loss_and_states(batch)
+        self.optimizer.zero_grad(set_to_none=True)
+        total.backward()
+        metrics["loss/world_model_grad_norm"] = float(nn.utils.clip_grad_norm_(self.parameters(),
+                                                                                self.config.grad_clip))
+        self.optimizer.step()
+        return metrics, posterior.detach()
+
+    def training_state(self) -> dict[str, Any]:
+        """Weights and optimiser state, for checkpoints."""
+        return {"model": self.state_dict(), "optimizer": self.optimizer.state_dict()}
+
+    def load_training_state(self, state: dict[str, Any]) -> None:
+        self.load_state_dict(state["model"])
+        self.optimizer.load_state_dict(state["optimizer"])
+
+
+def _entropy(logits: torch.Tensor) -> torch.Tensor:
+    log_probs = logits.log_softmax(-1)
+    return -(log_probs.exp() * log_probs).sum((-1, -2)).mean()

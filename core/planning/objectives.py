@@ -1,0 +1,100 @@
+"""Exploration objectives as CEM score functions: environment change, change and latent disagreement."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from core.models.ensembles import ChangeEnsemble, LatentEnsemble
+from core.models.rssm import RSSMState
+from core.models.world_model import WorldModel
+from core.planning.cem import ScoreFn
+
+
+@dataclass(frozen=True)
+class ObjectiveWeights:
+    """How the terms add up. Environment change is the fraction of changed pixels per step (0..1);
+    disagreements are variances (0..0.25 for change cells), hence the larger default weight."""
+
+    change: float = 1.0
+    change_disagreement: float = 10.0
+    latent_disagreement: float = 1.0
+
+
+def _start(world_model: WorldModel, start: RSSMState, count: int) -> RSSMState:
+    assert start.shape == (1,), f"plan from one state, got {tuple(start.shape)}"
+    return start.to(world_model.device).expand(count)
+
+
+def _rollout(world_model: WorldModel, start: RSSMState, actions: torch.Tensor) -> tuple[RSSMState, RSSMState]:
+    """(start repeated to N, imagined s_1..s_H) for candidates actions (H, N, A)."""
+    assert actions.ndim == 3 and actions.shape[-1] == world_model.config.action_dim, actions.shape
+    first = _start(world_model, start, actions.shape[1])
+    return first, world_model.imagine(first, actions)
+
+
+def _with_start(first: RSSMState, states: RSSMState) -> RSSMState:
+    """s_0..s_{H-1}, the states the actions are taken in, from s_0 (N,) and s_1..s_H (H, N)."""
+    assert states.shape[1:] == first.shape, (states.shape, first.shape)
+    return RSSMState(torch.cat([first.deter[None], states.deter[:-1]]),
+                     torch.cat([first.stoch[None], states.stoch[:-1]]),
+                     torch.cat([first.logits[None], states.logits[:-1]]))
+
+
+def _change_disagreement(world_model: WorldModel, ensemble: ChangeEnsemble, first: RSSMState,
+                         states: RSSMState, actions: torch.Tensor, next_change: torch.Tensor) -> torch.Tensor:
+    """Eq. (disag_rew) summed over the horizon: Var_k p_psi(k)(. | r_theta(c_t | s_t), s_t, a_t) -> (N,)."""
+    taken = _with_start(first, states)
+    change = torch.cat([world_model.change(first)[None], next_change[:-1]])
+    return ensemble.disagreement(change, taken.stoch, actions).sum(0)
+
+
+def environment_change(world_model: WorldModel, start: RSSMState) -> ScoreFn:
+    """Eq. (max_ec): the sum over the imagined rollout of predicted change r_theta(c_{t+1} | s_{t+1})."""
+
+    @torch.no_grad()
+    def score(actions: torch.Tensor) -> torch.Tensor:
+        _, states = _rollout(world_model, start, actions)
+        return world_model.change(states).mean((-1, -2)).sum(0)
+
+    return score
+
+
+def change_disagreement(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState) -> ScoreFn:
+    """Eq. (disag_rew) alone: change-space ensemble variance along the imagined rollout."""
+
+    @torch.no_grad()
+    def score(actions: torch.Tensor) -> torch.Tensor:
+        first, states = _rollout(world_model, start, actions)
+        return _change_disagreement(world_model, ensemble, first, states, actions, world_model.change(states))
+
+    return score
+
+
+def alan(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState,
+         weights: ObjectiveWeights = ObjectiveWeights()) -> ScoreFn:
+    """ALAN: environment change plus change-space disagreement, from one shared rollout."""
+
+    @torch.no_grad()
+    def score(actions: torch.Tensor) -> torch.Tensor:
+        first, states = _rollout(world_model, start, actions)
+        next_change = world_model.change(states)
+        environment = next_change.mean((-1, -2)).sum(0)
+        disagreement = _change_disagreement(world_model, ensemble, first, states, actions, next_change)
+        return weights.change * environment + weights.change_disagreement * disagreement
+
+    return score
+
+
+def latent_disagreement(world_model: WorldModel, ensemble: LatentEnsemble, start: RSSMState,
+                        weights: ObjectiveWeights = ObjectiveWeights()) -> ScoreFn:
+    """LEXA's explorer objective (Plan2Explore): latent ensemble variance along the imagined rollout."""
+
+    @torch.no_grad()
+    def score(actions: torch.Tensor) -> torch.Tensor:
+        first, states = _rollout(world_model, start, actions)
+        taken = _with_start(first, states)
+        return weights.latent_disagreement * ensemble.disagreement(world_model.features(taken), actions).sum(0)
+
+    return score
