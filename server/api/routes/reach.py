@@ -1,0 +1,39 @@
+"""``/api/reach``: start goal reaching for a goal over one or more runs; the trials and their results."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, status
+
+from server.deps import LabDep, OperatorDep, ReadSessionDep
+from server.errors import Conflict
+from server.schemas import GoalTrialPublic, JobsStarted, ReachCreate
+from server.services.goals import get_goal
+from server.services.runs import LIVE, get_run, trajectory_counts
+from storage import crud
+
+router = APIRouter(prefix="/reach", tags=["reach"])
+
+
+@router.post("", response_model=JobsStarted, status_code=status.HTTP_202_ACCEPTED)
+def start_reach(body: ReachCreate, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobsStarted:
+    """One "reach" job per run. 404 for an unknown goal or run, 409 for a run that is still exploring
+    or has no trajectories to retrieve from."""
+    get_goal(session, body.goal_id)
+    run_ids = list(dict.fromkeys(body.run_ids))
+    counts = trajectory_counts(session, run_ids)
+    for run_id in run_ids:
+        run = get_run(session, run_id)
+        if run.status in LIVE:
+            raise Conflict(f"run {run_id} is {run.status.value}; stop it or let it finish before reaching goals")
+        if counts.get(run_id, (0, 0))[0] == 0:
+            raise Conflict(f"run {run_id} has no trajectories to retrieve from")
+    session.rollback()
+    params = body.model_dump(exclude={"run_ids"})
+    return JobsStarted(job_ids=[lab.jobs.submit("reach", params, run_id=run_id) for run_id in run_ids])
+
+
+@router.get("", response_model=list[GoalTrialPublic])
+def list_trials(session: ReadSessionDep, goal_id: int | None = None, run_id: int | None = None) -> list[GoalTrialPublic]:
+    """Goal-reaching trials, optionally of one goal or one run."""
+    trials = crud.list_goal_trials(session, goal_id=goal_id, run_id=run_id)
+    return [GoalTrialPublic.model_validate(trial) for trial in trials]

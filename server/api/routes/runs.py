@@ -1,0 +1,114 @@
+"""``/api/runs``: create (several methods or seeds at once), list, get, start, stop, resume."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from fastapi import APIRouter, Query, status
+
+from server.deps import LabDep, OperatorDep, ReadSessionDep, SessionDep
+from server.errors import Conflict, Unprocessable
+from server.jobs import RunBusy
+from server.lab import Lab
+from server.schemas import JobPublic, Method, RunCreate, RunDetail, RunPublic, StatusName
+from server.services import runs as service
+from storage import crud
+from storage.models import Job, Run, Status
+
+router = APIRouter(prefix="/runs", tags=["runs"])
+
+
+def publish(session, runs: Sequence[Run]) -> list[RunPublic]:
+    ids = [run.id for run in runs]
+    counts = service.trajectory_counts(session, ids)
+    jobs = service.latest_jobs(session, ids)
+    return [
+        RunPublic.model_validate(run).model_copy(
+            update={
+                "trajectory_count": counts.get(run.id, (0, 0))[0],
+                "success_count": counts.get(run.id, (0, 0))[1],
+                "total_trajectories": service.total_trajectories(run),
+                "job_id": jobs.get(run.id),
+            }
+        )
+        for run in runs
+    ]
+
+
+def _start(lab: Lab, run_id: int) -> JobPublic:
+    """Queue the run's exploration job. Call with no write transaction open: the job manager writes
+    the job row on its own connection."""
+    try:
+        job_id = lab.jobs.submit("explore", {"run_id": run_id}, run_id=run_id)
+    except RunBusy as error:
+        raise Conflict(str(error)) from error
+    with lab.read_sessions() as reader:
+        return JobPublic.model_validate(reader.get_one(Job, job_id))
+
+
+@router.post("", response_model=list[RunPublic], status_code=status.HTTP_201_CREATED)
+def create_runs(body: RunCreate, session: SessionDep, lab: LabDep, operator: OperatorDep) -> list[RunPublic]:
+    """One run per (method, seed); with ``start`` (the default) each is queued for exploration at once."""
+    configs = []
+    for method, seed in body.pairs():
+        try:
+            configs.append(service.resolve_config(body.preset, body.kitchen, body.target, method, seed, body.trajectories))
+        except (KeyError, ValueError, AssertionError) as error:
+            raise Unprocessable(f"cannot build a {body.preset} config for {method}: {error}") from error
+    runs = [service.create_run(session, config, body.name) for config in configs]
+    if body.start:
+        for run in runs:
+            _start(lab, run.id)
+    session.expire_all()
+    return publish(session, [session.get_one(Run, run.id) for run in runs])
+
+
+@router.get("", response_model=list[RunPublic])
+def list_runs(
+    session: ReadSessionDep,
+    method: Method | None = None,
+    kitchen: str | None = Query(default=None, max_length=32),
+    status: StatusName | None = None,
+    limit: int = Query(default=1000, ge=1, le=10_000),
+) -> list[RunPublic]:
+    """Newest first."""
+    runs = crud.list_runs(session, status=Status(status) if status else None, method=method, kitchen=kitchen, limit=limit)
+    return publish(session, runs)
+
+
+@router.get("/{run_id}", response_model=RunDetail)
+def get_run(run_id: int, session: ReadSessionDep) -> RunDetail:
+    run = service.get_run(session, run_id)
+    public = publish(session, [run])[0]
+    return RunDetail(**public.model_dump(), config=run.config, checkpoints=len(crud.list_checkpoints(session, run_id)))
+
+
+@router.post("/{run_id}/start", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)
+def start_run(run_id: int, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
+    """Queue a run that was created without starting; 409 if it is live or has started before."""
+    run = service.get_run(session, run_id)
+    service.check_startable(run, resume=False)
+    return _start(lab, run_id)
+
+
+@router.post("/{run_id}/resume", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)
+def resume_run(run_id: int, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
+    """Continue a stopped, interrupted or failed run from its last checkpoint."""
+    run = service.get_run(session, run_id)
+    service.check_startable(run, resume=True)
+    return _start(lab, run_id)
+
+
+@router.post("/{run_id}/stop", response_model=RunPublic, status_code=status.HTTP_202_ACCEPTED)
+def stop_run(run_id: int, session: SessionDep, lab: LabDep, operator: OperatorDep) -> RunPublic:
+    """Ask a live run to stop at its next safe point (it checkpoints first); it then reads "stopped"."""
+    run = service.get_run(session, run_id)
+    service.check_stoppable(run)
+    job_id = lab.jobs.live_job_of_run(run_id)
+    if job_id is None:
+        # Queued without a job (created with start=false): nothing runs, so it stops at once.
+        run = crud.update_run(session, run_id, status=Status.STOPPED)
+    else:
+        session.rollback()
+        lab.jobs.cancel(job_id)
+    return publish(session, [run])[0]

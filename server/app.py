@@ -1,0 +1,71 @@
+"""The FastAPI app factory and its lifespan: database upgrade, first operator, job manager, Viser view."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI, Request
+from fastapi.middleware.cors import CORSMiddleware
+from fastapi.responses import JSONResponse
+
+from server.api.router import api_router
+from server.auth import announce_first_token, ensure_first_operator
+from server.job_kinds import register_builtin_kinds
+from server.lab import Lab
+from server.settings import Settings
+from server.viser_view import ViserView
+from server.web import mount_dashboard
+
+log = logging.getLogger("alan.server")
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """A configured app; nothing is opened until the lifespan runs (``uvicorn`` or ``TestClient``)."""
+    settings = settings or Settings.from_env()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        lab = Lab.open(settings)
+        with lab.sessions() as session:
+            token = ensure_first_operator(session, settings.token_path)
+        if token is not None:
+            announce_first_token(token, settings.token_path)
+        register_builtin_kinds()
+        interrupted = lab.jobs.start()
+        if interrupted:
+            log.warning("marked %d job(s) from a previous server as interrupted: %s", len(interrupted), interrupted)
+        view = ViserView(settings, lab)
+        view.start()
+        app.state.lab, app.state.viser = lab, view
+        try:
+            yield
+        finally:
+            view.stop()
+            lab.jobs.shutdown(settings.shutdown_timeout_seconds)
+            lab.close()
+
+    app = FastAPI(
+        title="ALAN Lab",
+        version="0.1.0",
+        description="Autonomous exploration lab over simulated MuJoCo play kitchens: runs, trajectories, "
+        "labels, goals, goal reaching, metrics and jobs. Mutating endpoints need `Authorization: Bearer <token>`.",
+        lifespan=lifespan,
+    )
+    if settings.cors_origins:
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=list(settings.cors_origins),
+            allow_methods=["*"],
+            allow_headers=["*"],
+        )
+
+    @app.exception_handler(Exception)
+    async def unexpected_error(request: Request, error: Exception) -> JSONResponse:
+        log.exception("unexpected error on %s %s", request.method, request.url.path)
+        return JSONResponse(status_code=500, content={"detail": f"internal error: {type(error).__name__}"})
+
+    app.include_router(api_router, prefix="/api")
+    mount_dashboard(app)
+    return app

@@ -1,0 +1,14 @@
+"""The built-in job kinds: exploration runs, goal reaching and segmenter training."""
+
+from __future__ import annotations
+
+from server.job_kinds.explore import EXPLORE
+from server.job_kinds.reach import REACH
+from server.job_kinds.segmenter import SEGMENTER
+from server.jobs import register_job_kind
+
+
+def register_builtin_kinds() -> None:
+    """Register every job kind this build provides with the job manager's registry."""
+    for kind in (EXPLORE, REACH, SEGMENTER):
+        register_job_kind(kind)

@@ -1,0 +1,30 @@
+"""The "explore" job kind: one exploration run (Algorithm 1) into the trajectory store, resumable."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from server.job_kinds.results import jsonable
+from server.jobs import JobContext, JobKind
+from storage.models import Run
+
+
+def run_explore(context: JobContext) -> dict[str, Any]:
+    """Run (or continue, from the run's last checkpoint) the exploration the run's config describes."""
+    from core.explore import ExploreConfig, run_exploration
+
+    assert context.run_id is not None, "an exploration job belongs to a run"
+    with context.lab.read_sessions() as session:
+        config = ExploreConfig.from_dict(session.get_one(Run, context.run_id).config)
+    summary = run_exploration(
+        config, context.lab.store, context.run_id, progress=context.progress, should_stop=context.should_stop
+    )
+    return jsonable(summary)
+
+
+EXPLORE = JobKind(
+    name="explore",
+    function=run_explore,
+    description="an exploration run: random trajectories, then the method's explored ones",
+    owns_run=True,
+)

@@ -1,0 +1,24 @@
+"""The "segmenter" job kind: train the robot segmenter m_phi once, so exploration runs find it ready."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from server.job_kinds.results import jsonable
+from server.jobs import JobContext, JobKind
+
+
+def run_segmenter(context: JobContext) -> dict[str, Any]:
+    """Load the lab's segmenter, training (and saving) it under the data directory when there is none."""
+    from core.change import load_or_train_segmenter
+
+    segmenter = load_or_train_segmenter(context.lab.settings.data_dir, progress=context.progress)
+    parameters = sum(parameter.numel() for parameter in segmenter.parameters())
+    return jsonable({"parameters": parameters, "data_dir": context.lab.settings.data_dir})
+
+
+SEGMENTER = JobKind(
+    name="segmenter",
+    function=run_segmenter,
+    description="train the robot segmenter m_phi (or load the saved one)",
+)

@@ -1,0 +1,56 @@
+"""The lab: the long-lived objects one server process shares between requests and worker threads."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import sqlalchemy as sa
+from sqlalchemy.orm import Session, sessionmaker
+
+from server.events import EventBus
+from server.jobs import JobManager
+from server.ledger import JobLedger
+from server.settings import Settings
+from storage.db import make_engine, session_factory, upgrade
+from storage.store import TrajectoryStore
+
+log = logging.getLogger("alan.lab")
+
+
+@dataclass
+class Lab:
+    """Engine, sessions, trajectory store, event bus and job manager of one server process.
+
+    ``open`` upgrades the database; the app's lifespan then starts the job manager and the Viser view.
+    """
+
+    settings: Settings
+    engine: sa.Engine
+    sessions: sessionmaker[Session]
+    read_sessions: sessionmaker[Session]
+    store: TrajectoryStore
+    bus: EventBus = field(default_factory=EventBus)
+    ledger: JobLedger = field(init=False)
+    jobs: JobManager = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.ledger = JobLedger(self.sessions)
+        self.jobs = JobManager(self, self.ledger, self.bus, self.settings.workers, self.settings.heartbeat_seconds)
+
+    @classmethod
+    def open(cls, settings: Settings) -> Lab:
+        settings.data_dir.mkdir(parents=True, exist_ok=True)
+        url = settings.db_url or f"sqlite:///{settings.data_dir / 'alan.db'}"
+        engine = make_engine(url)
+        upgrade(engine)
+        return cls(
+            settings=settings,
+            engine=engine,
+            sessions=session_factory(engine),
+            read_sessions=session_factory(engine, read_only=True),
+            store=TrajectoryStore(engine),
+        )
+
+    def close(self) -> None:
+        self.engine.dispose()

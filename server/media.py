@@ -1,0 +1,46 @@
+"""Encoding what the browser is shown: change images as PNG, trajectories as GIF or MP4 animations."""
+
+from __future__ import annotations
+
+import io
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+
+def change_png(change: np.ndarray, size: int) -> bytes:
+    """A (C, C) bool change image c_t as a white-on-black PNG upscaled (nearest) to ``size`` pixels."""
+    assert change.ndim == 2 and change.shape[0] == change.shape[1], change.shape
+    image = Image.fromarray(np.where(change, 255, 0).astype(np.uint8), mode="L")
+    buffer = io.BytesIO()
+    image.resize((size, size), Image.Resampling.NEAREST).save(buffer, format="PNG")
+    return buffer.getvalue()
+
+
+def gif_bytes(frames: np.ndarray, fps: float) -> bytes:
+    """(T+1, H, W, 3) uint8 frames as a looping GIF."""
+    assert frames.ndim == 4 and frames.shape[-1] == 3 and frames.dtype == np.uint8, (frames.shape, frames.dtype)
+    images = [Image.fromarray(frame) for frame in frames]
+    buffer = io.BytesIO()
+    images[0].save(
+        buffer, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0, optimize=False
+    )
+    return buffer.getvalue()
+
+
+def mp4_bytes(frames: np.ndarray, fps: float) -> bytes:
+    """(T+1, H, W, 3) uint8 frames as an MPEG-4 (mp4v) video, the codec OpenCV's bundled FFmpeg writes."""
+    import cv2
+
+    assert frames.ndim == 4 and frames.shape[-1] == 3 and frames.dtype == np.uint8, (frames.shape, frames.dtype)
+    height, width = frames.shape[1:3]
+    with tempfile.TemporaryDirectory() as directory:
+        path = Path(directory) / "trajectory.mp4"
+        writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (width, height))
+        assert writer.isOpened(), "OpenCV could not open an mp4v writer"
+        for frame in frames:
+            writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+        writer.release()
+        return path.read_bytes()

@@ -1,0 +1,294 @@
+"""Request and response shapes of the API, separate from the tables (``RunCreate`` in, ``RunPublic`` out)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+KITCHEN_TARGETS: dict[str, tuple[str, ...]] = {
+    "kitchen1": ("cabinet", "knife", "pan"),
+    "kitchen2": ("shelf", "pot", "fridge"),
+}
+"""The fixed contract of DESIGN.md: which objects (visual priors) each kitchen offers."""
+
+Kitchen = Literal["kitchen1", "kitchen2"]
+Method = Literal["alan", "ec", "awr", "lexa", "random"]
+Preset = Literal["smoke", "small", "paper"]
+StatusName = Literal["queued", "running", "stopped", "interrupted", "finished", "failed"]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class _Public(BaseModel):
+    model_config = ConfigDict(from_attributes=True)
+
+
+def _check_target(kitchen: str, target: str) -> None:
+    if target not in KITCHEN_TARGETS[kitchen]:
+        raise ValueError(f"target {target!r} is not in {kitchen}; choose one of {', '.join(KITCHEN_TARGETS[kitchen])}")
+
+
+class Health(BaseModel):
+    status: Literal["ok"]
+    version: str
+    database: str
+    workers: int
+    live_jobs: int
+    viser: str
+
+
+class OperatorPublic(_Public):
+    id: int
+    name: str
+    created_at: datetime
+
+
+# Runs
+
+
+class RunCreate(_Strict):
+    """One run per (method, seed) pair: several methods or seeds at once give a side-by-side comparison."""
+
+    kitchen: Kitchen
+    target: str = Field(min_length=1, max_length=32)
+    method: Method | None = None
+    methods: list[Method] = Field(default_factory=list, max_length=5)
+    preset: Preset = "smoke"
+    seed: int | None = Field(default=None, ge=0, le=2**31 - 1)
+    seeds: list[int] = Field(default_factory=list, max_length=16)
+    trajectories: int | None = Field(
+        default=None, ge=1, le=10_000, description="total trajectories, the random phase included (preset's otherwise)"
+    )
+    name: str = Field(default="", max_length=128)
+    start: bool = True
+
+    @model_validator(mode="after")
+    def _consistent(self) -> RunCreate:
+        _check_target(self.kitchen, self.target)
+        if self.method is None and not self.methods:
+            raise ValueError("give a method or a list of methods")
+        if any(seed < 0 or seed > 2**31 - 1 for seed in self.seeds):
+            raise ValueError("seeds are integers in [0, 2**31 - 1]")
+        return self
+
+    def pairs(self) -> list[tuple[str, int]]:
+        methods = list(dict.fromkeys(([self.method] if self.method else []) + self.methods))
+        seeds = list(dict.fromkeys(([self.seed] if self.seed is not None else []) + self.seeds)) or [0]
+        return [(method, seed) for method in methods for seed in seeds]
+
+
+class RunPublic(_Public):
+    id: int
+    name: str
+    kitchen: str
+    target: str
+    method: str
+    preset: str
+    seed: int
+    status: StatusName
+    progress: float
+    error: str | None
+    trajectory_count: int = 0
+    total_trajectories: int = 0
+    success_count: int = 0
+    job_id: int | None = None
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+
+
+class RunDetail(RunPublic):
+    config: dict[str, Any]
+    checkpoints: int = 0
+
+
+# Trajectories and labels
+
+
+class LabelSet(_Strict):
+    success: bool
+    note: str = Field(default="", max_length=2000)
+
+
+class LabelPublic(_Public):
+    trajectory_id: int
+    labeller: str
+    success: bool
+    note: str
+    created_at: datetime
+
+
+class TrajectoryPublic(_Public):
+    id: int
+    run_id: int
+    index: int
+    phase: str
+    length: int
+    height: int
+    width: int
+    change_total: float
+    success: bool
+    event: str | None
+    method: str = ""
+    labels: int = 0
+    my_label: LabelPublic | None = None
+    created_at: datetime
+
+
+class TrajectoryDetail(TrajectoryPublic):
+    events: dict[str, Any]
+    info: dict[str, Any]
+    change_sum: list[float]
+    predicted_reward: list[float] | None
+    all_labels: list[LabelPublic] = Field(default_factory=list)
+
+
+class TrajectoryPage(BaseModel):
+    items: list[TrajectoryPublic]
+    total: int
+    limit: int
+    offset: int
+
+
+class LabellerAgreement(BaseModel):
+    labeller: str
+    labels: int
+    successes: int
+    oracle_agreement: float | None
+    oracle_kappa: float | None
+
+
+class PairAgreement(BaseModel):
+    first: str
+    second: str
+    common: int
+    agreement: float | None
+    kappa: float | None
+
+
+class Agreement(BaseModel):
+    labellers: list[LabellerAgreement]
+    pairs: list[PairAgreement]
+
+
+# Goals and reaching
+
+
+class GoalCapture(_Strict):
+    """Capture a goal in the simulator: the scripted expert drives the target object to its goal state."""
+
+    kitchen: Kitchen
+    target: str = Field(min_length=1, max_length=32)
+    name: str = Field(default="", max_length=128)
+    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> GoalCapture:
+        _check_target(self.kitchen, self.target)
+        return self
+
+
+class GoalPublic(_Public):
+    id: int
+    name: str
+    kitchen: str
+    target: str
+    source: str
+    created_at: datetime
+
+
+class ReachCreate(_Strict):
+    """Reach a goal with each run's data: the paper's protocol runs the top 2 retrieved trajectories
+    5 times each (10 trials); one job per run."""
+
+    goal_id: int = Field(ge=1)
+    run_ids: list[int] = Field(min_length=1, max_length=16)
+    top_trajectories: int = Field(default=2, ge=1, le=10)
+    executions: int = Field(default=5, ge=1, le=20)
+    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+
+
+class GoalTrialPublic(_Public):
+    id: int
+    goal_id: int
+    run_id: int
+    trial: int
+    trajectory_id: int | None
+    distance: float | None
+    oracle_success: bool | None
+    human_success: bool | None
+    created_at: datetime
+
+
+# Jobs and metrics
+
+
+class JobCreate(_Strict):
+    kind: Literal["segmenter"]
+    params: dict[str, Any] = Field(default_factory=dict)
+
+
+class JobPublic(_Public):
+    id: int
+    kind: str
+    status: StatusName
+    run_id: int | None
+    params: dict[str, Any]
+    result: dict[str, Any] | None
+    progress: float
+    message: str
+    error: str | None
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+    heartbeat_at: datetime | None
+
+
+class JobsStarted(BaseModel):
+    job_ids: list[int]
+
+
+class RunCurve(BaseModel):
+    run_id: int
+    method: str
+    kitchen: str
+    target: str
+    cumulative: list[int]
+
+
+class MethodCurve(BaseModel):
+    method: str
+    kitchen: str
+    target: str
+    runs: int
+    mean: list[float]
+
+
+class Successes(BaseModel):
+    source: Literal["oracle", "human"]
+    runs: list[RunCurve]
+    methods: list[MethodCurve]
+
+
+class MetricPoint(BaseModel):
+    name: str
+    step: int
+    value: float | None = Field(description="None where the recorded value was not finite")
+
+
+class ReachCell(BaseModel):
+    method: str
+    kitchen: str
+    target: str
+    trials: int
+    successes: int
+    success_rate: float
+
+
+class ReachTable(BaseModel):
+    source: Literal["oracle", "human"]
+    cells: list[ReachCell]

@@ -1,0 +1,1 @@
+"""The server's queries and commands over the tables, each taking an explicit session (routes call these)."""

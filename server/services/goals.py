@@ -1,0 +1,86 @@
+"""Goal images: reading an upload safely (size and pixel caps, type, decoding), capture in the simulator."""
+
+from __future__ import annotations
+
+import io
+import warnings
+
+import numpy as np
+from PIL import Image, UnidentifiedImageError
+from sqlalchemy.orm import Session
+
+from server.errors import NotFound, TooLarge, Unprocessable, UnsupportedMedia
+from storage import crud
+from storage.models import Goal
+
+ACCEPTED_TYPES = {"image/png": "PNG", "image/jpeg": "JPEG", "image/webp": "WEBP", "image/bmp": "BMP"}
+"""Upload content types the lab reads, and the Pillow format each must decode as."""
+
+CHUNK = 64 * 1024
+
+
+async def read_capped(upload, limit: int) -> bytes:
+    """The upload's bytes, refusing with 413 as soon as more than ``limit`` arrived (never reads it all first)."""
+    parts: list[bytes] = []
+    size = 0
+    while chunk := await upload.read(CHUNK):
+        size += len(chunk)
+        if size > limit:
+            raise TooLarge(f"the upload is over the limit of {limit} bytes")
+        parts.append(chunk)
+    return b"".join(parts)
+
+
+def decode_goal_upload(data: bytes, content_type: str | None, max_pixels: int, size: int) -> np.ndarray:
+    """Validate and decode an uploaded goal image into (size, size, 3) uint8 RGB.
+
+    415 for a type the lab does not read, 413 over ``max_pixels`` (checked from the header, before any
+    pixel is decoded, so a decompression bomb costs nothing), 422 when the bytes are not that image.
+    The image is centre-cropped square and resized to the policy camera's size.
+    """
+    kind = (content_type or "").split(";")[0].strip().lower()
+    if kind not in ACCEPTED_TYPES:
+        raise UnsupportedMedia(f"unsupported image type {kind or 'none'!r}; send one of {', '.join(ACCEPTED_TYPES)}")
+    if not data:
+        raise Unprocessable("the uploaded image is empty")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            image = Image.open(io.BytesIO(data), formats=[ACCEPTED_TYPES[kind]])
+            width, height = image.size
+            if width * height > max_pixels:
+                raise TooLarge(f"the image is {width}x{height} pixels; the limit is {max_pixels} pixels")
+            image.load()
+            rgb = image.convert("RGB")
+    except (UnidentifiedImageError, OSError, SyntaxError, ValueError, Image.DecompressionBombError,
+            Image.DecompressionBombWarning) as error:
+        raise Unprocessable(f"the upload is not a readable {ACCEPTED_TYPES[kind]} image: {error}") from error
+    if min(width, height) < 8:
+        raise Unprocessable(f"the image is {width}x{height}; it needs at least 8 pixels a side")
+    side = min(width, height)
+    left, top = (width - side) // 2, (height - side) // 2
+    square = rgb.crop((left, top, left + side, top + side)).resize((size, size), Image.Resampling.LANCZOS)
+    array = np.asarray(square, dtype=np.uint8)
+    assert array.shape == (size, size, 3), array.shape
+    return array
+
+
+def encode_png(image: np.ndarray) -> bytes:
+    assert image.ndim == 3 and image.shape[-1] == 3 and image.dtype == np.uint8, (image.shape, image.dtype)
+    buffer = io.BytesIO()
+    Image.fromarray(image).save(buffer, format="PNG")
+    return buffer.getvalue()
+
+
+def array_bytes(array: np.ndarray) -> bytes:
+    """A simulator snapshot as ``.npy`` bytes (no pickle), how a captured goal keeps it."""
+    buffer = io.BytesIO()
+    np.save(buffer, np.asarray(array), allow_pickle=False)
+    return buffer.getvalue()
+
+
+def get_goal(session: Session, goal_id: int) -> Goal:
+    goal = crud.get_goal(session, goal_id)
+    if goal is None:
+        raise NotFound(f"no goal with id {goal_id}")
+    return goal

@@ -1,0 +1,67 @@
+"""The server's typed settings, read once from the environment."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+
+def _int(name: str, default: int) -> int:
+    raw = os.environ.get(name)
+    if raw is None or raw == "":
+        return default
+    try:
+        return int(raw)
+    except ValueError as error:
+        raise ValueError(f"{name} must be an integer, got {raw!r}") from error
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything the app, the job manager and the CLI need to know about where and how to run.
+
+    ``from_env`` reads ``ALAN_DATA`` (default ``./data``), ``ALAN_DB_URL`` (default SQLite in the data
+    directory), ``ALAN_HOST``, ``ALAN_PORT``, ``ALAN_VISER_PORT``, ``ALAN_WORKERS``,
+    ``ALAN_CORS_ORIGINS`` (comma separated; empty means CORS off) and ``ALAN_VISER`` (``0`` disables
+    the Viser view, e.g. in tests).
+    """
+
+    data_dir: Path
+    db_url: str | None = None
+    host: str = "127.0.0.1"
+    port: int = 8000
+    viser_port: int = 8080
+    viser_enabled: bool = True
+    workers: int = 2
+    cors_origins: tuple[str, ...] = ()
+    max_upload_bytes: int = 8 * 1024 * 1024
+    max_upload_pixels: int = 4096 * 4096
+    policy_image_size: int = 128
+    heartbeat_seconds: float = 5.0
+    keepalive_seconds: float = 15.0
+    shutdown_timeout_seconds: float = 60.0
+
+    def __post_init__(self) -> None:
+        assert self.workers >= 1, f"workers must be >= 1, got {self.workers}"
+        assert self.max_upload_bytes > 0 and self.max_upload_pixels > 0, (self.max_upload_bytes, self.max_upload_pixels)
+
+    @classmethod
+    def from_env(cls, **overrides: object) -> Settings:
+        origins = tuple(o.strip() for o in os.environ.get("ALAN_CORS_ORIGINS", "").split(",") if o.strip())
+        settings = cls(
+            data_dir=Path(os.environ.get("ALAN_DATA", "data")).resolve(),
+            db_url=os.environ.get("ALAN_DB_URL") or None,
+            host=os.environ.get("ALAN_HOST", "127.0.0.1"),
+            port=_int("ALAN_PORT", 8000),
+            viser_port=_int("ALAN_VISER_PORT", 8080),
+            viser_enabled=os.environ.get("ALAN_VISER", "1") not in ("0", "false", "off"),
+            workers=_int("ALAN_WORKERS", 2),
+            cors_origins=origins,
+        )
+        return replace(settings, **overrides) if overrides else settings
+
+    @property
+    def token_path(self) -> Path:
+        """Where the first operator's token is written on first start."""
+        return self.data_dir / "operator-token"
