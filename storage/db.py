@@ -20,8 +20,6 @@ from alembic import command
 from alembic.config import Config
 from sqlalchemy.orm import Session, sessionmaker
 
-from core.runtime import data_dir
-
 MIGRATIONS = Path(__file__).with_name("migrations")
 BUSY_TIMEOUT_MS = 30_000
 READ_ONLY = "alan_read_only"
@@ -29,6 +27,9 @@ READ_ONLY = "alan_read_only"
 
 def database_url() -> str:
     """``ALAN_DB_URL`` when set, else the SQLite file ``$ALAN_DATA/alan.db``."""
+    # Imported here: core.runtime brings torch, which processes that pass a URL need not load.
+    from core.runtime import data_dir
+
     return os.environ.get("ALAN_DB_URL") or f"sqlite:///{data_dir() / 'alan.db'}"
 
 

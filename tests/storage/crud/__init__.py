@@ -1,0 +1,1 @@
+"""Tests of the crud layer, one module per storage/crud module."""
