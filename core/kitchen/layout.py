@@ -1,0 +1,94 @@
+"""Where everything stands in the two kitchens: furniture placement, authored objects, cameras, workspace."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+KITCHENS: dict[str, tuple[str, ...]] = {
+    "kitchen1": ("cabinet", "knife", "pan"),
+    "kitchen2": ("shelf", "pot", "fridge"),
+}
+"""Kitchen name -> its three target objects, in object-state order."""
+
+# World frame: z up, the robot stands at the origin (base 1.8 m up, on its pedestal) facing +y.
+ROBOT_BASE = np.array([0.0, 0.0, 1.8])
+STOVE_TOP_Z = 1.615  # top of the oven's collision box, where the knife and pot rest
+COUNTER_TOP_Z = 1.60  # the L-shaped marble counter on the left
+
+# Workspace of the end effector (world frame, metres); actions are clipped to it.
+WORKSPACE_LOW = np.array([-0.75, 0.05, 1.64])
+WORKSPACE_HIGH = np.array([0.55, 0.85, 2.55])
+
+# Home joint configuration of the Panda (gripper 0.4 m above the stove, pointing down).
+HOME_QPOS = np.array([0.076, -0.17, -0.077, -2.638, -0.021, 0.898, 0.016])
+
+
+@dataclass(frozen=True)
+class ObjectLayout:
+    """One target object: its kind, the MuJoCo names that carry its state, and its prior part.
+
+    kind: "hinge" (a door, state = joint angle), "slide" (a panel, state = position) or "free"
+    (a body, state = position and quaternion). ``body`` names the moving body (its subtree is the
+    object's mask); ``prior_geoms`` are the geom-name prefixes of the part the reset aims at
+    (a handle for doors and the pan, the whole body otherwise).
+    """
+
+    label: str
+    kind: str
+    body: str
+    joint: str
+    prior_geoms: tuple[str, ...]
+    standoff: tuple[float, float, float]
+    reset_orientation: str
+
+    @property
+    def state_size(self) -> int:
+        return 7 if self.kind == "free" else 1
+
+
+OBJECTS: dict[str, ObjectLayout] = {
+    "cabinet": ObjectLayout(
+        "cabinet", "hinge", "hingerightdoor", "right_hinge_cabinet", ("cabinet_handle",), (0.0, -0.09, 0.0), "forward"
+    ),
+    "knife": ObjectLayout("knife", "free", "knife", "knife", ("knife_handle",), (0.0, 0.0, 0.09), "down"),
+    "pan": ObjectLayout("pan", "free", "pan", "pan", ("pan_handle",), (0.0, -0.10, 0.0), "forward"),
+    "shelf": ObjectLayout("shelf", "slide", "slidelink", "slide_cabinet", ("shelf_handle",), (-0.07, -0.02, 0.0), "down"),
+    "pot": ObjectLayout("pot", "free", "pot", "pot", ("pot_lid", "pot_knob"), (0.0, -0.15, -0.06), "down"),
+    "fridge": ObjectLayout("fridge", "hinge", "fridge_door", "fridge_door", ("fridge_handle",), (0.0, -0.09, 0.0), "forward"),
+}
+
+# Authored fixtures (world frame).
+KNIFE_POSE = (np.array([0.0, 0.34, STOVE_TOP_Z + 0.0101]), np.array([1.0, 0.0, 0.0, 0.0]))
+PAN_PEG_BASE = np.array([0.34, 0.70, 2.05])  # the pan stand's peg leaves the post here, pointing -y
+PAN_PEG_LENGTH = 0.09
+PAN_HOOK_POSE = (np.array([0.34, 0.645, 2.05 - 0.0085 - 0.016]), np.array([1.0, 0.0, 0.0, 0.0]))
+POT_POSE = (np.array([0.236, 0.36, STOVE_TOP_Z + 0.055]), np.array([1.0, 0.0, 0.0, 0.0]))
+FRIDGE_HINGE = np.array([-0.585, 0.62, 1.61])  # hinge axis foot; the door spans y from 0.12 to 0.62
+
+# Stock furniture placement, in the stock kitchen's "desk" frame (it sits at (-0.1, 0.75, 0)).
+CABINET_POS = (-0.2, 0.2, 2.35)
+SHELF_POS = (0.45, 0.2, 2.25)
+
+
+@dataclass(frozen=True)
+class CameraLayout:
+    """A fixed camera: where it is, the point it looks at and its vertical field of view."""
+
+    name: str
+    pos: tuple[float, float, float]
+    lookat: tuple[float, float, float]
+    fovy: float = 58.0
+
+
+CAMERAS: dict[str, tuple[CameraLayout, CameraLayout]] = {
+    "kitchen1": (
+        CameraLayout("left", (-0.95, -0.75, 2.75), (0.0, 0.55, 1.95)),
+        CameraLayout("right", (1.05, -0.65, 2.65), (-0.05, 0.55, 1.95)),
+    ),
+    "kitchen2": (
+        CameraLayout("left", (-0.35, -0.95, 2.8), (-0.2, 0.45, 1.9)),
+        CameraLayout("right", (1.05, -0.6, 2.65), (-0.2, 0.4, 1.95)),
+    ),
+}

@@ -1,0 +1,94 @@
+"""Visual priors (paper, Leveraging Visual Priors): object masks -> world point cloud -> end-effector reset target."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from core.kitchen import layout
+from core.kitchen.render import CameraIntrinsics
+
+if TYPE_CHECKING:
+    from core.kitchen.env import AlanKitchenEnv
+
+
+class ObjectDetector(Protocol):
+    """Anything that finds labelled instance masks in an RGB(-D) frame (Detic on the real robot)."""
+
+    def detect(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> list[tuple[str, np.ndarray]]:
+        """(label, bool (H, W) mask) pairs for the objects found in ``rgb`` (H, W, 3) uint8."""
+        ...
+
+
+class SimObjectDetector:
+    """The simulation's stand-in for Detic: masks come from MuJoCo's segmentation render of the same
+    camera and size as the frame, one per object, covering its graspable part (a door's or the pan's
+    handle, the knife's handle, the pot's body)."""
+
+    def __init__(self, env: AlanKitchenEnv, camera: str | None = None):
+        self.env = env
+        self.camera = camera or env.policy_camera
+
+    def detect(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> list[tuple[str, np.ndarray]]:
+        assert rgb.ndim == 3 and rgb.shape[2] == 3, rgb.shape
+        masks = self.env.object_masks(self.camera, size=rgb.shape[:2], part="prior")
+        return [(label, mask) for label, mask in masks.items() if mask.any()]
+
+
+def mask_to_point_cloud(mask: np.ndarray, depth: np.ndarray, intrinsics: CameraIntrinsics) -> np.ndarray:
+    """World-frame points (N, 3) of the mask's pixels, back-projected with depth (metres) and the camera."""
+    assert mask.shape == depth.shape, (mask.shape, depth.shape)
+    rows, cols = np.nonzero(mask & np.isfinite(depth) & (depth > 0))
+    z = depth[rows, cols].astype(np.float64)
+    x = (cols - intrinsics.cx) / intrinsics.fx * z
+    y = (rows - intrinsics.cy) / intrinsics.fy * z
+    camera_points = np.stack([x, y, z], axis=1)
+    return camera_points @ intrinsics.rotation.T + intrinsics.position
+
+
+@dataclass(frozen=True)
+class PriorConfig:
+    """How a mask becomes a reset target: the image size to detect in (None: the env's image size),
+    whether to fuse both cameras' point clouds (one view only sees an object's near side), the jitter."""
+
+    size: int | None = None
+    both_cameras: bool = True
+    jitter: float = 0.01  # metres, uniform per axis
+
+
+@dataclass(frozen=True)
+class PriorTarget:
+    """A chosen mask's point-cloud centre and the reset target derived from it (world frame)."""
+
+    label: str
+    centre: np.ndarray
+    standoff: np.ndarray
+    points: int
+
+    def reset_target(self, rng: np.random.Generator, jitter: float) -> np.ndarray:
+        """Centre + stand-off + uniform jitter: where the end effector starts an episode."""
+        return self.centre + self.standoff + rng.uniform(-jitter, jitter, size=3)
+
+
+def detect_points(env: AlanKitchenEnv, detector: ObjectDetector, camera: str, label: str,
+                  size: int | None = None) -> np.ndarray:
+    """World points (N, 3) of ``label``'s mask as ``detector`` finds it in ``camera``'s RGB-D frame."""
+    frame = env.render_camera(camera, size=size, depth=True)
+    found = dict(detector.detect(frame["rgb"], frame["depth"]))
+    if label not in found:
+        return np.zeros((0, 3))
+    return mask_to_point_cloud(found[label], frame["depth"], env.camera_intrinsics(camera, size=size))
+
+
+def locate(env: AlanKitchenEnv, label: str, config: PriorConfig = PriorConfig(),
+           detectors: dict[str, ObjectDetector] | None = None) -> PriorTarget:
+    """Detect ``label`` (policy camera, and the other camera when configured), back-project the masks
+    into one world point cloud, and take its centre."""
+    cameras = env.cameras if config.both_cameras else (env.policy_camera,)
+    detectors = detectors or {camera: SimObjectDetector(env, camera) for camera in cameras}
+    points = np.concatenate([detect_points(env, detectors[camera], camera, label, config.size) for camera in cameras])
+    assert len(points) > 0, f"no camera's detector found {label!r}"
+    standoff = np.array(layout.OBJECTS[label].standoff)
+    return PriorTarget(label, points.mean(axis=0), standoff, len(points))

@@ -1,0 +1,211 @@
+"""Composes the two kitchens from gymnasium-robotics' Franka Kitchen MJCF plus this project's authored objects."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from functools import lru_cache
+
+import mujoco
+import numpy as np
+
+from core.kitchen import layout
+
+ROBOT_ROOT = "panda0_link0"
+ARM_JOINTS = tuple(f"robot:panda0_joint{i}" for i in range(1, 8))
+FINGER_JOINTS = ("robot:panda0_finger_joint1", "robot:panda0_finger_joint2")
+EE_SITE = "end_effector"
+
+BOX = mujoco.mjtGeom.mjGEOM_BOX
+CAPSULE = mujoco.mjtGeom.mjGEOM_CAPSULE
+CYLINDER = mujoco.mjtGeom.mjGEOM_CYLINDER
+SPHERE = mujoco.mjtGeom.mjGEOM_SPHERE
+
+
+def stock_kitchen_path() -> str:
+    """Path of the installed FrankaKitchen MJCF (the package is used for its assets only)."""
+    # find_spec locates the package without importing it (its import registers every robotics env).
+    root = os.path.dirname(importlib.util.find_spec("gymnasium_robotics").origin)
+    return os.path.join(root, "envs", "assets", "kitchen_franka", "kitchen_assets", "kitchen_env_model.xml")
+
+
+def _lookat_quat(pos: np.ndarray, lookat: np.ndarray) -> np.ndarray:
+    """Quaternion of a MuJoCo camera at ``pos`` looking at ``lookat`` with world z up in the image."""
+    forward = lookat - pos
+    forward = forward / np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right = right / np.linalg.norm(right)
+    up = np.cross(right, forward)
+    matrix = np.stack([right, up, -forward], axis=1)  # camera x, y, z (looks along -z) as columns
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, matrix.reshape(-1))
+    return quat
+
+
+def _geom(body: mujoco.MjsBody, name: str, kind: int, size, pos=(0, 0, 0), rgba=(0.8, 0.8, 0.8, 1.0), **extra):
+    """A geom that both collides with everything and renders (group 1, like the stock visuals)."""
+    geom = body.add_geom(name=name, type=kind, size=list(size) + [0.0] * (3 - len(size)), pos=list(pos))
+    geom.rgba = list(rgba)
+    geom.group = 1
+    geom.contype = 1
+    geom.conaffinity = 1
+    for key, value in extra.items():
+        setattr(geom, key, value)
+    return geom
+
+
+def _add_knife(world: mujoco.MjsBody) -> None:
+    pos, quat = layout.KNIFE_POSE
+    knife = world.add_body(name="knife", pos=list(pos), quat=list(quat))
+    knife.add_freejoint(name="knife")
+    # Lies along y, handle towards the robot; thin enough (2 cm) to pinch between the fingers.
+    _geom(knife, "knife_handle", BOX, (0.011, 0.05, 0.010), (0, -0.04, 0), (0.15, 0.1, 0.08, 1), mass=0.06,
+          condim=4, friction=[1.2, 0.01, 0.001])
+    _geom(knife, "knife_blade", BOX, (0.014, 0.075, 0.0025), (0, 0.085, -0.0075), (0.85, 0.87, 0.9, 1), mass=0.05,
+          condim=4, friction=[0.8, 0.01, 0.001])
+
+
+def _add_pan(world: mujoco.MjsBody) -> None:
+    base = layout.PAN_PEG_BASE
+    stand = world.add_body(name="pan_stand", pos=[base[0], base[1] + 0.012, 0.0])
+    grey = (0.35, 0.35, 0.38, 1)
+    _geom(stand, "pan_stand_post", CYLINDER, (0.012, (base[2] + 0.08 - layout.STOVE_TOP_Z) / 2),
+          (0, 0, (base[2] + 0.08 + layout.STOVE_TOP_Z) / 2), grey)
+    _geom(stand, "pan_stand_foot", CYLINDER, (0.05, 0.006), (0, 0, layout.STOVE_TOP_Z + 0.006), grey)
+    peg = _geom(stand, "pan_peg", CAPSULE, (0.008,), rgba=grey)
+    peg.fromto = [0, -0.012, base[2], 0, -0.012 - layout.PAN_PEG_LENGTH, base[2]]
+    # A knob at the tip: the pan's loop has to be lifted over it to come off.
+    _geom(stand, "pan_peg_tip", SPHERE, (0.013,), (0, -0.012 - layout.PAN_PEG_LENGTH, base[2] + 0.002), grey)
+
+    pos, quat = layout.PAN_HOOK_POSE
+    pan = world.add_body(name="pan", pos=list(pos), quat=list(quat))
+    pan.add_freejoint(name="pan")
+    dark = (0.12, 0.12, 0.13, 1)
+    half = 0.02
+    for i, (a, b) in enumerate([((-half, 0, half), (half, 0, half)), ((-half, 0, -half), (half, 0, -half)),
+                                ((-half, 0, -half), (-half, 0, half)), ((half, 0, -half), (half, 0, half))]):
+        loop = _geom(pan, f"pan_loop{i}", CAPSULE, (0.004,), rgba=(0.6, 0.6, 0.62, 1), mass=0.01)
+        loop.fromto = [*a, *b]
+    handle = _geom(pan, "pan_handle", CAPSULE, (0.011,), rgba=dark, mass=0.12, condim=4, friction=[1.2, 0.01, 0.001])
+    handle.fromto = [0, 0, -half - 0.006, 0, 0, -0.19]
+    disc = _geom(pan, "pan_body", CYLINDER, (0.10, 0.012), (0, 0, -0.29), dark, mass=0.5)
+    disc.quat = [0.7071068, 0.7071068, 0, 0]
+
+
+def _add_pot(world: mujoco.MjsBody) -> None:
+    pos, quat = layout.POT_POSE
+    pot = world.add_body(name="pot", pos=list(pos), quat=list(quat))
+    pot.add_freejoint(name="pot")
+    steel = (0.62, 0.64, 0.68, 1)
+    _geom(pot, "pot_body", CYLINDER, (0.075, 0.055), rgba=steel, mass=0.7)
+    _geom(pot, "pot_lid", CYLINDER, (0.07, 0.004), (0, 0, 0.057), (0.3, 0.3, 0.32, 1), mass=0.05)
+    _geom(pot, "pot_knob", SPHERE, (0.012,), (0, 0, 0.066), (0.1, 0.1, 0.1, 1), mass=0.01)
+    for side in (-1, 1):
+        _geom(pot, f"pot_grip{side + 1}", BOX, (0.02, 0.012, 0.006), (side * 0.092, 0, 0.035), (0.1, 0.1, 0.1, 1),
+              mass=0.02)
+
+
+def _add_fridge(world: mujoco.MjsBody) -> None:
+    hinge = layout.FRIDGE_HINGE
+    white = (0.9, 0.9, 0.88, 1)
+    depth, width, height = 0.5, 0.5, 0.8
+    front_x = hinge[0] - 0.015
+    carcass = world.add_body(name="fridge", pos=[front_x - depth / 2, hinge[1] - width / 2, hinge[2] + height / 2])
+    for name, size, pos in [
+        ("back", (0.01, width / 2, height / 2), (-depth / 2 + 0.01, 0, 0)),
+        ("side0", (depth / 2, 0.01, height / 2), (0, -width / 2 + 0.01, 0)),
+        ("side1", (depth / 2, 0.01, height / 2), (0, width / 2 - 0.01, 0)),
+        ("top", (depth / 2, width / 2, 0.01), (0, 0, height / 2 - 0.01)),
+        ("bottom", (depth / 2, width / 2, 0.01), (0, 0, -height / 2 + 0.01)),
+        ("rack", (depth / 2 - 0.02, width / 2 - 0.02, 0.006), (0, 0, 0)),
+    ]:
+        _geom(carcass, f"fridge_{name}", BOX, size, pos, white if name != "rack" else (0.7, 0.75, 0.8, 1))
+    door = world.add_body(name="fridge_door", pos=list(hinge))
+    door.add_joint(name="fridge_door", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1], range=[0.0, 1.75],
+                   damping=[1.5, 0.0, 0.0], frictionloss=0.3, armature=0.02)
+    _geom(door, "fridge_panel", BOX, (0.015, width / 2, height / 2), (0.0, -width / 2, height / 2),
+          (0.82, 0.86, 0.9, 1), mass=2.0)
+    metal = (0.55, 0.55, 0.58, 1)
+    handle_y = -width + 0.06
+    bar = _geom(door, "fridge_handle", CAPSULE, (0.012,), rgba=metal, mass=0.05)
+    bar.fromto = [0.06, handle_y, 0.24, 0.06, handle_y, 0.46]
+    for i, z in enumerate((0.25, 0.45)):
+        post = _geom(door, f"fridge_handle_post{i}", CAPSULE, (0.008,), rgba=metal, mass=0.01)
+        post.fromto = [0.015, handle_y, z, 0.06, handle_y, z]
+
+
+def _add_authored_objects(spec: mujoco.MjSpec, kitchen: str) -> None:
+    """Add this project's objects, with inertia computed from their own geoms.
+
+    The stock model computes inertia from geom groups 3-5 only (its collision geoms); ours are
+    single collide-and-render geoms in group 1, so their inertia comes from a separate compile.
+    """
+    builders = (_add_knife, _add_pan) if kitchen == "kitchen1" else (_add_pot, _add_fridge)
+    scratch = mujoco.MjSpec()
+    for build in builders:
+        build(scratch.worldbody)
+        build(spec.worldbody)
+    model = scratch.compile()
+    for body in spec.worldbody.bodies:
+        index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body.name)
+        if index < 0 or model.body_mass[index] <= 0:
+            continue
+        body.explicitinertial = True
+        body.mass = float(model.body_mass[index])
+        body.ipos = list(model.body_ipos[index])
+        body.iquat = list(model.body_iquat[index])
+        body.inertia = list(model.body_inertia[index])
+
+
+def _name_handles(spec: mujoco.MjSpec) -> None:
+    """Name the stock cabinets' handle geoms so masks and priors can find them."""
+    for body_name, label in (("hingerightdoor", "cabinet_handle"), ("slidelink", "shelf_handle")):
+        body = spec.body(body_name)
+        if body is None:
+            continue
+        index = 0
+        for geom in body.geoms:
+            if geom.type == CYLINDER and geom.group != 4 and not geom.name:
+                geom.name = f"{label}{index}"
+                index += 1
+
+
+@lru_cache(maxsize=4)
+def build_model(kitchen: str) -> mujoco.MjModel:
+    """Compile the MuJoCo model of ``kitchen`` (cached; every environment gets its own MjData)."""
+    assert kitchen in layout.KITCHENS, f"unknown kitchen {kitchen!r}; expected one of {sorted(layout.KITCHENS)}"
+    spec = mujoco.MjSpec.from_file(stock_kitchen_path())
+    spec.delete(spec.body("kettle"))
+    spec.delete(spec.body("hoodroot"))
+    spec.delete(spec.keys[0])
+    if kitchen == "kitchen1":
+        spec.delete(spec.body("slidecabinet"))
+        spec.body("hingecabinet").pos = list(layout.CABINET_POS)
+    else:
+        spec.delete(spec.body("hingecabinet"))
+        spec.delete(spec.body("microwave"))
+        spec.body("slidecabinet").pos = list(layout.SHELF_POS)
+    _name_handles(spec)
+
+    # The arm: gravity compensated (as the real Panda's controller is), snappier joints than the stock damping.
+    for body in spec.body(ROBOT_ROOT).find_all(mujoco.mjtObj.mjOBJ_BODY):
+        body.gravcomp = 1.0
+    for name in ARM_JOINTS:
+        spec.joint(name).damping = [20.0 if name[-1] in "1234" else 4.0, 0.0, 0.0]
+    for name in FINGER_JOINTS:
+        spec.joint(name).damping = [5.0, 0.0, 0.0]
+        spec.joint(name).armature = 0.1
+
+    _add_authored_objects(spec, kitchen)
+
+    for camera in layout.CAMERAS[kitchen]:
+        pos = np.array(camera.pos)
+        spec.worldbody.add_camera(name=camera.name, pos=list(pos), quat=list(_lookat_quat(pos, np.array(camera.lookat))),
+                         fovy=camera.fovy)
+    # Offscreen buffers and shadow maps are allocated per renderer: keep them no larger than needed.
+    spec.visual.global_.offwidth = 640
+    spec.visual.global_.offheight = 480
+    spec.visual.quality.shadowsize = 2048
+    spec.option.timestep = 0.002
+    spec.option.noslip_iterations = 0
+    return spec.compile()
