@@ -1,0 +1,253 @@
+"""The Viser view's side panels: kitchen and object, new run, jobs, goals, replay with labels, successes chart."""
+
+from __future__ import annotations
+
+import logging
+import threading
+from typing import TYPE_CHECKING
+
+import numpy as np
+import viser
+
+from core.kitchen import KITCHENS
+from server.schemas import RunCreate
+from server.viser_replay import ReplayPanel
+
+if TYPE_CHECKING:
+    from server.lab import Lab
+    from server.viser_view import ViserView
+
+log = logging.getLogger("alan.viser")
+
+METHODS = ("alan", "ec", "awr", "lexa", "random")
+PRESETS = ("smoke", "small", "paper")
+NO_RUN = "(preview)"
+
+
+class OperatorPanels:
+    """The GUI of the Viser view. Every action goes through the same server code as the HTTP API
+    (``server.services``, the job manager, ``server.schemas`` validation), so both surfaces agree."""
+
+    def __init__(self, server: viser.ViserServer, lab: Lab, view: ViserView) -> None:
+        self.server = server
+        self.lab = lab
+        self.view = view
+        self.gui = server.gui
+        self._job_bars: dict[int, viser.GuiProgressBarHandle] = {}
+        self._jobs_lock = threading.Lock()
+        self.status = self.gui.add_markdown("Pick an object: click it in 3D or choose it below.")
+        self._build_scene_panel()
+        self._build_run_panel()
+        self.jobs_folder = self.gui.add_folder("Jobs")
+        with self.jobs_folder:
+            self.no_jobs = self.gui.add_markdown("No running jobs.")
+        self.replay = ReplayPanel(server, lab, view, self.say)
+        self._build_goal_panel()
+        self.refresh_runs()
+        self.refresh_camera()
+
+    def say(self, text: str) -> None:
+        """The one-line status shown at the top of the panel (also what the browser test reads)."""
+        self.status.content = text
+
+    # Kitchen, object and camera
+
+    def _build_scene_panel(self) -> None:
+        with self.gui.add_folder("Kitchen"):
+            self.kitchen = self.gui.add_dropdown("Kitchen", tuple(KITCHENS), initial_value=self.view.kitchen)
+            self.watch = self.gui.add_dropdown("Watch run", (NO_RUN,), initial_value=NO_RUN)
+            self.object = self.gui.add_dropdown("Object", ("(none)", *KITCHENS[self.view.kitchen]), initial_value="(none)")
+            self.camera = self.gui.add_image(np.zeros((128, 128, 3), dtype=np.uint8), label="policy camera, masks overlaid")
+
+        @self.kitchen.on_update
+        def _(_event: viser.GuiEvent) -> None:
+            if self.view.watched_run is None:
+                self.view.show_kitchen(self.kitchen.value)
+
+        @self.watch.on_update
+        def _(_event: viser.GuiEvent) -> None:
+            value = self.watch.value
+            self.view.watch(None if value == NO_RUN else int(value.split()[0].lstrip("#")))
+            self.replay.on_watch(self.view.watched_run)
+
+        @self.object.on_update
+        def _(_event: viser.GuiEvent) -> None:
+            if self.object.value in KITCHENS[self.view.kitchen] and self.object.value != self.view.picked:
+                assert self.view.scene is not None
+                self.view.scene.pick(self.object.value)
+
+    def on_kitchen(self, kitchen: str) -> None:
+        """The view now shows ``kitchen``: reset the object choices and the camera."""
+        self.kitchen.value = kitchen
+        self.object.options = ("(none)", *KITCHENS[kitchen])
+        self.object.value = "(none)"
+        self.refresh_camera()
+
+    def on_pick(self, label: str) -> None:
+        """An object was picked (in 3D or in the dropdown): it becomes the mask of new runs."""
+        self.object.value = label
+        self.run_target.content = f"Target (mask): **{self.view.kitchen} / {label}**"
+        self.start_button.disabled = False
+        self.say(f"Picked **{label}**: its point cloud and the arm's reset target are shown.")
+        self.refresh_camera()
+
+    def refresh_camera(self) -> None:
+        scene = self.view.scene
+        if scene is not None:
+            self.camera.image = scene.camera_image()
+
+    def refresh_runs(self) -> None:
+        """Fill the "watch run" dropdown from the runs table."""
+        from storage.crud.runs import list_runs
+
+        with self.lab.read_sessions() as session:
+            runs = list_runs(session, limit=200)
+            options = [f"#{run.id} {run.method} {run.kitchen}/{run.target} seed {run.seed}" for run in runs]
+        current = self.watch.value
+        self.watch.options = (NO_RUN, *options)
+        self.watch.value = current if current in self.watch.options else NO_RUN
+
+    # New run
+
+    def _build_run_panel(self) -> None:
+        with self.gui.add_folder("New run"):
+            self.run_target = self.gui.add_markdown("Target (mask): pick an object first.")
+            self.methods = {method: self.gui.add_checkbox(method, initial_value=method == "alan") for method in METHODS}
+            self.preset = self.gui.add_dropdown("Preset", PRESETS, initial_value="smoke")
+            self.seeds = self.gui.add_text("Seeds", initial_value="0")
+            self.start_button = self.gui.add_button("Start run", disabled=True, icon=viser.Icon.PLAYER_PLAY)
+
+        @self.start_button.on_click
+        def _(_event: viser.GuiEvent) -> None:
+            self.start_runs()
+
+    def start_runs(self) -> list[int]:
+        """Create and start runs for the picked object through the handler of ``POST /api/runs``; returns their ids."""
+        from fastapi import HTTPException
+        from pydantic import ValidationError
+
+        from server.api.routes.runs import create_runs
+
+        if self.view.picked is None:
+            self.say("Pick an object first.")
+            return []
+        try:
+            seeds = [int(part) for part in self.seeds.value.replace(" ", "").split(",") if part]
+            request = RunCreate(
+                kitchen=self.view.kitchen,
+                target=self.view.picked,
+                methods=[method for method, box in self.methods.items() if box.value],
+                preset=self.preset.value,
+                seeds=seeds,
+            )
+            with self.lab.sessions() as session:
+                run_ids = [run.id for run in create_runs(request, session, self.lab, operator=None)]
+        except (ValueError, ValidationError) as error:
+            self.say(f"Not started: {error}")
+            return []
+        except HTTPException as error:
+            self.say(f"Not started ({error.status_code}): {error.detail}")
+            return []
+        self.say(f"Started run(s) {', '.join(f'#{run_id}' for run_id in run_ids)}.")
+        self.refresh_runs()
+        self.watch.value = next(option for option in self.watch.options if option.startswith(f"#{run_ids[0]} "))
+        return run_ids
+
+    # Jobs
+
+    def refresh_jobs(self) -> None:
+        """One progress bar per live job, updated from the Job table (which the workers throttle-write)."""
+        from storage.models import Job, Status
+
+        with self.lab.read_sessions() as session:
+            live = session.query(Job).filter(Job.status.in_((Status.QUEUED, Status.RUNNING))).order_by(Job.id).all()
+            rows = {job.id: (job.kind, job.run_id, job.status.value, job.progress) for job in live}
+        with self._jobs_lock:
+            for job_id in set(self._job_bars) - set(rows):
+                self._job_bars.pop(job_id).remove()
+            with self.jobs_folder:
+                for job_id, (kind, run_id, status, progress) in rows.items():
+                    if job_id not in self._job_bars:
+                        self._job_bars[job_id] = self.gui.add_progress_bar(0.0, animated=True)
+                    bar = self._job_bars[job_id]
+                    bar.value = 100.0 * float(progress)
+                    bar.label = f"job {job_id} {kind} run #{run_id} {status} {100 * progress:.0f} %"
+            self.no_jobs.visible = not rows
+        if set(rows) != getattr(self, "_last_jobs", set()):
+            self._last_jobs = set(rows)
+            self.refresh_runs()
+
+    # Goals
+
+    def _build_goal_panel(self) -> None:
+        with self.gui.add_folder("Goal image", expand_by_default=False):
+            self.goal_upload = self.gui.add_upload_button("Upload goal image", mime_type="image/*", icon=viser.Icon.UPLOAD)
+            self.goal_capture = self.gui.add_button("Capture goal in simulator", icon=viser.Icon.CAMERA)
+            self.goal_image = self.gui.add_image(np.zeros((128, 128, 3), dtype=np.uint8), label="latest goal")
+
+        @self.goal_upload.on_upload
+        def _(_event: viser.GuiEvent) -> None:
+            upload = self.goal_upload.value
+            self.add_goal_upload(upload.name, upload.content)
+
+        @self.goal_capture.on_click
+        def _(_event: viser.GuiEvent) -> None:
+            self.capture_goal()
+
+    def _goal_target(self) -> str | None:
+        if self.view.picked is None:
+            self.say("Pick the goal's object first.")
+        return self.view.picked
+
+    def add_goal_upload(self, name: str, content: bytes) -> int | None:
+        """Store an uploaded goal with the API's checks (size cap, type, decoding); returns its id."""
+        from fastapi import HTTPException
+
+        from server.services import goals
+
+        target = self._goal_target()
+        if target is None:
+            return None
+        settings = self.lab.settings
+        suffix = name.rsplit(".", 1)[-1].lower()
+        content_type = {"png": "image/png", "jpg": "image/jpeg", "jpeg": "image/jpeg", "webp": "image/webp", "bmp": "image/bmp"}.get(suffix)
+        try:
+            if len(content) > settings.max_upload_bytes:
+                raise HTTPException(413, f"the upload is over the limit of {settings.max_upload_bytes} bytes")
+            image = goals.decode_goal_upload(content, content_type, settings.max_upload_pixels, settings.policy_image_size)
+        except HTTPException as error:
+            self.say(f"Goal refused ({error.status_code}): {error.detail}")
+            return None
+        with self.lab.sessions.begin() as session:
+            goal_id = goals.create_goal(session, self.view.kitchen, target, "uploaded", image, name=name).id
+        self.goal_image.image = image
+        self.say(f"Goal #{goal_id} uploaded for {self.view.kitchen}/{target}.")
+        return goal_id
+
+    def capture_goal(self) -> int | None:
+        """Capture a goal with the scripted expert, as ``POST /api/goals/capture`` does; returns its id."""
+        from fastapi import HTTPException
+
+        from server.services import goals
+        from server.services.capture import capture_goal
+
+        target = self._goal_target()
+        if target is None:
+            return None
+        self.say(f"Capturing a {target} goal…")
+        try:
+            captured = capture_goal(self.view.kitchen, target, seed=0, image_size=self.lab.settings.policy_image_size)
+        except HTTPException as error:
+            self.say(f"Capture failed: {error.detail}")
+            return None
+        with self.lab.sessions.begin() as session:
+            goal_id = goals.create_goal(
+                session, self.view.kitchen, target, "captured", captured.image,
+                object_state=captured.object_state, sim_state=captured.sim_state,
+            ).id
+        self.goal_image.image = captured.image
+        self.say(f"Goal #{goal_id} captured for {self.view.kitchen}/{target} after {captured.steps} expert steps.")
+        return goal_id
+
+    def on_new_trajectory(self, run_id: int, count: int) -> None:
+        self.replay.on_new_trajectory(run_id, count)

@@ -1,0 +1,152 @@
+// The exploration page: cumulative coincidental successes (Fig. 7), change norm, training curves.
+
+import { get, query } from "./api.js";
+import { METHODS, runLabel } from "./ui.js";
+
+const METHOD_COLOURS = { alan: "#c0392b", ec: "#2471a3", awr: "#27ae60", lexa: "#8e44ad", random: "#7f8c8d" };
+const LAYOUT = { margin: { l: 50, r: 10, t: 30, b: 40 }, legend: { orientation: "h" }, height: 340 };
+
+/** Mean and standard deviation across seeds, step by step, over the steps every seed has reached. */
+export function meanBand(series) {
+  const length = Math.min(...series.map((s) => s.length));
+  const mean = [];
+  const std = [];
+  for (let i = 0; i < length; i += 1) {
+    const values = series.map((s) => s[i]);
+    const m = values.reduce((a, b) => a + b, 0) / values.length;
+    mean.push(m);
+    std.push(Math.sqrt(values.reduce((a, b) => a + (b - m) ** 2, 0) / values.length));
+  }
+  return { mean, std };
+}
+
+function bandTraces(name, colour, mean, std, legendgroup, showlegend) {
+  const x = mean.map((_, i) => i + 1);
+  const upper = mean.map((m, i) => m + std[i]);
+  const lower = mean.map((m, i) => m - std[i]);
+  return [
+    { x: [...x, ...x.slice().reverse()], y: [...upper, ...lower.reverse()], fill: "toself", fillcolor: `${colour}33`,
+      line: { width: 0 }, hoverinfo: "skip", showlegend: false, legendgroup, type: "scatter" },
+    { x, y: mean, name, line: { color: colour }, legendgroup, showlegend, type: "scatter", mode: "lines" },
+  ];
+}
+
+function plot(id, traces, layout) {
+  const target = document.getElementById(id);
+  if (!window.Plotly) {
+    target.textContent = "plotly.js did not load.";
+    return;
+  }
+  window.Plotly.react(target, traces, { ...LAYOUT, ...layout }, { displaylogo: false, responsive: true });
+}
+
+/** The exploration charts for the runs chosen in the selector (or passed as #explore?runs=1,2). */
+export class ExplorePage {
+  constructor() {
+    this.runs = [];
+    this.select = document.getElementById("explore-runs");
+    this.source = document.getElementById("explore-source");
+    this.select.addEventListener("change", () => this.refresh());
+    this.source.addEventListener("change", () => this.refresh());
+    document.getElementById("explore-refresh").addEventListener("click", () => this.refresh());
+    this.pending = null;
+  }
+
+  chosenIds() {
+    return [...this.select.selectedOptions].map((option) => Number(option.value));
+  }
+
+  async show() {
+    this.runs = await get("/runs");
+    const fromHash = new URLSearchParams(location.hash.split("?")[1] || "").get("runs");
+    const wanted = fromHash ? new Set(fromHash.split(",").filter(Boolean).map(Number)) : new Set(this.chosenIds());
+    this.select.replaceChildren(
+      ...this.runs.map((run) => {
+        const option = new Option(runLabel(run), String(run.id));
+        option.selected = wanted.size === 0 || wanted.has(run.id);
+        return option;
+      }),
+    );
+    await this.refresh();
+  }
+
+  onEvent(event) {
+    const active = document.getElementById("page-explore").classList.contains("active");
+    if (!active || event.type !== "progress" || event.data.kind !== "trajectory") return;
+    clearTimeout(this.pending);
+    this.pending = setTimeout(() => this.refresh(), 1000);
+  }
+
+  async refresh() {
+    const ids = this.chosenIds();
+    if (!ids.length) return;
+    const runs = this.runs.filter((run) => ids.includes(run.id));
+    const curves = await get(`/metrics/successes${query({ run_id: ids, source: this.source.value })}`);
+    this.plotSuccesses(runs, curves);
+    await Promise.all([this.plotChange(runs), this.plotTraining(runs)]);
+  }
+
+  /** One panel per object; per method the seeds' mean with a ±1 std band. */
+  plotSuccesses(runs, curves) {
+    const byRun = new Map(curves.runs.map((entry) => [entry.run_id, entry.cumulative]));
+    const traces = [];
+    const objects = [...new Set(runs.map((run) => `${run.kitchen}/${run.target}`))];
+    const layout = { grid: { rows: 1, columns: objects.length, pattern: "independent" }, annotations: [] };
+    const shown = new Set();
+    objects.forEach((object, column) => {
+      const axis = column === 0 ? "" : String(column + 1);
+      for (const method of METHODS) {
+        const series = runs
+          .filter((run) => `${run.kitchen}/${run.target}` === object && run.method === method && byRun.get(run.id)?.length)
+          .map((run) => byRun.get(run.id));
+        if (!series.length) continue;
+        const { mean, std } = meanBand(series);
+        const name = `${method} (${series.length} seed${series.length === 1 ? "" : "s"})`;
+        for (const trace of bandTraces(name, METHOD_COLOURS[method], mean, std, method, !shown.has(method))) {
+          traces.push({ ...trace, xaxis: `x${axis}`, yaxis: `y${axis}` });
+        }
+        shown.add(method);
+      }
+      layout[`xaxis${axis}`] = { title: { text: "trajectories" } };
+      layout[`yaxis${axis}`] = { title: { text: column === 0 ? "cumulative successes" : "" }, rangemode: "tozero" };
+      layout.annotations.push({ text: object, xref: `x${axis} domain`, yref: `y${axis} domain`, x: 0.5, y: 1.12, showarrow: false });
+    });
+    plot("chart-successes", traces, layout);
+  }
+
+  async plotChange(runs) {
+    const traces = await Promise.all(
+      runs.map(async (run) => {
+        const page = await get(`/trajectories${query({ run_id: run.id, limit: 1000 })}`);
+        const items = Array.isArray(page) ? page : page.items;
+        return {
+          x: items.map((t) => t.index),
+          y: items.map((t) => t.change_total),
+          name: runLabel(run),
+          mode: "lines+markers",
+          type: "scatter",
+          line: { color: METHOD_COLOURS[run.method] },
+        };
+      }),
+    );
+    plot("chart-change", traces, { xaxis: { title: { text: "trajectory" } }, yaxis: { title: { text: "change norm" } } });
+  }
+
+  /** Every recorded metric of the chosen runs, one line per (run, metric name). */
+  async plotTraining(runs) {
+    const traces = [];
+    for (const run of runs) {
+      const metrics = await get(`/metrics/runs/${run.id}`);
+      const byName = new Map();
+      for (const point of metrics) {
+        if (!byName.has(point.name)) byName.set(point.name, { x: [], y: [] });
+        byName.get(point.name).x.push(point.step);
+        byName.get(point.name).y.push(point.value);
+      }
+      for (const [name, series] of byName) {
+        traces.push({ ...series, name: `#${run.id} ${name}`, type: "scatter", mode: "lines" });
+      }
+    }
+    plot("chart-training", traces, { xaxis: { title: { text: "training step" } }, yaxis: { title: { text: "value" } } });
+  }
+}

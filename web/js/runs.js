@@ -1,0 +1,143 @@
+// The runs page: the new-run form, the runs table with live progress, start / stop / resume, compare.
+
+import { get, post } from "./api.js";
+import { METHODS, bindKitchenTarget, element, toast } from "./ui.js";
+
+/** Fraction done of a run, from its stored progress or from a progress event. */
+export function progressOf(source) {
+  const fraction = source.fraction ?? source.progress;
+  return Math.max(0, Math.min(1, Number(fraction) || 0));
+}
+
+/** The runs page; also the source of the run list the other pages use. */
+export class RunsPage {
+  constructor() {
+    this.runs = [];
+    this.selected = new Set();
+    this.refreshTimer = null;
+    this.form = document.getElementById("new-run");
+    this.body = document.querySelector("#runs-table tbody");
+    bindKitchenTarget(document.getElementById("run-kitchen"), document.getElementById("run-target"));
+    const methods = document.getElementById("run-methods");
+    for (const method of METHODS) {
+      const box = element("input", { type: "checkbox", name: "methods", value: method });
+      if (method === "alan") box.checked = true;
+      methods.append(element("label", { class: "inline" }, box, ` ${method}`));
+    }
+    this.form.addEventListener("submit", (event) => {
+      event.preventDefault();
+      this.create();
+    });
+    document.getElementById("compare").addEventListener("click", () => {
+      location.hash = `#explore?runs=${[...this.selected].join(",")}`;
+    });
+  }
+
+  show() {
+    this.refresh();
+  }
+
+  async create() {
+    const error = document.getElementById("new-run-error");
+    error.textContent = "";
+    const data = new FormData(this.form);
+    const seeds = String(data.get("seeds"))
+      .split(",")
+      .map((s) => s.trim())
+      .filter(Boolean)
+      .map(Number);
+    const body = {
+      kitchen: data.get("kitchen"),
+      target: data.get("target"),
+      methods: data.getAll("methods"),
+      preset: data.get("preset"),
+      seeds,
+      start: data.get("start") === "on",
+    };
+    if (data.get("trajectories")) body.trajectories = Number(data.get("trajectories"));
+    if (!body.methods.length) {
+      error.textContent = "Choose at least one method.";
+      return;
+    }
+    try {
+      const created = await post("/runs", body);
+      const count = Array.isArray(created) ? created.length : 1;
+      toast(`Created ${count} run${count === 1 ? "" : "s"}`);
+      await this.refresh();
+    } catch (caught) {
+      error.textContent = caught.message;
+    }
+  }
+
+  async refresh() {
+    this.runs = await get("/runs");
+    this.render();
+    return this.runs;
+  }
+
+  /** Coalesces refreshes that a burst of events asks for. */
+  scheduleRefresh() {
+    if (this.refreshTimer) return;
+    this.refreshTimer = setTimeout(() => {
+      this.refreshTimer = null;
+      this.refresh();
+    }, 500);
+  }
+
+  onEvent(event) {
+    const data = event.data || {};
+    if (data.run_id === undefined) return;
+    const bar = this.body.querySelector(`tr[data-run="${data.run_id}"] progress`);
+    if (bar && event.type === "progress" && data.fraction != null) bar.value = progressOf(data);
+    if (event.type !== "progress" || data.kind === "trajectory") this.scheduleRefresh();
+  }
+
+  async act(run, action) {
+    try {
+      await post(`/runs/${run.id}/${action}`);
+      toast(`Run #${run.id}: ${action}`);
+    } catch (caught) {
+      toast(`Run #${run.id}: ${caught.message}`);
+    }
+    await this.refresh();
+  }
+
+  render() {
+    const rows = this.runs.map((run) => {
+      const box = element("input", { type: "checkbox", "aria-label": `select run ${run.id}` });
+      box.checked = this.selected.has(run.id);
+      box.addEventListener("change", () => {
+        if (box.checked) this.selected.add(run.id);
+        else this.selected.delete(run.id);
+        row.classList.toggle("selected", box.checked);
+      });
+      const bar = element("progress", { max: "1" });
+      bar.value = progressOf(run);
+      const actions = element("td");
+      const canStart = ["queued", "created"].includes(run.status);
+      const canResume = ["stopped", "interrupted", "failed"].includes(run.status);
+      if (canStart) actions.append(element("button", { class: "small", onclick: () => this.act(run, "start") }, "start"));
+      if (run.status === "running") actions.append(element("button", { class: "small", onclick: () => this.act(run, "stop") }, "stop"));
+      if (canResume) actions.append(element("button", { class: "small", onclick: () => this.act(run, "resume") }, "resume"));
+      const total = run.planned_trajectories || "";
+      const row = element(
+        "tr",
+        { "data-run": run.id, class: box.checked ? "selected" : "" },
+        element("td", {}, box),
+        element("td", {}, String(run.id)),
+        element("td", {}, run.kitchen),
+        element("td", {}, run.target),
+        element("td", {}, run.method),
+        element("td", {}, String(run.seed)),
+        element("td", {}, run.preset),
+        element("td", { class: `status-${run.status}`, title: run.error || "" }, run.status),
+        element("td", {}, bar),
+        element("td", { class: "trajectories" }, `${run.trajectories}${total ? ` / ${total}` : ""}`),
+        element("td", { class: "successes" }, String(run.successes)),
+        actions,
+      );
+      return row;
+    });
+    this.body.replaceChildren(...rows);
+  }
+}
