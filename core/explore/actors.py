@@ -1,0 +1,124 @@
+"""The model-based actors: CEM on a method's objective (alan, ec, lexa) and the AWR policy alone (awr)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import torch
+
+from core.models.rssm import RSSMState
+from core.planning.cem import ScoreFn, plan, shift
+
+if TYPE_CHECKING:
+    from core.explore.agent import ExplorationAgent
+
+
+class _FilteredActor:
+    """Keeps the posterior state s_t of the trajectory so far, one ``obs_step`` per executed action."""
+
+    def __init__(self, agent: ExplorationAgent, generator: torch.Generator, check_stop: Callable[[], None]) -> None:
+        self.agent = agent
+        self.world_model = agent.world_model
+        self.generator = generator
+        self.check_stop = check_stop
+        self.state: RSSMState | None = None
+        self.last_action: torch.Tensor | None = None
+        self.seconds: list[float] = []
+
+    def _frame(self, observation: np.ndarray) -> torch.Tensor:
+        return torch.from_numpy(np.ascontiguousarray(observation)).to(self.agent.device)[None]
+
+    @torch.no_grad()
+    def begin(self, observation: np.ndarray, info: dict[str, Any]) -> None:
+        # x_0 follows a zero action from the initial state, as in the world model's training filter.
+        self.world_model.eval()
+        zero = torch.zeros(1, self.world_model.config.action_dim, device=self.agent.device)
+        self.state = self.world_model.obs_step(self.world_model.initial(1), zero, self._frame(observation))
+        self.last_action = None
+
+    @torch.no_grad()
+    def _advance(self, observation: np.ndarray) -> RSSMState:
+        assert self.state is not None, "begin() must be called after reset"
+        if self.last_action is not None:
+            self.state = self.world_model.obs_step(self.state, self.last_action[None], self._frame(observation))
+        return self.state
+
+    def _executed(self, action: torch.Tensor, started: float) -> np.ndarray:
+        self.last_action = action
+        self.seconds.append(time.perf_counter() - started)
+        return action.cpu().numpy().astype(np.float32)
+
+
+class PolicyActor(_FilteredActor):
+    """``awr``: the AWR policy's mean action on the filtered features, no planning."""
+
+    @torch.no_grad()
+    def act(self, observation: np.ndarray, info: dict[str, Any]) -> tuple[np.ndarray, float | None]:
+        self.check_stop()
+        started = time.perf_counter()
+        state = self._advance(observation)
+        action = self.agent.networks["policy"].act(self.world_model.features(state))[0]
+        return self._executed(action, started), None
+
+    def metrics(self) -> dict[str, float]:
+        return {"time/policy_ms_per_action": 1000.0 * float(np.mean(self.seconds))} if self.seconds else {}
+
+
+class PlanningActor(_FilteredActor):
+    """``alan``, ``ec``, ``lexa``: model-predictive CEM from s_t on the method's objective.
+
+    The initial mean is the AWR policy rolled through the model in imagination (Algorithm 1) for
+    methods with ``awr_init``, otherwise the previous step's solution shifted by one.
+    """
+
+    def __init__(self, agent: ExplorationAgent, generator: torch.Generator, check_stop: Callable[[], None]) -> None:
+        super().__init__(agent, generator, check_stop)
+        self.cem = agent.config.planner.cem
+        self.previous_mean: torch.Tensor | None = None
+        self.scores: list[float] = []
+
+    def begin(self, observation: np.ndarray, info: dict[str, Any]) -> None:
+        super().begin(observation, info)
+        self.previous_mean = None
+
+    @torch.no_grad()
+    def act(self, observation: np.ndarray, info: dict[str, Any]) -> tuple[np.ndarray, float | None]:
+        self.check_stop()
+        started = time.perf_counter()
+        state = self._advance(observation)
+        result = plan(self._score_fn(state), self.cem, self._initial_mean(state), generator=self.generator)
+        self.previous_mean = result.mean
+        self.scores.append(result.score)
+        return self._executed(result.actions[0], started), result.score
+
+    def _initial_mean(self, state: RSSMState) -> torch.Tensor:
+        shape = (self.cem.horizon, self.world_model.config.action_dim)
+        if self.agent.method.awr_init:
+            return self.agent.networks["policy"].imagine_actions(self.world_model, state, self.cem.horizon)[:, 0]
+        if self.previous_mean is not None:
+            return shift(self.previous_mean)
+        return torch.zeros(shape, device=self.agent.device)
+
+    def _score_fn(self, state: RSSMState) -> ScoreFn:
+        from core.planning import objectives
+
+        method, networks = self.agent.method, self.agent.networks
+        weights = self.agent.config.planner.weights
+        if method.objective == "change":
+            return objectives.environment_change(self.world_model, state)
+        if method.objective == "change+disagreement":
+            return objectives.alan(self.world_model, networks["change_ensemble"], state, weights)
+        assert method.objective == "latent_disagreement", method.objective
+        return objectives.latent_disagreement(self.world_model, networks["latent_ensemble"], state, weights)
+
+    def metrics(self) -> dict[str, float]:
+        if not self.seconds:
+            return {}
+        return {
+            "plan/score_mean": float(np.mean(self.scores)),
+            "plan/score_first": self.scores[0],
+            "time/plan_ms_per_action": 1000.0 * float(np.mean(self.seconds)),
+        }

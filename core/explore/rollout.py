@@ -1,0 +1,136 @@
+"""One trajectory in the kitchen: reset at the visual prior, act, label with f_c, score with the oracle."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from core.types import Phase, Trajectory
+
+
+class Actor(Protocol):
+    """Picks the actions of one trajectory; ``begin`` is called after each reset."""
+
+    def begin(self, observation: np.ndarray, info: dict[str, Any]) -> None: ...
+
+    def act(self, observation: np.ndarray, info: dict[str, Any]) -> tuple[np.ndarray, float | None]:
+        """The next action (A,) in [-1, 1] and the planner's predicted reward for it (None if unplanned)."""
+        ...
+
+    def metrics(self) -> dict[str, float]:
+        """Summary figures of the trajectory just acted (``plan/...``, ``time/...``)."""
+        ...
+
+
+Labeller = Callable[[np.ndarray], np.ndarray]
+"""frames (T+1, H, W, 3) uint8 -> change (T+1, C, C) bool with c_t = f_c(x_t, x_0)."""
+
+
+@dataclass(frozen=True)
+class RolloutTimings:
+    """Seconds spent in each part of one trajectory."""
+
+    act: float
+    env: float
+    label: float
+
+    def as_metrics(self, steps: int) -> dict[str, float]:
+        return {
+            "time/act_ms_per_step": 1000.0 * self.act / steps,
+            "time/env_ms_per_step": 1000.0 * self.env / steps,
+            "time/label_s": self.label,
+        }
+
+
+def collect_trajectory(
+    env: Any,
+    actor: Actor,
+    labeller: Labeller,
+    phase: Phase,
+    seed: int | None = None,
+    interventions_before: int = 0,
+) -> tuple[Trajectory, RolloutTimings]:
+    """Run one episode of ``env.episode_length`` steps and return it labelled and judged.
+
+    ``seed`` starts a fresh kitchen (the first trajectory of a session); without it the objects stay
+    as the last trajectory left them, as in the paper's continual play. The oracle's verdict is the
+    first step at which the target counts as a success (judged against the trajectory's start).
+    ``info["interventions"]`` counts the environment's interventions since the previous trajectory
+    ended (its cumulative count was ``interventions_before``; a fresh kitchen starts from 0), so the
+    resets that had to restore an object count too.
+    """
+    observation, info = env.reset(seed=seed)
+    if seed is not None:
+        interventions_before = 0
+    frames, proprio, object_state = [observation], [info["proprio"]], [info["object_state"]]
+    actions, predicted = [], []
+    events: dict[str, Any] = {"success": False, "event": None, "step": None}
+    act_seconds = env_seconds = 0.0
+    actor.begin(observation, info)
+    truncated = False
+    while not truncated:
+        started = time.perf_counter()
+        action, reward = actor.act(observation, info)
+        act_seconds += time.perf_counter() - started
+        action = np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0)
+        assert action.shape == env.action_space.shape, (action.shape, env.action_space.shape)
+        started = time.perf_counter()
+        observation, _, terminated, truncated, info = env.step(action)
+        env_seconds += time.perf_counter() - started
+        assert not terminated, "the kitchen never terminates an episode"
+        frames.append(observation)
+        proprio.append(info["proprio"])
+        object_state.append(info["object_state"])
+        actions.append(action)
+        predicted.append(np.nan if reward is None else reward)
+        verdict = info["events"]
+        if verdict["success"] and not events["success"]:
+            events = {"success": True, "event": verdict["event"], "step": len(actions)}
+    started = time.perf_counter()
+    frame_array = np.stack(frames)
+    change = labeller(frame_array)
+    label_seconds = time.perf_counter() - started
+    steps = len(actions)
+    assert change.shape[0] == steps + 1 and change.dtype == bool, (change.shape, change.dtype)
+    predicted_array = np.asarray(predicted, dtype=np.float32)
+    trajectory = Trajectory(
+        frames=frame_array,
+        actions=np.stack(actions).astype(np.float32),
+        proprio=np.stack(proprio).astype(np.float32),
+        change=change,
+        change_sum=change.reshape(steps + 1, -1).sum(axis=1).astype(np.float32),
+        object_state=np.stack(object_state).astype(np.float32),
+        events=events,
+        predicted_reward=None if np.isnan(predicted_array).all() else np.nan_to_num(predicted_array),
+        phase=phase,
+        info={
+            "interventions": int(info["interventions"]) - interventions_before,
+            "interventions_total": int(info["interventions"]),
+            "reset_target": np.asarray(info["reset_target"]).tolist(),
+            "reset_seed": seed,
+        },
+    )
+    return trajectory, RolloutTimings(act=act_seconds, env=env_seconds, label=label_seconds)
+
+
+class RandomActor:
+    """Uniform random actions from a per-trajectory generator, so a seed fixes every action."""
+
+    def __init__(self, action_dim: int, rng: np.random.Generator, check_stop: Callable[[], None]) -> None:
+        self.action_dim = action_dim
+        self.rng = rng
+        self.check_stop = check_stop
+
+    def begin(self, observation: np.ndarray, info: dict[str, Any]) -> None:
+        return None
+
+    def act(self, observation: np.ndarray, info: dict[str, Any]) -> tuple[np.ndarray, float | None]:
+        self.check_stop()
+        return self.rng.uniform(-1.0, 1.0, size=self.action_dim).astype(np.float32), None
+
+    def metrics(self) -> dict[str, float]:
+        return {}

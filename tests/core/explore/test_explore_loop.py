@@ -1,0 +1,97 @@
+"""Every method runs Algorithm 1 end to end on the smoke preset and stores labelled trajectories."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.explore import resolve, run_exploration
+from core.explore.checkpoint import load_checkpoint, run_dir
+from core.explore.loop import trajectory_seed
+from core.explore.trainer import Schedule
+from core.types import Cancelled
+from storage import crud
+
+
+def _explore(lab, kitchen, method: str, seed: int = 0, **overrides):
+    store, sessions, new_run = lab
+    run_id = new_run(method, seed)
+    config = resolve("smoke", method=method, seed=seed, **overrides)
+    events, metrics = [], {}
+
+    def record(step: int, values: dict[str, float]) -> None:
+        with sessions() as session:
+            crud.log_metrics(session, run_id, step, values)
+        metrics.update(values)
+
+    summary = run_exploration(config, store, run_id, progress=events.append, metrics=record, env=kitchen)
+    return run_id, config, summary, events, metrics
+
+
+@pytest.mark.parametrize("method", ["alan", "ec", "awr", "lexa", "random"])
+def test_each_method_explores_end_to_end_on_smoke(lab, kitchen, method):
+    store, sessions, _ = lab
+    run_id, config, summary, events, metrics = _explore(lab, kitchen, method)
+    schedule = config.schedule
+    total = schedule.total_trajectories
+    assert store.count(run_id) == total == summary["stored"]
+    change_size = config.change.change_size
+    for index in range(total):
+        trajectory = store.load(run_id, index)
+        assert trajectory.phase == ("random" if index < schedule.random_trajectories else "explore")
+        assert trajectory.length == config.env.episode_length
+        assert trajectory.frames.shape[1:] == (config.env.image_size, config.env.image_size, 3)
+        assert trajectory.change.shape == (trajectory.length + 1, change_size, change_size)
+        assert not trajectory.change[0].any(), "c_0 = f_c(x_0, x_0) is empty"
+        np.testing.assert_array_equal(trajectory.change_sum, trajectory.change.reshape(trajectory.length + 1, -1).sum(1))
+        assert set(trajectory.events) == {"success", "event", "step"}
+        assert trajectory.info["interventions"] >= 0
+        planned = trajectory.phase == "explore" and method in ("alan", "ec", "lexa")
+        assert (trajectory.predicted_reward is not None) == planned
+    # The synchronous smoke schedule keeps the update ratio exactly.
+    assert summary["updates"] == Schedule(schedule, stored=total, updates=0).allowance()
+    assert metrics["loss/world_model"] > 0
+    assert {"explore/change_sum", "explore/successes", "time/trajectory_s"} <= set(metrics)
+    if method in ("alan", "ec", "lexa"):
+        assert "time/plan_ms_per_action" in metrics
+    with sessions() as session:
+        assert "loss/world_model" in crud.metric_names(session, run_id)
+    done = [event["done"] for event in events if event["kind"] == "trajectory"]
+    assert done == list(range(1, total + 1))
+    checkpoint = load_checkpoint(run_dir(run_id))
+    assert checkpoint["stored"] == total and checkpoint["updates"] == summary["updates"]
+    assert set(checkpoint["agent"]) >= {"world_model"}
+
+
+def test_random_method_is_reproducible_from_its_seed(lab, kitchen):
+    store = lab[0]
+    short = {"schedule": {"random_trajectories": 1, "explore_trajectories": 1}}
+    first, *_ = _explore(lab, kitchen, "random", seed=11, **short)
+    second, *_ = _explore(lab, kitchen, "random", seed=11, **short)
+    other, *_ = _explore(lab, kitchen, "random", seed=12, **short)
+    for index in range(store.count(first)):
+        np.testing.assert_array_equal(store.load(first, index).actions, store.load(second, index).actions)
+        np.testing.assert_array_equal(store.load(first, index).frames, store.load(second, index).frames)
+    assert not np.array_equal(store.load(first, 0).actions, store.load(other, 0).actions)
+
+
+def test_should_stop_cancels_at_a_safe_point_and_the_run_resumes(lab, kitchen):
+    store, _, new_run = lab
+    run_id = new_run("ec")
+    config = resolve("smoke", method="ec")
+    total = config.schedule.total_trajectories
+
+    def should_stop() -> bool:
+        return store.count(run_id) >= 3
+
+    with pytest.raises(Cancelled):
+        run_exploration(config, store, run_id, should_stop=should_stop, env=kitchen)
+    assert store.count(run_id) == 3
+    assert load_checkpoint(run_dir(run_id))["stored"] == 3
+    summary = run_exploration(config, store, run_id, env=kitchen)
+    assert summary["resumed_from"] == 3
+    assert store.count(run_id) == total
+    # Every index once; the kitchen was started fresh at index 0 and again where the run resumed.
+    seeds = [store.load(run_id, index).info["reset_seed"] for index in range(total)]
+    fresh = {0: trajectory_seed(config.seed, 0), 3: trajectory_seed(config.seed, 3)}
+    assert seeds == [fresh.get(index) for index in range(total)]

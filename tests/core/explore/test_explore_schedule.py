@@ -1,0 +1,40 @@
+"""The update-ratio schedule, per-trajectory seeds and atomic checkpoints."""
+
+from __future__ import annotations
+
+import torch
+
+from core.explore.checkpoint import load_checkpoint, load_config, run_dir, save_checkpoint, save_config
+from core.explore.loop import trajectory_seed
+from core.explore.presets import ScheduleConfig, resolve
+from core.explore.trainer import Schedule
+
+
+def test_allowance_waits_for_the_random_phase_then_keeps_the_ratio():
+    config = ScheduleConfig(random_trajectories=3, pretrain_updates=5, updates_per_trajectory=2)
+    schedule = Schedule(config, stored=0, updates=0)
+    assert [schedule.allowance(stored) for stored in range(6)] == [0, 0, 0, 5, 7, 9]
+    schedule.trajectory_stored()
+    assert schedule.stored == 1 and schedule.allowance() == 0
+
+
+def test_trajectory_seeds_depend_on_run_seed_and_index_only():
+    assert trajectory_seed(0, 3) == trajectory_seed(0, 3)
+    seeds = {trajectory_seed(seed, index) for seed in range(3) for index in range(50)}
+    assert len(seeds) == 150
+
+
+def test_checkpoint_and_config_round_trip(tmp_path, monkeypatch):
+    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
+    directory = run_dir(7)
+    assert directory == tmp_path / "runs" / "7"
+    assert load_checkpoint(directory) is None
+    config = resolve("smoke", method="ec", seed=5)
+    save_config(directory, config)
+    assert load_config(directory) == config
+    payload = {"updates": 4, "weights": {"w": torch.arange(3.0)}}
+    save_checkpoint(directory, payload)
+    save_checkpoint(directory, {**payload, "updates": 5})
+    loaded = load_checkpoint(directory)
+    assert loaded["updates"] == 5 and torch.equal(loaded["weights"]["w"], torch.arange(3.0))
+    assert sorted(path.name for path in directory.iterdir()) == ["checkpoint.pt", "config.json"]
