@@ -49,6 +49,7 @@ from storage.crud.trajectories import (
     get_trajectory,
     get_trajectory_by_index,
     list_trajectories,
+    list_trajectory_summaries,
 )
 
 __all__ = [
@@ -89,6 +90,7 @@ __all__ = [
     "list_operators",
     "list_runs",
     "list_trajectories",
+    "list_trajectory_summaries",
     "log_metrics",
     "metric_names",
     "metric_series",

@@ -43,22 +43,64 @@ class TrajectoryFilter:
         return query
 
 
+Order = Literal["index", "change", "newest"]
+
+ORDERINGS = {
+    "index": (Trajectory.run_id, Trajectory.index),
+    "change": (Trajectory.change_total.desc(), Trajectory.id),
+    "newest": (Trajectory.id.desc(),),
+}
+
+SUMMARY_COLUMNS = (
+    Trajectory.id,
+    Trajectory.run_id,
+    Trajectory.index,
+    Trajectory.phase,
+    Trajectory.length,
+    Trajectory.change_total,
+    Trajectory.success,
+    Trajectory.event,
+)
+
+
 def list_trajectories(
     session: Session,
     where: TrajectoryFilter = TrajectoryFilter(),
     *,
-    order: Literal["index", "change", "newest"] = "index",
+    order: Order = "index",
     offset: int = 0,
     limit: int = 100,
 ) -> list[Trajectory]:
-    """Trajectory metadata rows (no arrays, no frames): by run and index, by total change, or newest first."""
-    ordering = {
-        "index": (Trajectory.run_id, Trajectory.index),
-        "change": (Trajectory.change_total.desc(), Trajectory.id),
-        "newest": (Trajectory.id.desc(),),
-    }[order]
-    query = where.apply(sa.select(Trajectory)).order_by(*ordering).offset(offset).limit(limit)
+    """Trajectory metadata objects (no arrays, no frames): by run and index, by total change, or newest first."""
+    query = where.apply(sa.select(Trajectory)).order_by(*ORDERINGS[order]).offset(offset).limit(limit)
     return list(session.scalars(query))
+
+
+def list_trajectory_summaries(
+    session: Session,
+    where: TrajectoryFilter = TrajectoryFilter(),
+    *,
+    label_of: str | None = None,
+    order: Order = "index",
+    offset: int = 0,
+    limit: int = 100,
+) -> list[sa.Row]:
+    """What a listing shows, as rows rather than objects (several times faster for thousands of rows).
+
+    Columns: id, run_id, index, phase, length, change_total, success, event (no timestamps: parsing
+    them would double the time), and with
+    ``label_of`` a ``label`` column: that labeller's current verdict (None when not labelled).
+    """
+    columns: list[sa.ColumnElement] = list(SUMMARY_COLUMNS)
+    if label_of is not None:
+        verdict = (
+            sa.select(Label.success)
+            .where(Label.trajectory_id == Trajectory.id, Label.labeller == label_of)
+            .scalar_subquery()
+        )
+        columns.append(verdict.label("label"))
+    query = where.apply(sa.select(*columns)).order_by(*ORDERINGS[order]).offset(offset).limit(limit)
+    return list(session.execute(query))
 
 
 def count_trajectories(session: Session, where: TrajectoryFilter = TrajectoryFilter()) -> int:

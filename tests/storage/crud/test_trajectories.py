@@ -54,3 +54,20 @@ def test_ordering_and_pagination(session, store, rng):
     totals = [row.change_total for row in by_change]
     assert totals == sorted(totals, reverse=True) and len(totals) == 6
     assert listed(session, where, order="newest") == [ids["alan", i] for i in range(5, -1, -1)]
+
+
+def test_summaries_match_objects_and_carry_a_labellers_verdict(session, store, rng):
+    alan, _, ids = populate(session, store, rng)
+    crud.set_label(session, ids["alan", 2], "ada", False)
+    crud.set_label(session, ids["alan", 3], "ada", True)
+    crud.set_label(session, ids["alan", 4], "bob", True)
+    where = TrajectoryFilter(run_id=alan.id)
+    rows = crud.list_trajectory_summaries(session, where, label_of="ada", order="change", limit=4)
+    objects = crud.list_trajectories(session, where, order="change", limit=4)
+    assert [row.id for row in rows] == [o.id for o in objects]
+    for row, obj in zip(rows, objects, strict=True):
+        expected = (obj.run_id, obj.index, obj.phase, obj.length, obj.change_total, obj.success, obj.event)
+        assert (row.run_id, row.index, row.phase, row.length, row.change_total, row.success, row.event) == expected
+    labels = {row.id: row.label for row in crud.list_trajectory_summaries(session, where, label_of="ada")}
+    assert labels == {ids["alan", i]: {2: False, 3: True}.get(i) for i in range(6)}
+    assert "label" not in crud.list_trajectory_summaries(session, where, limit=1)[0]._fields

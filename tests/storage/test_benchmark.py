@@ -1,0 +1,23 @@
+"""benchmarks/storage.py measures every figure it promises (on tiny sizes here; speed is not asserted)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from benchmarks.storage import measure_storage
+
+
+def test_measure_storage_reports_every_figure(tmp_path, rng):
+    frames = rng.integers(0, 256, (6, 32, 32, 3), dtype=np.uint8)
+    figures = measure_storage(tmp_path, frames=frames, list_count=300, appends=3)
+    assert set(figures) == {
+        "store_append_ms",
+        "frame_read_ms",
+        "sample_ms",
+        "list_10k_ms",
+        "list_10k_objects_ms",
+        "bytes_per_trajectory",
+    }
+    assert all(value > 0 for value in figures.values()), figures
+    # Random 32x32 frames do not compress: six of them are at least 6 * 3 KiB of PNG.
+    assert figures["bytes_per_trajectory"] > 6 * 32 * 32 * 3
