@@ -57,6 +57,11 @@ class Status(enum.StrEnum):
     FAILED = "failed"
 
 
+# Ids of these tables name things outside the database (URLs, checkpoint folders, cache entries), so
+# SQLite must never hand a deleted row's id to a new one (PostgreSQL sequences never do).
+NEVER_REUSE_IDS = {"sqlite_autoincrement": True}
+
+
 def status_type() -> sa.Enum:
     """Statuses as plain strings (no native enum), so adding one later is a code change, not a migration."""
     return sa.Enum(

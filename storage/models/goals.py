@@ -8,7 +8,7 @@ from typing import Any
 import sqlalchemy as sa
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
-from storage.models.base import Base, utcnow
+from storage.models.base import NEVER_REUSE_IDS, Base, utcnow
 
 
 class Goal(Base):
@@ -19,6 +19,7 @@ class Goal(Base):
     """
 
     __tablename__ = "goals"
+    __table_args__ = NEVER_REUSE_IDS
 
     id: Mapped[int] = mapped_column(primary_key=True)
     name: Mapped[str] = mapped_column(sa.String(128), default="")

@@ -8,13 +8,14 @@ from typing import Any
 import sqlalchemy as sa
 from sqlalchemy.orm import Mapped, mapped_column
 
-from storage.models.base import Base, Status, status_type, utcnow
+from storage.models.base import NEVER_REUSE_IDS, Base, Status, status_type, utcnow
 
 
 class Run(Base):
     """One exploration run: a method exploring one kitchen with one object mask (the visual prior)."""
 
     __tablename__ = "runs"
+    __table_args__ = NEVER_REUSE_IDS
 
     id: Mapped[int] = mapped_column(primary_key=True)
     name: Mapped[str] = mapped_column(sa.String(128), default="")
@@ -65,6 +66,7 @@ class Job(Base):
     """A background task of the server (exploration, goal reaching, segmenter training...)."""
 
     __tablename__ = "jobs"
+    __table_args__ = NEVER_REUSE_IDS
 
     id: Mapped[int] = mapped_column(primary_key=True)
     kind: Mapped[str] = mapped_column(sa.String(32), index=True)

@@ -8,7 +8,7 @@ from typing import Any
 import sqlalchemy as sa
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
-from storage.models.base import Base, utcnow
+from storage.models.base import NEVER_REUSE_IDS, Base, utcnow
 from storage.models.runs import Run
 
 
@@ -20,6 +20,7 @@ class Trajectory(Base):
     __table_args__ = (
         sa.UniqueConstraint("run_id", "index"),
         sa.Index("ix_trajectories_run_change", "run_id", "change_total"),
+        NEVER_REUSE_IDS,
     )
 
     id: Mapped[int] = mapped_column(primary_key=True)

@@ -56,3 +56,11 @@ def test_migrations_render_for_postgresql():
         assert f"CREATE TABLE {table} " in sql, table
     assert "TIMESTAMP WITH TIME ZONE" in sql and "BYTEA" in sql
     assert "sqlite" not in sql.lower()
+
+
+def test_ids_are_never_reused(engine):
+    # Autogenerate does not compare AUTOINCREMENT, so check the migrated tables themselves.
+    with engine.connect() as connection:
+        for table in ("runs", "trajectories", "goals", "jobs"):
+            sql = connection.exec_driver_sql("SELECT sql FROM sqlite_master WHERE name = ?", (table,)).scalar_one()
+            assert "AUTOINCREMENT" in sql, table

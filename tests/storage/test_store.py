@@ -156,3 +156,16 @@ def test_load_missing(store, run):
         store.load(run.id, 0)
     with pytest.raises(KeyError):
         store.get(12345)
+
+
+def test_deleted_ids_are_not_reused_so_the_cache_stays_true(store, run, session, rng):
+    first = make_trajectory(rng)
+    old_id = store.append(run.id, 0, first)
+    store.load(run.id, 0)  # now cached under old_id
+    assert crud.delete_run(session, run.id)
+    newer = crud.create_run(session, kitchen="kitchen1", target="knife", method="alan", preset="smoke")
+    assert newer.id != run.id
+    second = make_trajectory(rng)
+    new_id = store.append(newer.id, 0, second)
+    assert new_id != old_id
+    np.testing.assert_array_equal(store.load(newer.id, 0).frames, second.frames)
