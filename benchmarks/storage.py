@@ -54,12 +54,12 @@ def trajectory_from(frames: np.ndarray, rng: np.random.Generator) -> Trajectory:
     )
 
 
-def _median_ms(function: Callable[[], object], repeats: int) -> float:
+def _median_ms(function: Callable[[], object], repeats: int, clock: Callable[[], float] = time.perf_counter) -> float:
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = clock()
         function()
-        times.append(time.perf_counter() - start)
+        times.append(clock() - start)
     return 1000.0 * statistics.median(times)
 
 
@@ -69,7 +69,7 @@ def measure_storage(
     """Figures of the store on a fresh SQLite database under ``tmp_dir``.
 
     store_append_ms: median append of one trajectory (20 steps of 128^2 kitchen frames unless
-    ``frames`` is given); frame_read_ms: median ``frame_png``; sample_ms: median batch of 16 x 10
+    ``frames`` is given), store_append_cpu_ms: its CPU time; frame_read_ms: median ``frame_png``; sample_ms: median batch of 16 x 10
     steps (fewer for shorter frames) from the warm cache; list_10k_ms: median listing of
     ``list_count`` trajectories' metadata as summary rows (list_10k_objects_ms: as ORM objects);
     bytes_per_trajectory: growth of the database file per appended trajectory.
@@ -100,9 +100,13 @@ def measure_storage(
 
     empty = database_bytes()
     trajectory = trajectory_from(frames, rng)
-    indices, ids = iter(range(appends)), []
+    indices, ids = iter(range(2 * appends)), []
     append_ms = _median_ms(lambda: ids.append(store.append(run.id, next(indices), trajectory)), appends)
-    bytes_per_trajectory = (database_bytes() - empty) / appends
+    # CPU time of this process alone: what an append costs when the machine is shared.
+    append_cpu_ms = _median_ms(
+        lambda: ids.append(store.append(run.id, next(indices), trajectory)), appends, time.process_time
+    )
+    bytes_per_trajectory = (database_bytes() - empty) / len(ids)
 
     reader = TrajectoryStore(engine, cache_bytes=0)
     picks = [(ids[int(rng.integers(len(ids)))], int(rng.integers(len(frames)))) for _ in range(100)]
@@ -144,6 +148,7 @@ def measure_storage(
     engine.dispose()
     return {
         "store_append_ms": append_ms,
+        "store_append_cpu_ms": append_cpu_ms,
         "frame_read_ms": frame_ms,
         "sample_ms": sample_ms,
         "list_10k_ms": list_ms,

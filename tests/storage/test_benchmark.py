@@ -12,12 +12,13 @@ def test_measure_storage_reports_every_figure(tmp_path, rng):
     figures = measure_storage(tmp_path, frames=frames, list_count=300, appends=3)
     assert set(figures) == {
         "store_append_ms",
+        "store_append_cpu_ms",
         "frame_read_ms",
         "sample_ms",
         "list_10k_ms",
         "list_10k_objects_ms",
         "bytes_per_trajectory",
     }
-    assert all(value > 0 for value in figures.values()), figures
+    assert all(value >= 0 for value in figures.values()) and figures["store_append_ms"] > 0, figures
     # Random 32x32 frames do not compress: six of them are at least 6 * 3 KiB of PNG.
     assert figures["bytes_per_trajectory"] > 6 * 32 * 32 * 3
