@@ -105,7 +105,6 @@ class ExploreConfig:
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
     "small": {
-        "env": {"image_size": 64},
         "schedule": {
             "random_trajectories": 10,
             "explore_trajectories": 30,

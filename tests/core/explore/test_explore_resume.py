@@ -16,13 +16,13 @@ from core.explore.loop import trajectory_seed
 REPO = Path(__file__).resolve().parents[3]
 
 
-def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, tmp_path):
+def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, kitchen, tmp_path):
     store, _, _ = lab
     total, kill_after = 5, 3
     env = {**os.environ, "ALAN_DATA": str(tmp_path), "ALAN_TORCH_THREADS": "1", "MUJOCO_GL": "egl",
            "PYTHONPATH": str(REPO)}
     command = [sys.executable, "-m", "server.cli", "explore", "--preset", "smoke", "--method", "alan",
-               "--target", "knife", "--trajectories", str(total), "--seed", "4"]
+               "--target", "cabinet", "--trajectories", str(total), "--seed", "4"]
     process = subprocess.Popen(command, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     run_id = 1
     try:
@@ -46,7 +46,7 @@ def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, tm
     assert checkpoint is not None and checkpoint["stored"] <= stored
 
     config = load_config(directory)
-    summary = run_exploration(config, store, run_id)
+    summary = run_exploration(config, store, run_id, env=kitchen)
     assert summary["resumed_from"] == stored
     assert store.count(run_id) == total
     seeds = [store.load(run_id, index).info["reset_seed"] for index in range(total)]
