@@ -87,13 +87,12 @@ def _feature_distance(
     return (total[:, 0] / len(config.feature_levels)).cpu().numpy()
 
 
-def _downsample(change: np.ndarray, config: ChangeConfig) -> np.ndarray:
-    """Full-size bool (N, H, W) -> (N, C, C) bool: a cell is set where cell_fraction of it changed."""
-    size = config.change_size
+def to_cells(change: np.ndarray, size: int, cell_fraction: float) -> np.ndarray:
+    """Full-size bool (N, H, W) -> (N, size, size) bool: a cell is set where ``cell_fraction`` of it is."""
     cells = np.stack(
         [cv2.resize(image.astype(np.float32), (size, size), interpolation=cv2.INTER_AREA) for image in change]
     )
-    return cells >= config.cell_fraction - 1e-6
+    return cells >= cell_fraction - 1e-6
 
 
 def change_from_parts(
@@ -142,7 +141,7 @@ def change_from_parts(
     change[references == np.arange(count)] = False
 
     # Downsample to the change image
-    return _downsample(change, config)
+    return to_cells(change, config.change_size, config.cell_fraction)
 
 
 def change_images(
