@@ -64,3 +64,9 @@ def test_ids_are_never_reused(engine):
         for table in ("runs", "trajectories", "goals", "jobs"):
             sql = connection.exec_driver_sql("SELECT sql FROM sqlite_master WHERE name = ?", (table,)).scalar_one()
             assert "AUTOINCREMENT" in sql, table
+
+
+def test_urls_with_percent_signs():
+    # A PostgreSQL socket path is URL-quoted ("?host=%2Ftmp"); ConfigParser would try to interpolate it.
+    url = "sqlite:////tmp/lab.db?uri=true&vfs=a%2Fb"
+    assert alembic_config(sa.create_engine(url)).get_main_option("sqlalchemy.url") == url
