@@ -96,7 +96,7 @@ def frames_to_tensor(frames: np.ndarray, size: int, device: torch.device) -> tor
     """(N, H, W, 3) uint8 -> (N, 3, size, size) float32 in [0, 1], area-resized."""
     assert frames.ndim == 4 and frames.shape[-1] == 3, frames.shape
     assert frames.dtype == np.uint8, frames.dtype
-    images = torch.as_tensor(frames, device=device).permute(0, 3, 1, 2).float() / 255.0
+    images = torch.tensor(frames, device=device).permute(0, 3, 1, 2).float() / 255.0
     if images.shape[-2:] != (size, size):
         images = F.interpolate(images, size=(size, size), mode="area")
     return images
@@ -140,7 +140,7 @@ class WorldModelEmbedding:
         return np.concatenate(parts, axis=0)
 
     def _embed_batch(self, frames: np.ndarray) -> np.ndarray:
-        embeds = self.world_model.encode(torch.as_tensor(frames, device=self.world_model.device))
+        embeds = self.world_model.encode(torch.tensor(frames, device=self.world_model.device))
         assert embeds.shape[0] == len(frames), (embeds.shape, len(frames))
         return embeds.float().cpu().numpy().astype(np.float32)
 
