@@ -17,16 +17,28 @@ ORIENTATIONS: dict[str, np.ndarray] = {
 """Named gripper orientations the resets use: pointing down or forward (+y), fingers opening along x."""
 
 
+def equivalent_rotations(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """The two rotations that realise a named orientation: the parallel gripper looks the same turned
+    half a turn about its approach axis, and the arm often reaches one far more comfortably."""
+    rotation = ORIENTATIONS[name]
+    return rotation, rotation @ np.diag([-1.0, -1.0, 1.0])
+
+
+def nearest_rotation(name: str, current: np.ndarray) -> np.ndarray:
+    """Of a named orientation's two rotations, the one closest to ``current``."""
+    return min(equivalent_rotations(name), key=lambda rotation: np.linalg.norm(rotation_error(rotation, current)))
+
+
 @dataclass(frozen=True)
 class ControllerConfig:
     """Action scaling and the damped-least-squares solver's settings."""
 
     max_translation: float = 0.05  # metres per step at |action| = 1
     max_rotation: float = 0.25  # radians per step at |action| = 1
-    damping: float = 0.05
+    damping: float = 0.02
     iterations: int = 8
     reset_iterations: int = 200
-    posture_gain: float = 0.05  # pull towards the home posture in the Jacobian's null space
+    posture_gain: float = 0.05  # pull towards a posture in the Jacobian's null space
     substeps: int = 50  # physics steps of 2 ms per action
 
 
@@ -69,6 +81,7 @@ class DifferentialIK:
     def __init__(self, model: mujoco.MjModel, config: ControllerConfig = ControllerConfig()):
         self.model = model
         self.config = config
+        self.posture = layout.HOME_QPOS.copy()  # the null-space pull; the env sets it to each episode's start
         self.scratch = mujoco.MjData(model)
         self.site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, scene.EE_SITE)
         joints = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) for name in scene.ARM_JOINTS]
@@ -102,7 +115,7 @@ class DifferentialIK:
             damped = jacobian.T @ np.linalg.inv(jacobian @ jacobian.T + self.config.damping**2 * eye)
             step = damped @ error
             null_space = np.eye(7) - damped @ jacobian
-            step += null_space @ (self.config.posture_gain * (layout.HOME_QPOS - arm))
+            step += null_space @ (self.config.posture_gain * (self.posture - arm))
             arm = np.clip(arm + step, self.lower, self.upper)
         return arm
 

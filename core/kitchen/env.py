@@ -11,10 +11,10 @@ import numpy as np
 
 from core.kitchen import layout, oracle, priors, scene
 from core.kitchen.controller import (
-    ORIENTATIONS,
     ControllerConfig,
     DifferentialIK,
     axis_angle_to_mat,
+    equivalent_rotations,
     rotation_error,
 )
 from core.kitchen.objects import SceneObjects
@@ -111,18 +111,26 @@ class AlanKitchenEnv(gym.Env):
 
     def solve_reset(self, position: np.ndarray, orientation: str) -> np.ndarray:
         """Arm joints that put the end effector at ``position`` with a named orientation, found by
-        following a straight path from the home pose (so the same target always gives the same pose)."""
-        qpos = self._initial_qpos.copy()
-        start_pos, start_rot = self.ik.forward(qpos)
-        target_rot = ORIENTATIONS[orientation]
-        rotation = rotation_error(target_rot, start_rot)
-        segments = 30
-        for i in range(1, segments + 1):
-            fraction = i / segments
-            waypoint = start_pos + (position - start_pos) * fraction
-            qpos[self._arm_qpos] = self.ik.solve(qpos, waypoint, axis_angle_to_mat(rotation * fraction) @ start_rot, 6)
-        qpos[self._arm_qpos] = self.ik.solve(qpos, position, target_rot, 60)
-        return qpos[self._arm_qpos].copy()
+        following a straight path from the home pose (so the same target always gives the same pose);
+        of the orientation's two equivalent rotations, the one reached more exactly wins."""
+        self.ik.posture = layout.HOME_QPOS.copy()
+        best, best_error = None, np.inf
+        for target_rot in equivalent_rotations(orientation):
+            qpos = self._initial_qpos.copy()
+            start_pos, start_rot = self.ik.forward(qpos)
+            rotation = rotation_error(target_rot, start_rot)
+            segments = 30
+            for i in range(1, segments + 1):
+                fraction = i / segments
+                waypoint = start_pos + (position - start_pos) * fraction
+                turned = axis_angle_to_mat(rotation * fraction) @ start_rot
+                qpos[self._arm_qpos] = self.ik.solve(qpos, waypoint, turned, 6)
+            qpos[self._arm_qpos] = self.ik.solve(qpos, position, target_rot, 60)
+            reached_pos, reached_rot = self.ik.forward(qpos)
+            error = np.linalg.norm(reached_pos - position) + 0.1 * np.linalg.norm(rotation_error(target_rot, reached_rot))
+            if error < best_error - 1e-6:
+                best, best_error = qpos[self._arm_qpos].copy(), error
+        return best
 
     # ----------------------------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -148,7 +156,9 @@ class AlanKitchenEnv(gym.Env):
                 self.prior_target = priors.locate(self, self.target, self.prior_config)
             self._reset_target = self.prior_target.reset_target(self.np_random, self.prior_config.jitter)
         self._reset_target = np.clip(self._reset_target, layout.WORKSPACE_LOW, layout.WORKSPACE_HIGH)
-        self._place_arm(self.solve_reset(self._reset_target, orientation))
+        arm = self.solve_reset(self._reset_target, orientation)
+        self._place_arm(arm)
+        self.ik.posture = arm
         self._t = 0
         self._start_state = self.objects.object_state(self.data)
         self._events = {"success": False, "event": None}

@@ -18,7 +18,7 @@ STOVE_TOP_Z = 1.615  # top of the oven's collision box, where the knife and pot 
 COUNTER_TOP_Z = 1.60  # the L-shaped marble counter on the left
 
 # Workspace of the end effector (world frame, metres); actions are clipped to it.
-WORKSPACE_LOW = np.array([-0.75, 0.05, 1.64])
+WORKSPACE_LOW = np.array([-0.75, 0.05, 1.625])
 WORKSPACE_HIGH = np.array([0.55, 0.85, 2.55])
 
 # Home joint configuration of the Panda (gripper 0.4 m above the stove, pointing down).
@@ -54,18 +54,21 @@ OBJECTS: dict[str, ObjectLayout] = {
     ),
     "knife": ObjectLayout("knife", "free", "knife", "knife", ("knife_handle",), (0.0, 0.0, 0.09), "down"),
     "pan": ObjectLayout("pan", "free", "pan", "pan", ("pan_handle",), (0.0, -0.10, 0.0), "forward"),
-    "shelf": ObjectLayout("shelf", "slide", "slidelink", "slide_cabinet", ("shelf_handle",), (-0.07, -0.02, 0.0), "down"),
+    "shelf": ObjectLayout("shelf", "slide", "slidelink", "slide_cabinet", ("shelf_handle",), (-0.07, -0.06, 0.0), "forward"),
     "pot": ObjectLayout("pot", "free", "pot", "pot", ("pot_lid", "pot_knob"), (0.0, -0.15, -0.06), "down"),
     "fridge": ObjectLayout("fridge", "hinge", "fridge_door", "fridge_door", ("fridge_handle",), (0.0, -0.09, 0.0), "forward"),
 }
 
 # Authored fixtures (world frame).
-KNIFE_POSE = (np.array([0.0, 0.34, STOVE_TOP_Z + 0.0101]), np.array([1.0, 0.0, 0.0, 0.0]))
+KNIFE_POSE = (np.array([0.0, 0.34, STOVE_TOP_Z + 0.0131]), np.array([1.0, 0.0, 0.0, 0.0]))
 PAN_PEG_BASE = np.array([0.34, 0.70, 2.05])  # the pan stand's peg leaves the post here, pointing -y
 PAN_PEG_LENGTH = 0.09
-PAN_HOOK_POSE = (np.array([0.34, 0.645, 2.05 - 0.0085 - 0.016]), np.array([1.0, 0.0, 0.0, 0.0]))
+PAN_LOOP_HALF = 0.028  # inner half-size of the pan's hanging loop
+# The loop's top bar rests on the peg (radius 8 mm).
+PAN_HOOK_POSE = (np.array([0.34, 0.655, 2.05 + 0.008 - PAN_LOOP_HALF]), np.array([1.0, 0.0, 0.0, 0.0]))
 POT_POSE = (np.array([0.236, 0.36, STOVE_TOP_Z + 0.055]), np.array([1.0, 0.0, 0.0, 0.0]))
-FRIDGE_HINGE = np.array([-0.585, 0.62, 1.61])  # hinge axis foot; the door spans y from 0.12 to 0.62
+FRIDGE_HINGE = np.array([-1.15, 0.435, 1.61])  # hinge axis foot; the door faces -y and spans x from -1.15 to -0.6
+FRIDGE_SIZE = (0.55, 0.5, 0.8)  # width (x), depth (y), height
 
 # Stock furniture placement, in the stock kitchen's "desk" frame (it sits at (-0.1, 0.75, 0)).
 CABINET_POS = (-0.2, 0.2, 2.35)

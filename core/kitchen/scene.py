@@ -14,7 +14,7 @@ from core.kitchen import layout
 ROBOT_ROOT = "panda0_link0"
 ARM_JOINTS = tuple(f"robot:panda0_joint{i}" for i in range(1, 8))
 FINGER_JOINTS = ("robot:panda0_finger_joint1", "robot:panda0_finger_joint2")
-EE_SITE = "end_effector"
+EE_SITE = "alan_grip"  # between the finger pads, where a grasp closes (the stock site is 5 cm behind)
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
 CAPSULE = mujoco.mjtGeom.mjGEOM_CAPSULE
@@ -58,10 +58,10 @@ def _add_knife(world: mujoco.MjsBody) -> None:
     pos, quat = layout.KNIFE_POSE
     knife = world.add_body(name="knife", pos=list(pos), quat=list(quat))
     knife.add_freejoint(name="knife")
-    # Lies along y, handle towards the robot; thin enough (2 cm) to pinch between the fingers.
-    _geom(knife, "knife_handle", BOX, (0.011, 0.05, 0.010), (0, -0.04, 0), (0.15, 0.1, 0.08, 1), mass=0.06,
+    # Lies along y, handle towards the robot; thin enough (2.2 cm) to pinch between the fingers.
+    _geom(knife, "knife_handle", BOX, (0.011, 0.05, 0.013), (0, -0.04, 0), (0.15, 0.1, 0.08, 1), mass=0.06,
           condim=4, friction=[1.2, 0.01, 0.001])
-    _geom(knife, "knife_blade", BOX, (0.014, 0.075, 0.0025), (0, 0.085, -0.0075), (0.85, 0.87, 0.9, 1), mass=0.05,
+    _geom(knife, "knife_blade", BOX, (0.014, 0.075, 0.0025), (0, 0.085, -0.0105), (0.85, 0.87, 0.9, 1), mass=0.05,
           condim=4, friction=[0.8, 0.01, 0.001])
 
 
@@ -81,7 +81,7 @@ def _add_pan(world: mujoco.MjsBody) -> None:
     pan = world.add_body(name="pan", pos=list(pos), quat=list(quat))
     pan.add_freejoint(name="pan")
     dark = (0.12, 0.12, 0.13, 1)
-    half = 0.02
+    half = layout.PAN_LOOP_HALF + 0.004
     for i, (a, b) in enumerate([((-half, 0, half), (half, 0, half)), ((-half, 0, -half), (half, 0, -half)),
                                 ((-half, 0, -half), (-half, 0, half)), ((half, 0, -half), (half, 0, half))]):
         loop = _geom(pan, f"pan_loop{i}", CAPSULE, (0.004,), rgba=(0.6, 0.6, 0.62, 1), mass=0.01)
@@ -108,30 +108,33 @@ def _add_pot(world: mujoco.MjsBody) -> None:
 def _add_fridge(world: mujoco.MjsBody) -> None:
     hinge = layout.FRIDGE_HINGE
     white = (0.9, 0.9, 0.88, 1)
-    depth, width, height = 0.5, 0.5, 0.8
-    front_x = hinge[0] - 0.015
-    carcass = world.add_body(name="fridge", pos=[front_x - depth / 2, hinge[1] - width / 2, hinge[2] + height / 2])
+    width, depth, height = layout.FRIDGE_SIZE
+    back_y = hinge[1] + 0.015 + depth
+    carcass = world.add_body(name="fridge", pos=[hinge[0] + width / 2, back_y - depth / 2, hinge[2] + height / 2])
     for name, size, pos in [
-        ("back", (0.01, width / 2, height / 2), (-depth / 2 + 0.01, 0, 0)),
-        ("side0", (depth / 2, 0.01, height / 2), (0, -width / 2 + 0.01, 0)),
-        ("side1", (depth / 2, 0.01, height / 2), (0, width / 2 - 0.01, 0)),
-        ("top", (depth / 2, width / 2, 0.01), (0, 0, height / 2 - 0.01)),
-        ("bottom", (depth / 2, width / 2, 0.01), (0, 0, -height / 2 + 0.01)),
-        ("rack", (depth / 2 - 0.02, width / 2 - 0.02, 0.006), (0, 0, 0)),
+        ("back", (width / 2, 0.01, height / 2), (0, depth / 2 - 0.01, 0)),
+        ("side0", (0.01, depth / 2, height / 2), (-width / 2 + 0.01, 0, 0)),
+        ("side1", (0.01, depth / 2, height / 2), (width / 2 - 0.01, 0, 0)),
+        ("top", (width / 2, depth / 2, 0.01), (0, 0, height / 2 - 0.01)),
+        ("bottom", (width / 2, depth / 2, 0.01), (0, 0, -height / 2 + 0.01)),
+        ("rack", (width / 2 - 0.02, depth / 2 - 0.02, 0.006), (0, 0, 0)),
     ]:
         _geom(carcass, f"fridge_{name}", BOX, size, pos, white if name != "rack" else (0.7, 0.75, 0.8, 1))
     door = world.add_body(name="fridge_door", pos=list(hinge))
-    door.add_joint(name="fridge_door", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1], range=[0.0, 1.75],
+    # Hinged on its left edge; positive angles swing the free edge towards the robot (-y).
+    door.add_joint(name="fridge_door", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, -1], range=[0.0, 1.75],
                    damping=[1.5, 0.0, 0.0], frictionloss=0.3, armature=0.02)
-    _geom(door, "fridge_panel", BOX, (0.015, width / 2, height / 2), (0.0, -width / 2, height / 2),
+    _geom(door, "fridge_panel", BOX, (width / 2, 0.015, height / 2), (width / 2, 0.0, height / 2),
           (0.82, 0.86, 0.9, 1), mass=2.0)
     metal = (0.55, 0.55, 0.58, 1)
-    handle_y = -width + 0.06
-    bar = _geom(door, "fridge_handle", CAPSULE, (0.012,), rgba=metal, mass=0.05)
-    bar.fromto = [0.06, handle_y, 0.24, 0.06, handle_y, 0.46]
+    handle_x = width - 0.06
+    bar = _geom(door, "fridge_handle", CAPSULE, (0.017,), rgba=metal, mass=0.05)
+    _slippery_about_axis(bar)
+    # The bar stands 8 cm off the door so an open gripper fits around it.
+    bar.fromto = [handle_x, -0.10, 0.24, handle_x, -0.10, 0.46]
     for i, z in enumerate((0.25, 0.45)):
         post = _geom(door, f"fridge_handle_post{i}", CAPSULE, (0.008,), rgba=metal, mass=0.01)
-        post.fromto = [0.015, handle_y, z, 0.06, handle_y, z]
+        post.fromto = [handle_x, -0.015, z, handle_x, -0.10, z]
 
 
 def _add_authored_objects(spec: mujoco.MjSpec, kitchen: str) -> None:
@@ -157,6 +160,16 @@ def _add_authored_objects(spec: mujoco.MjSpec, kitchen: str) -> None:
         body.inertia = list(model.body_inertia[index])
 
 
+def _slippery_about_axis(geom: mujoco.MjsGeom) -> None:
+    """A round handle turns in a pinch grasp: sliding friction only (no torsional), which wins over the
+    fingers' own contact settings through the higher priority."""
+    geom.priority = 1
+    geom.condim = 3
+    geom.friction = [1.0, 0.0, 0.0]
+    geom.solref = [0.005, 1.0]  # stiff, so the closing fingers do not sink into it
+    geom.solimp = [0.95, 0.99, 0.001, 0.5, 2.0]
+
+
 def _name_handles(spec: mujoco.MjSpec) -> None:
     """Name the stock cabinets' handle geoms so masks and priors can find them."""
     for body_name, label in (("hingerightdoor", "cabinet_handle"), ("slidelink", "shelf_handle")):
@@ -168,6 +181,8 @@ def _name_handles(spec: mujoco.MjSpec) -> None:
             if geom.type == CYLINDER and geom.group != 4 and not geom.name:
                 geom.name = f"{label}{index}"
                 index += 1
+            elif geom.type == CYLINDER and geom.group == 4:
+                _slippery_about_axis(geom)
 
 
 @lru_cache(maxsize=4)
@@ -188,13 +203,19 @@ def build_model(kitchen: str) -> mujoco.MjModel:
     _name_handles(spec)
 
     # The arm: gravity compensated (as the real Panda's controller is), snappier joints than the stock damping.
+    spec.body("panda0_link7").add_site(name=EE_SITE, pos=[0, 0, 0.245], euler=[0, 0, -0.785398], size=[0.005] * 3,
+                                       group=3)
     for body in spec.body(ROBOT_ROOT).find_all(mujoco.mjtObj.mjOBJ_BODY):
         body.gravcomp = 1.0
     for name in ARM_JOINTS:
-        spec.joint(name).damping = [20.0 if name[-1] in "1234" else 4.0, 0.0, 0.0]
+        spec.joint(name).damping = [50.0 if name[-1] in "1234" else 8.0, 0.0, 0.0]
     for name in FINGER_JOINTS:
         spec.joint(name).damping = [5.0, 0.0, 0.0]
-        spec.joint(name).armature = 0.1
+        spec.joint(name).armature = 0.02
+    for actuator in spec.actuators:
+        if "gripper" in actuator.name:  # a firmer grip than the stock 500 N/m: holds the 0.7 kg pan
+            actuator.gainprm[0] = 1500.0
+            actuator.biasprm[1] = -1500.0
 
     _add_authored_objects(spec, kitchen)
 
