@@ -1,7 +1,8 @@
 """The database engine (SQLite under ``$ALAN_DATA`` by default, ``ALAN_DB_URL`` overrides), migrations and sessions.
 
 SQLite is opened in WAL mode (readers never block the writer), with foreign keys on, a 30 s busy
-timeout and ``synchronous=NORMAL`` (WAL keeps every committed transaction across a process crash).
+timeout and ``synchronous=NORMAL`` (with WAL a process crash loses no committed transaction; a power
+cut may lose the last few, never consistency).
 Transactions are begun by us, not by the sqlite3 module: write sessions start with
 ``BEGIN IMMEDIATE``, which takes the write lock up front and waits for it under the busy timeout;
 a deferred transaction that reads first and writes later would instead fail at once with

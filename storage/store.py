@@ -70,21 +70,28 @@ class TrajectoryStore:
 
         Raises DuplicateTrajectoryError when the run already has that index.
         """
-        frames = trajectory.frames
         assert trajectory.change.ndim == 3, trajectory.change.shape
+        # What will be stored, as load() will return it; copies, so that the caller's arrays stay theirs.
+        stored = Trajectory(
+            frames=trajectory.frames.copy(),
+            actions=trajectory.actions.astype(np.float32),
+            proprio=trajectory.proprio.astype(np.float32),
+            change=trajectory.change.astype(bool),
+            change_sum=trajectory.change_sum.astype(np.float32),
+            object_state=trajectory.object_state.astype(np.float32),
+            events=jsonable(trajectory.events),
+            predicted_reward=None if trajectory.predicted_reward is None else trajectory.predicted_reward.astype(np.float32),
+            phase=trajectory.phase,
+            info=jsonable(trajectory.info),
+        )
+        frames, events = stored.frames, stored.events
         # Encode before the transaction starts, so that the write lock is held only for the inserts.
         pngs = encode_frames(frames)
         arrays = {
-            "actions": encode_array(trajectory.actions.astype(np.float32, copy=False)),
-            "proprio": encode_array(trajectory.proprio.astype(np.float32, copy=False)),
-            "object_state": encode_array(trajectory.object_state.astype(np.float32, copy=False)),
-            "change": encode_array(trajectory.change.astype(bool, copy=False)),
-            "change_sum": encode_array(trajectory.change_sum.astype(np.float32, copy=False)),
-            "predicted_reward": None
-            if trajectory.predicted_reward is None
-            else encode_array(trajectory.predicted_reward.astype(np.float32, copy=False)),
+            name: encode_array(getattr(stored, name))
+            for name in ("actions", "proprio", "object_state", "change", "change_sum")
         }
-        events = jsonable(trajectory.events)
+        arrays["predicted_reward"] = None if stored.predicted_reward is None else encode_array(stored.predicted_reward)
         row = TrajectoryRow(
             run_id=run_id,
             index=index,
@@ -96,7 +103,7 @@ class TrajectoryStore:
             success=bool(events.get("success", False)),
             event=events.get("event"),
             events=events,
-            info=jsonable(trajectory.info),
+            info=stored.info,
         )
         with self._write_sessions() as session:
             exists = session.scalar(
@@ -111,6 +118,8 @@ class TrajectoryStore:
                 sa.insert(Frame), [{"trajectory_id": row.id, "t": t, "png": png} for t, png in enumerate(pngs)]
             )
             session.commit()
+        # The trainer usually samples what the sampler just appended: keep it, already decoded.
+        self.cache.put(row.id, _read_only(stored))
         return row.id
 
     # Reading: the replay protocol

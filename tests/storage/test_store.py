@@ -169,3 +169,17 @@ def test_deleted_ids_are_not_reused_so_the_cache_stays_true(store, run, session,
     new_id = store.append(newer.id, 0, second)
     assert new_id != old_id
     np.testing.assert_array_equal(store.load(newer.id, 0).frames, second.frames)
+
+
+def test_appended_trajectory_is_cached_as_load_returns_it(store, run, rng):
+    original = make_trajectory(rng, success=True)
+    trajectory_id = store.append(run.id, 0, original)
+    original.frames[0, 0, 0, 0] ^= 1  # the caller's arrays stay theirs: changing them changes nothing stored
+    cached = store.load(run.id, 0)
+    assert store.cache.misses == 0
+    loaded = TrajectoryStore(store.engine).get(trajectory_id)
+    for name in ("frames", "actions", "proprio", "change", "change_sum", "object_state", "predicted_reward"):
+        assert getattr(cached, name).dtype == getattr(loaded, name).dtype, name
+        np.testing.assert_array_equal(getattr(cached, name), getattr(loaded, name), err_msg=name)
+    assert (cached.events, cached.info, cached.phase) == (loaded.events, loaded.info, loaded.phase)
+    assert original.frames.flags.writeable
