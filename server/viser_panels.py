@@ -44,7 +44,10 @@ class OperatorPanels:
         self.replay = ReplayPanel(server, lab, view, self.say)
         self._build_goal_panel()
         self.refresh_runs()
-        self.refresh_camera()
+        if view.picked is not None:
+            self.on_pick(view.picked)
+        else:
+            self.refresh_camera()
 
     def say(self, text: str) -> None:
         """The one-line status shown at the top of the panel (also what the browser test reads)."""

@@ -14,7 +14,7 @@ from mjviser import ViserMujocoScene
 from core.kitchen import KITCHENS, AlanKitchenEnv
 from core.kitchen.layout import CAMERAS
 from core.kitchen.objects import SceneObjects
-from core.kitchen.priors import PriorConfig, SimObjectDetector, locate, mask_to_point_cloud
+from core.kitchen.priors import PriorConfig, SimObjectDetector, detect_points, locate
 from core.kitchen.scene import ARM_JOINTS, FINGER_JOINTS
 
 log = logging.getLogger("alan.viser")
@@ -128,12 +128,12 @@ class KitchenScene:
             self.picked = label
             self._sync_env()
             config = PriorConfig()
-            frame = self.env.render_camera(self.env.policy_camera, size=config.size, depth=True)
-            found = dict(self.detector.detect(frame["rgb"], frame["depth"]))
-            assert label in found, f"the detector does not see {label!r} from {self.env.policy_camera}"
-            intrinsics = self.env.camera_intrinsics(self.env.policy_camera, size=config.size)
-            points = mask_to_point_cloud(found[label], frame["depth"], intrinsics).astype(np.float32)
-            prior = locate(self.env, self.detector, label, config)
+            cameras = self.env.cameras if config.both_cameras else (self.env.policy_camera,)
+            detectors = {camera: SimObjectDetector(self.env, camera) for camera in cameras}
+            clouds = [detect_points(self.env, detectors[camera], camera, label, config.size) for camera in cameras]
+            points = np.concatenate(clouds).astype(np.float32)
+            assert len(points) > 0, f"no camera's detector sees {label!r}"
+            prior = locate(self.env, label, config, detectors)
             target = (prior.centre + prior.standoff).astype(np.float32)
             for node in self.prior_nodes:
                 node.remove()

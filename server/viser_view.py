@@ -85,7 +85,7 @@ class ViserView:
         self._follower.start()
 
     def show_kitchen(self, kitchen: str) -> None:
-        """Show ``kitchen`` (a preview until a run of it is watched); the picked object is forgotten."""
+        """Show ``kitchen`` (a preview until a run of it is watched), with its first object picked."""
         from server.viser_scene import KitchenScene
 
         with self._lock:
@@ -99,6 +99,8 @@ class ViserView:
             self._playback = None
         if self.panels is not None:
             self.panels.on_kitchen(kitchen)
+        # A kitchen is shown with its first object picked, so the prior is visible and a run can start at once.
+        self.scene.pick(self.scene.labels[0])
 
     def _on_pick(self, label: str) -> None:
         self.picked = label
