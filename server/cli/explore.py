@@ -60,12 +60,14 @@ def _handle(args: argparse.Namespace) -> int:
                                   preset=config.preset, seed=config.seed, config=config.to_dict(), name=args.name)
             run_id = run.id
     total = config.schedule.total_trajectories
-    bar = tqdm(total=total, desc=f"run {run_id} {config.method}", unit="traj", file=sys.stderr, dynamic_ncols=True)
+    title = f"run {run_id} {config.method} {config.target}"
+    bar = tqdm(total=total, desc=title, unit="traj", file=sys.stderr, dynamic_ncols=True)
 
     def progress(event: dict[str, Any]) -> None:
         kind = event.get("kind")
         if kind in ("start", "trajectory", "finished"):
             bar.n = event["done"]
+            bar.set_description_str(title, refresh=False)
             if kind == "trajectory":
                 metrics = event["metrics"]
                 bar.set_postfix(successes=int(metrics["explore/successes"]),
@@ -74,9 +76,9 @@ def _handle(args: argparse.Namespace) -> int:
                     crud.update_run(session, run_id, progress=event["done"] / total)
             bar.refresh()
         elif kind == "status":
-            bar.set_description_str(f"run {run_id} {config.method}: {event['message']}")
+            bar.set_description_str(f"{title}: {event['message']}")
         elif kind == "train" and "loss/world_model" in event["metrics"]:
-            bar.set_description_str(f"run {run_id} {config.method} loss {event['metrics']['loss/world_model']:.1f}")
+            bar.set_description_str(f"{title} loss {event['metrics']['loss/world_model']:.1f}")
         elif kind == "checkpoint":
             # One row per step: the checkpoint file is rewritten in place, a repeat at a step adds nothing.
             with sessions() as session:
