@@ -54,7 +54,9 @@ def trajectory_from(frames: np.ndarray, rng: np.random.Generator) -> Trajectory:
     )
 
 
-def _median_ms(function: Callable[[], object], repeats: int, clock: Callable[[], float] = time.perf_counter) -> float:
+def _median_ms(
+    function: Callable[[], object], repeats: int, clock: Callable[[], float] = time.perf_counter
+) -> float:
     times = []
     for _ in range(repeats):
         start = clock()
@@ -85,7 +87,9 @@ def measure_storage(
     sessions = session_factory(engine)
     with sessions() as session:
         run = crud.create_run(session, kitchen="kitchen1", target="cabinet", method="random", preset="bench")
-        listed = crud.create_run(session, kitchen="kitchen1", target="cabinet", method="random", preset="bench")
+        listed = crud.create_run(
+            session, kitchen="kitchen1", target="cabinet", method="random", preset="bench"
+        )
     store = TrajectoryStore(engine)
     rng = np.random.default_rng(0)
 

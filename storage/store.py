@@ -35,13 +35,27 @@ class DuplicateTrajectoryError(ValueError):
 
 
 def _record_bytes(record: Trajectory) -> int:
-    arrays = (record.frames, record.actions, record.proprio, record.change, record.change_sum, record.object_state)
+    arrays = (
+        record.frames,
+        record.actions,
+        record.proprio,
+        record.change,
+        record.change_sum,
+        record.object_state,
+    )
     return sum(array.nbytes for array in arrays)
 
 
 def _read_only(record: Trajectory) -> Trajectory:
     # Cached records are shared between callers: nobody may change them in place.
-    for array in (record.frames, record.actions, record.proprio, record.change, record.change_sum, record.object_state):
+    for array in (
+        record.frames,
+        record.actions,
+        record.proprio,
+        record.change,
+        record.change_sum,
+        record.object_state,
+    ):
         array.flags.writeable = False
     if record.predicted_reward is not None:
         record.predicted_reward.flags.writeable = False
@@ -80,7 +94,9 @@ class TrajectoryStore:
             change_sum=trajectory.change_sum.astype(np.float32),
             object_state=trajectory.object_state.astype(np.float32),
             events=jsonable(trajectory.events),
-            predicted_reward=None if trajectory.predicted_reward is None else trajectory.predicted_reward.astype(np.float32),
+            predicted_reward=None
+            if trajectory.predicted_reward is None
+            else trajectory.predicted_reward.astype(np.float32),
             phase=trajectory.phase,
             info=jsonable(trajectory.info),
         )
@@ -91,7 +107,9 @@ class TrajectoryStore:
             name: encode_array(getattr(stored, name))
             for name in ("actions", "proprio", "object_state", "change", "change_sum")
         }
-        arrays["predicted_reward"] = None if stored.predicted_reward is None else encode_array(stored.predicted_reward)
+        arrays["predicted_reward"] = (
+            None if stored.predicted_reward is None else encode_array(stored.predicted_reward)
+        )
         row = TrajectoryRow(
             run_id=run_id,
             index=index,
@@ -107,7 +125,9 @@ class TrajectoryStore:
         )
         with self._write_sessions() as session:
             exists = session.scalar(
-                sa.select(TrajectoryRow.id).where(TrajectoryRow.run_id == run_id, TrajectoryRow.index == index)
+                sa.select(TrajectoryRow.id).where(
+                    TrajectoryRow.run_id == run_id, TrajectoryRow.index == index
+                )
             )
             if exists is not None:
                 raise DuplicateTrajectoryError(f"run {run_id} already has trajectory {index} (id {exists})")
@@ -115,7 +135,8 @@ class TrajectoryStore:
             session.flush()
             session.add(TrajectoryArrays(trajectory_id=row.id, **arrays))
             session.execute(
-                sa.insert(Frame), [{"trajectory_id": row.id, "t": t, "png": png} for t, png in enumerate(pngs)]
+                sa.insert(Frame),
+                [{"trajectory_id": row.id, "t": t, "png": png} for t, png in enumerate(pngs)],
             )
             session.commit()
         # The trainer usually samples what the sampler just appended: keep it, already decoded.
@@ -177,7 +198,9 @@ class TrajectoryStore:
         """The ``index``-th trajectory of the run, whole; KeyError when there is none."""
         with self._read_sessions() as session:
             trajectory_id = session.scalar(
-                sa.select(TrajectoryRow.id).where(TrajectoryRow.run_id == run_id, TrajectoryRow.index == index)
+                sa.select(TrajectoryRow.id).where(
+                    TrajectoryRow.run_id == run_id, TrajectoryRow.index == index
+                )
             )
         if trajectory_id is None:
             raise KeyError(f"run {run_id} has no trajectory {index}")

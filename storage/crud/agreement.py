@@ -36,7 +36,9 @@ class AgreementStats:
 
 
 def _labels_by_trajectory(session: Session, run_id: int | None) -> dict[int, list[bool]]:
-    query = sa.select(Label.trajectory_id, Label.success).join(Trajectory, Label.trajectory_id == Trajectory.id)
+    query = sa.select(Label.trajectory_id, Label.success).join(
+        Trajectory, Label.trajectory_id == Trajectory.id
+    )
     if run_id is not None:
         query = query.where(Trajectory.run_id == run_id)
     votes: dict[int, list[bool]] = defaultdict(list)
@@ -47,7 +49,9 @@ def _labels_by_trajectory(session: Session, run_id: int | None) -> dict[int, lis
 
 def human_verdicts(session: Session, run_id: int | None = None) -> dict[int, bool]:
     """Trajectory id -> majority of its current labels (ties count as success), labelled ones only."""
-    return {tid: 2 * sum(votes) >= len(votes) for tid, votes in _labels_by_trajectory(session, run_id).items()}
+    return {
+        tid: 2 * sum(votes) >= len(votes) for tid, votes in _labels_by_trajectory(session, run_id).items()
+    }
 
 
 def agreement_stats(session: Session, run_id: int | None = None) -> AgreementStats:
@@ -89,7 +93,9 @@ def success_curve(session: Session, run_id: int, source: Literal["oracle", "huma
     With ``source="human"`` an unlabelled trajectory counts as no success.
     """
     rows = session.execute(
-        sa.select(Trajectory.id, Trajectory.success).where(Trajectory.run_id == run_id).order_by(Trajectory.index)
+        sa.select(Trajectory.id, Trajectory.success)
+        .where(Trajectory.run_id == run_id)
+        .order_by(Trajectory.index)
     ).all()
     verdicts = human_verdicts(session, run_id) if source == "human" else {tid: bool(s) for tid, s in rows}
     curve, total = [], 0

@@ -99,7 +99,9 @@ def update_goal_trial(session: Session, trial_id: int, **changes: Any) -> GoalTr
     return row
 
 
-def list_goal_trials(session: Session, *, goal_id: int | None = None, run_id: int | None = None) -> list[GoalTrial]:
+def list_goal_trials(
+    session: Session, *, goal_id: int | None = None, run_id: int | None = None
+) -> list[GoalTrial]:
     """Trials by goal, run and trial index."""
     query = sa.select(GoalTrial)
     if goal_id is not None:

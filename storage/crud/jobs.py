@@ -13,7 +13,9 @@ from storage.models import Job, Run, Status, utcnow
 LIVE = (Status.QUEUED, Status.RUNNING)
 
 
-def create_job(session: Session, kind: str, params: dict[str, Any] | None = None, run_id: int | None = None) -> Job:
+def create_job(
+    session: Session, kind: str, params: dict[str, Any] | None = None, run_id: int | None = None
+) -> Job:
     """A new queued job of ``kind`` (explore, reach, segmenter...), optionally owning a run."""
     job = Job(kind=kind, params=params or {}, run_id=run_id, status=Status.QUEUED, message="queued")
     session.add(job)

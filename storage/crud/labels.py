@@ -27,7 +27,9 @@ def set_label(session: Session, trajectory_id: int, labeller: str, success: bool
     label.note = note
     label.updated_at = now
     session.add(
-        LabelRevision(trajectory_id=trajectory_id, labeller=labeller, success=bool(success), note=note, created_at=now)
+        LabelRevision(
+            trajectory_id=trajectory_id, labeller=labeller, success=bool(success), note=note, created_at=now
+        )
     )
     session.commit()
     return label
@@ -35,7 +37,9 @@ def set_label(session: Session, trajectory_id: int, labeller: str, success: bool
 
 def current_labels(session: Session, trajectory_id: int) -> list[Label]:
     """The current label of each labeller on the trajectory, by labeller name."""
-    return list(session.scalars(sa.select(Label).where(Label.trajectory_id == trajectory_id).order_by(Label.labeller)))
+    return list(
+        session.scalars(sa.select(Label).where(Label.trajectory_id == trajectory_id).order_by(Label.labeller))
+    )
 
 
 def get_label(session: Session, trajectory_id: int, labeller: str) -> Label | None:
@@ -54,7 +58,11 @@ def label_history(session: Session, trajectory_id: int, labeller: str | None = N
 
 def run_labels(session: Session, run_id: int, labeller: str | None = None) -> list[Label]:
     """Current labels on the run's trajectories, by trajectory index then labeller."""
-    query = sa.select(Label).join(Trajectory, Label.trajectory_id == Trajectory.id).where(Trajectory.run_id == run_id)
+    query = (
+        sa.select(Label)
+        .join(Trajectory, Label.trajectory_id == Trajectory.id)
+        .where(Trajectory.run_id == run_id)
+    )
     if labeller is not None:
         query = query.where(Label.labeller == labeller)
     return list(session.scalars(query.order_by(Trajectory.index, Label.labeller)))

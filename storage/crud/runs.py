@@ -56,7 +56,12 @@ def list_runs(
 ) -> list[Run]:
     """Runs, newest first, optionally filtered."""
     query = sa.select(Run)
-    for column, value in ((Run.status, status), (Run.method, method), (Run.kitchen, kitchen), (Run.target, target)):
+    for column, value in (
+        (Run.status, status),
+        (Run.method, method),
+        (Run.kitchen, kitchen),
+        (Run.target, target),
+    ):
         if value is not None:
             query = query.where(column == value)
     return list(session.scalars(query.order_by(Run.id.desc()).offset(offset).limit(limit)))
@@ -66,7 +71,9 @@ def update_run(session: Session, run_id: int, **changes: Any) -> Run:
     """Change some of name, status, progress, error, config; status changes stamp started/finished times."""
     unknown = set(changes) - UPDATABLE_RUN_FIELDS
     if unknown:
-        raise ValueError(f"cannot update run fields {sorted(unknown)}; allowed: {sorted(UPDATABLE_RUN_FIELDS)}")
+        raise ValueError(
+            f"cannot update run fields {sorted(unknown)}; allowed: {sorted(UPDATABLE_RUN_FIELDS)}"
+        )
     run = session.get(Run, run_id)
     if run is None:
         raise KeyError(f"no run {run_id}")
@@ -92,7 +99,9 @@ def delete_run(session: Session, run_id: int) -> bool:
 def interrupt_running_runs(session: Session) -> int:
     """Mark every running run interrupted (the process that ran it is gone); returns how many."""
     count = session.execute(
-        sa.update(Run).where(Run.status == Status.RUNNING).values(status=Status.INTERRUPTED, updated_at=utcnow())
+        sa.update(Run)
+        .where(Run.status == Status.RUNNING)
+        .values(status=Status.INTERRUPTED, updated_at=utcnow())
     ).rowcount
     session.commit()
     return count

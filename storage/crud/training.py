@@ -24,7 +24,9 @@ def add_checkpoint(
 
 def list_checkpoints(session: Session, run_id: int) -> list[Checkpoint]:
     """The run's checkpoints by step."""
-    return list(session.scalars(sa.select(Checkpoint).where(Checkpoint.run_id == run_id).order_by(Checkpoint.step)))
+    return list(
+        session.scalars(sa.select(Checkpoint).where(Checkpoint.run_id == run_id).order_by(Checkpoint.step))
+    )
 
 
 def latest_checkpoint(session: Session, run_id: int) -> Checkpoint | None:
@@ -56,14 +58,20 @@ def log_metrics(session: Session, run_id: int, step: int, values: Mapping[str, f
 
 def metric_names(session: Session, run_id: int) -> list[str]:
     """Names of the run's metric series, sorted."""
-    return list(session.scalars(sa.select(Metric.name).where(Metric.run_id == run_id).distinct().order_by(Metric.name)))
+    return list(
+        session.scalars(
+            sa.select(Metric.name).where(Metric.run_id == run_id).distinct().order_by(Metric.name)
+        )
+    )
 
 
 def metric_series(
     session: Session, run_id: int, name: str, after_step: int | None = None
 ) -> list[tuple[int, float, datetime]]:
     """The (step, value, time) points of one series by step; ``after_step`` returns only newer ones."""
-    query = sa.select(Metric.step, Metric.value, Metric.time).where(Metric.run_id == run_id, Metric.name == name)
+    query = sa.select(Metric.step, Metric.value, Metric.time).where(
+        Metric.run_id == run_id, Metric.name == name
+    )
     if after_step is not None:
         query = query.where(Metric.step > after_step)
     return [tuple(row) for row in session.execute(query.order_by(Metric.step, Metric.id))]
@@ -74,7 +82,9 @@ def metric_series_many(
 ) -> dict[int, dict[str, list[tuple[int, float]]]]:
     """run id -> name -> [(step, value)], for plotting several runs' curves side by side."""
     run_ids, names = list(run_ids), list(names)
-    result: dict[int, dict[str, list[tuple[int, float]]]] = {run_id: {name: [] for name in names} for run_id in run_ids}
+    result: dict[int, dict[str, list[tuple[int, float]]]] = {
+        run_id: {name: [] for name in names} for run_id in run_ids
+    }
     query = (
         sa.select(Metric.run_id, Metric.name, Metric.step, Metric.value)
         .where(Metric.run_id.in_(run_ids), Metric.name.in_(names))

@@ -46,4 +46,6 @@ def rng() -> np.random.Generator:
 
 @pytest.fixture
 def run(session) -> Run:
-    return crud.create_run(session, kitchen="kitchen1", target="cabinet", method="alan", preset="smoke", seed=3)
+    return crud.create_run(
+        session, kitchen="kitchen1", target="cabinet", method="alan", preset="smoke", seed=3
+    )

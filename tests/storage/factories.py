@@ -26,7 +26,11 @@ def make_trajectory(
         change=change,
         change_sum=change.sum(axis=(1, 2)).astype(np.float32),
         object_state=rng.normal(size=(steps + 1, 3)).astype(np.float32),
-        events={"success": np.bool_(success), "event": "opened" if success else None, "step": np.int64(steps)},
+        events={
+            "success": np.bool_(success),
+            "event": "opened" if success else None,
+            "step": np.int64(steps),
+        },
         predicted_reward=rng.normal(size=steps).astype(np.float32) if with_reward else None,
         phase=phase,
         info={"interventions": np.int64(1), "reset_target": np.array([0.1, 0.2, 0.3])},

@@ -37,7 +37,9 @@ def test_png_round_trip_keeps_channel_order(rng):
     decoded = codecs.decode_png(png)
     np.testing.assert_array_equal(decoded, image)
     assert tuple(decoded[0, 0]) == (255, 0, 0)
-    np.testing.assert_array_equal(codecs.decode_frames(codecs.encode_frames(image[None].repeat(3, 0))), image[None].repeat(3, 0))
+    np.testing.assert_array_equal(
+        codecs.decode_frames(codecs.encode_frames(image[None].repeat(3, 0))), image[None].repeat(3, 0)
+    )
 
 
 def test_rejects_what_it_cannot_store():
@@ -50,6 +52,11 @@ def test_rejects_what_it_cannot_store():
 
 
 def test_jsonable():
-    value = {"success": np.bool_(True), "step": np.int64(3), "target": np.array([1.0, 2.0]), 4: (np.float32(0.5),)}
+    value = {
+        "success": np.bool_(True),
+        "step": np.int64(3),
+        "target": np.array([1.0, 2.0]),
+        4: (np.float32(0.5),),
+    }
     assert codecs.jsonable(value) == {"success": True, "step": 3, "target": [1.0, 2.0], "4": [0.5]}
     assert type(codecs.jsonable(np.int64(3))) is int

@@ -17,7 +17,9 @@ APPENDS = 10
 
 
 def test_labels_and_appends_in_parallel(engine, sessions, store, run, rng):
-    targets = [store.append(run.id, index, make_trajectory(rng, steps=4, size=32)) for index in range(TRAJECTORIES)]
+    targets = [
+        store.append(run.id, index, make_trajectory(rng, steps=4, size=32)) for index in range(TRAJECTORIES)
+    ]
     errors: list[BaseException] = []
     start = threading.Barrier(LABELLERS + 1)
 
@@ -29,7 +31,9 @@ def test_labels_and_appends_in_parallel(engine, sessions, store, run, rng):
                 for round_ in range(2):
                     for trajectory_id in targets:
                         verdict = (number + trajectory_id + round_) % 2 == 0
-                        crud.set_label(session, trajectory_id, f"operator-{number}", verdict, note=f"round {round_}")
+                        crud.set_label(
+                            session, trajectory_id, f"operator-{number}", verdict, note=f"round {round_}"
+                        )
         except BaseException as error:  # noqa: BLE001 - collected and asserted empty below
             errors.append(error)
 
@@ -53,7 +57,10 @@ def test_labels_and_appends_in_parallel(engine, sessions, store, run, rng):
     assert store.count(run.id) == TRAJECTORIES + APPENDS
     with sessions() as session:
         assert session.scalar(sa.select(sa.func.count()).select_from(Label)) == LABELLERS * TRAJECTORIES
-        assert session.scalar(sa.select(sa.func.count()).select_from(LabelRevision)) == 2 * LABELLERS * TRAJECTORIES
+        assert (
+            session.scalar(sa.select(sa.func.count()).select_from(LabelRevision))
+            == 2 * LABELLERS * TRAJECTORIES
+        )
         for number in range(LABELLERS):
             for trajectory_id in targets:
                 label = crud.get_label(session, trajectory_id, f"operator-{number}")

@@ -60,7 +60,11 @@ def start_writer(tmp_path: Path, url: str, run_id: int, mode: str) -> subprocess
     script.write_text(WRITER)
     env = {**os.environ, "PYTHONPATH": str(REPO), "ALAN_TORCH_THREADS": "1"}
     return subprocess.Popen(
-        [sys.executable, str(script), url, str(run_id), mode], stdout=subprocess.PIPE, text=True, cwd=REPO, env=env
+        [sys.executable, str(script), url, str(run_id), mode],
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+        env=env,
     )
 
 
@@ -94,9 +98,14 @@ def assert_sound(engine: sa.Engine, run_id: int) -> int:
                 sa.select(sa.func.count()).select_from(Frame).where(Frame.trajectory_id == trajectory_id)
             )
             assert frames == length + 1, (trajectory_id, frames)
-            assert connection.scalar(sa.select(TrajectoryArrays.trajectory_id).where(
-                TrajectoryArrays.trajectory_id == trajectory_id
-            )) == trajectory_id
+            assert (
+                connection.scalar(
+                    sa.select(TrajectoryArrays.trajectory_id).where(
+                        TrajectoryArrays.trajectory_id == trajectory_id
+                    )
+                )
+                == trajectory_id
+            )
         assert sorted(index for _, _, index in rows) == list(range(len(rows)))
     store = TrajectoryStore(engine)
     for index in range(len(rows)):
@@ -135,7 +144,9 @@ def test_kills_at_random_moments_never_leave_a_partial_trajectory(tmp_path):
         lines = read_until(writer, "appended")
         time.sleep(float(rng.uniform(0.0, 0.15)))
         lines += kill(writer)
-        acknowledged = max([acknowledged] + [int(index) + 1 for index in re.findall(r"appended (\d+)", " ".join(lines))])
+        acknowledged = max(
+            [acknowledged] + [int(index) + 1 for index in re.findall(r"appended (\d+)", " ".join(lines))]
+        )
         count = assert_sound(engine, run_id)
         # What the writer was told is stored, is stored; at most the one in flight may also have landed.
         assert acknowledged <= count <= acknowledged + 1, (acknowledged, count)

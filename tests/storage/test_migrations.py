@@ -62,7 +62,9 @@ def test_ids_are_never_reused(engine):
     # Autogenerate does not compare AUTOINCREMENT, so check the migrated tables themselves.
     with engine.connect() as connection:
         for table in ("runs", "trajectories", "goals", "jobs"):
-            sql = connection.exec_driver_sql("SELECT sql FROM sqlite_master WHERE name = ?", (table,)).scalar_one()
+            sql = connection.exec_driver_sql(
+                "SELECT sql FROM sqlite_master WHERE name = ?", (table,)
+            ).scalar_one()
             assert "AUTOINCREMENT" in sql, table
 
 

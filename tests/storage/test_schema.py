@@ -30,8 +30,11 @@ def test_one_current_label_per_labeller_and_trajectory(session, store, run, rng)
 
 
 def test_foreign_keys_are_enforced(session):
-    session.add(Trajectory(run_id=404, index=0, phase="explore", length=1, height=1, width=1, change_total=0.0,
-                           success=False))
+    session.add(
+        Trajectory(
+            run_id=404, index=0, phase="explore", length=1, height=1, width=1, change_total=0.0, success=False
+        )
+    )
     with pytest.raises(sa.exc.IntegrityError, match="FOREIGN KEY"):
         session.commit()
 
@@ -40,7 +43,9 @@ def test_deleting_a_trajectory_takes_its_arrays_frames_and_labels(session, store
     trajectory_id = store.append(run.id, 0, make_trajectory(rng, steps=3))
     keep = store.append(run.id, 1, make_trajectory(rng, steps=3))
     crud.set_label(session, trajectory_id, "ada", True)
-    goal = crud.create_goal(session, kitchen="kitchen1", target="cabinet", source="uploaded", image_png=b"png")
+    goal = crud.create_goal(
+        session, kitchen="kitchen1", target="cabinet", source="uploaded", image_png=b"png"
+    )
     trial = crud.add_goal_trial(session, goal_id=goal.id, run_id=run.id, trial=0, trajectory_id=trajectory_id)
     session.execute(sa.delete(Trajectory).where(Trajectory.id == trajectory_id))
     session.commit()

@@ -32,7 +32,14 @@ def test_metadata_row(store, run, rng, session):
     original = make_trajectory(rng, steps=4, size=12, success=True, phase="random")
     trajectory_id = store.append(run.id, 7, original)
     row = crud.get_trajectory(session, trajectory_id)
-    assert (row.run_id, row.index, row.phase, row.length, row.height, row.width) == (run.id, 7, "random", 4, 12, 12)
+    assert (row.run_id, row.index, row.phase, row.length, row.height, row.width) == (
+        run.id,
+        7,
+        "random",
+        4,
+        12,
+        12,
+    )
     assert row.change_total == pytest.approx(float(original.change_sum.sum()))
     assert row.success is True and row.event == "opened"
     assert crud.get_trajectory_by_index(session, run.id, 7).id == trajectory_id

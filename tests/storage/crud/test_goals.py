@@ -16,7 +16,9 @@ def image_png(rng):
 
 
 def test_create_list_get(session, sessions, image_png):
-    uploaded = crud.create_goal(session, kitchen="kitchen1", target="cabinet", source="uploaded", image_png=image_png)
+    uploaded = crud.create_goal(
+        session, kitchen="kitchen1", target="cabinet", source="uploaded", image_png=image_png
+    )
     captured = crud.create_goal(
         session,
         kitchen="kitchen2",
@@ -29,7 +31,11 @@ def test_create_list_get(session, sessions, image_png):
     )
     with sessions() as other:
         loaded = crud.get_goal(other, captured.id)
-        assert (loaded.name, loaded.object_state, loaded.sim_state) == ("pot on the left", [0.1, 0.2, 0.3], b"\x00\x01")
+        assert (loaded.name, loaded.object_state, loaded.sim_state) == (
+            "pot on the left",
+            [0.1, 0.2, 0.3],
+            b"\x00\x01",
+        )
         assert loaded.image_png == image_png
         assert [g.id for g in crud.list_goals(other)] == [captured.id, uploaded.id]
         assert [g.id for g in crud.list_goals(other, kitchen="kitchen1", target="cabinet")] == [uploaded.id]
@@ -38,13 +44,17 @@ def test_create_list_get(session, sessions, image_png):
 
 
 def test_trials(session, store, run, rng, image_png):
-    goal = crud.create_goal(session, kitchen="kitchen1", target="cabinet", source="uploaded", image_png=image_png)
+    goal = crud.create_goal(
+        session, kitchen="kitchen1", target="cabinet", source="uploaded", image_png=image_png
+    )
     trajectory_id = store.append(run.id, 0, make_trajectory(rng, phase="goal"))
     trials = [
         crud.add_goal_trial(session, goal_id=goal.id, run_id=run.id, trial=trial, distance=0.5 + trial)
         for trial in (1, 0)
     ]
-    crud.update_goal_trial(session, trials[1].id, trajectory_id=trajectory_id, oracle_success=True, human_success=False)
+    crud.update_goal_trial(
+        session, trials[1].id, trajectory_id=trajectory_id, oracle_success=True, human_success=False
+    )
     listed = crud.list_goal_trials(session, goal_id=goal.id)
     assert [(t.trial, t.trajectory_id, t.oracle_success, t.human_success) for t in listed] == [
         (0, trajectory_id, True, False),

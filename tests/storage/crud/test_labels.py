@@ -53,7 +53,9 @@ def test_run_labels(session, store, run, rng, trajectory_id):
         (trajectory_id, "bob"),
         (second, "ada"),
     ]
-    assert [label.trajectory_id for label in crud.run_labels(session, run.id, labeller="bob")] == [trajectory_id]
+    assert [label.trajectory_id for label in crud.run_labels(session, run.id, labeller="bob")] == [
+        trajectory_id
+    ]
 
 
 def test_label_on_missing_trajectory(session):

@@ -12,7 +12,14 @@ from tests.storage.factories import make_trajectory
 
 def test_create_and_get(session, sessions):
     run = crud.create_run(
-        session, kitchen="kitchen2", target="pot", method="ec", preset="small", seed=7, config={"lr": 3e-4}, name="a"
+        session,
+        kitchen="kitchen2",
+        target="pot",
+        method="ec",
+        preset="small",
+        seed=7,
+        config={"lr": 3e-4},
+        name="a",
     )
     with sessions() as other:
         loaded = crud.get_run(other, run.id)

@@ -22,7 +22,9 @@ def test_checkpoints(session, run):
 
 def test_metric_series(session, run):
     other = crud.create_run(session, kitchen="kitchen1", target="pan", method="ec", preset="smoke")
-    points = [(step, "loss/model", 10.0 - step) for step in range(5)] + [(step, "explore/change", step) for step in (0, 2)]
+    points = [(step, "loss/model", 10.0 - step) for step in range(5)] + [
+        (step, "explore/change", step) for step in (0, 2)
+    ]
     assert crud.append_metrics(session, run.id, points) == 7
     crud.log_metrics(session, other.id, 0, {"loss/model": 3.0})
     assert crud.metric_names(session, run.id) == ["explore/change", "loss/model"]
