@@ -27,6 +27,9 @@ class _FilteredActor:
         self.state: RSSMState | None = None
         self.last_action: torch.Tensor | None = None
         self.seconds: list[float] = []
+        # Thread CPU time as well as wall time: on a shared machine it is the figure that holds up
+        # (with one torch thread it equals the wall time of an idle machine).
+        self.cpu_seconds: list[float] = []
 
     def _frame(self, observation: np.ndarray) -> torch.Tensor:
         return torch.from_numpy(np.ascontiguousarray(observation)).to(self.agent.device)[None]
@@ -46,9 +49,10 @@ class _FilteredActor:
             self.state = self.world_model.obs_step(self.state, self.last_action[None], self._frame(observation))
         return self.state
 
-    def _executed(self, action: torch.Tensor, started: float) -> np.ndarray:
+    def _executed(self, action: torch.Tensor, started: tuple[float, float]) -> np.ndarray:
         self.last_action = action
-        self.seconds.append(time.perf_counter() - started)
+        self.seconds.append(time.perf_counter() - started[0])
+        self.cpu_seconds.append(time.thread_time() - started[1])
         return action.cpu().numpy().astype(np.float32)
 
 
@@ -58,13 +62,18 @@ class PolicyActor(_FilteredActor):
     @torch.no_grad()
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> tuple[np.ndarray, float | None]:
         self.check_stop()
-        started = time.perf_counter()
+        started = time.perf_counter(), time.thread_time()
         state = self._advance(observation)
         action = self.agent.networks["policy"].act(self.world_model.features(state))[0]
         return self._executed(action, started), None
 
     def metrics(self) -> dict[str, float]:
-        return {"time/policy_ms_per_action": 1000.0 * float(np.mean(self.seconds))} if self.seconds else {}
+        if not self.seconds:
+            return {}
+        return {
+            "time/policy_ms_per_action": 1000.0 * float(np.mean(self.seconds)),
+            "time/policy_cpu_ms_per_action": 1000.0 * float(np.mean(self.cpu_seconds)),
+        }
 
 
 class PlanningActor(_FilteredActor):
@@ -87,7 +96,7 @@ class PlanningActor(_FilteredActor):
     @torch.no_grad()
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> tuple[np.ndarray, float | None]:
         self.check_stop()
-        started = time.perf_counter()
+        started = time.perf_counter(), time.thread_time()
         state = self._advance(observation)
         result = plan(self._score_fn(state), self.cem, self._initial_mean(state), generator=self.generator)
         self.previous_mean = result.mean
@@ -121,4 +130,5 @@ class PlanningActor(_FilteredActor):
             "plan/score_mean": float(np.mean(self.scores)),
             "plan/score_first": self.scores[0],
             "time/plan_ms_per_action": 1000.0 * float(np.mean(self.seconds)),
+            "time/plan_cpu_ms_per_action": 1000.0 * float(np.mean(self.cpu_seconds)),
         }

@@ -118,15 +118,17 @@ class Trainer(threading.Thread):
         config = self.schedule.config
         started = time.perf_counter()
         batch = self.source.sample(self.run_id, config.batch_size, config.batch_length, self.rng)
-        sampled = time.perf_counter()
+        sampled, sampled_cpu = time.perf_counter(), time.thread_time()
         with self.lock:
             metrics = self.learner.train_step(batch)
+            metrics["time/sample_batch_s"] = sampled - started
+            metrics["time/update_s"] = time.perf_counter() - sampled
+            metrics["time/update_cpu_s"] = time.thread_time() - sampled_cpu
             if self.learner.method.trains_policy and update % config.awr_every == 0:
+                policy_started = time.perf_counter()
                 top = self.source.top_by_change(self.run_id, config.awr_top_n)
                 metrics.update(self.learner.update_policy(top))
-        finished = time.perf_counter()
-        metrics["time/sample_batch_s"] = sampled - started
-        metrics["time/update_s"] = finished - sampled
+                metrics["time/awr_update_s"] = time.perf_counter() - policy_started
         for name, value in metrics.items():
             self._sums[name] += float(value)
             self._counts[name] += 1
