@@ -11,15 +11,18 @@ from core.models import ChangeEnsemble, EnsembleConfig, LatentEnsemble, WorldMod
 from core.planning import CEMConfig, alan, latent_disagreement, plan
 
 
-def _median_ms(function, repeats: int, warmup: int = 1) -> float:
+def _median_ms(function, repeats: int, warmup: int = 1) -> tuple[float, float]:
+    """(median wall ms, median process CPU ms) of ``function``; CPU time is the figure that holds up on a
+    machine shared with other jobs (at one torch thread it equals the wall time of an idle machine)."""
     for _ in range(warmup):
         function()
-    times = []
+    walls, cpus = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        wall, cpu = time.perf_counter(), time.process_time()
         function()
-        times.append(time.perf_counter() - start)
-    return 1000.0 * statistics.median(times)
+        walls.append(time.perf_counter() - wall)
+        cpus.append(time.process_time() - cpu)
+    return 1000.0 * statistics.median(walls), 1000.0 * statistics.median(cpus)
 
 
 def synthetic_batch(config: WorldModelConfig, batch: int, length: int, image_size: int = 128,
@@ -40,8 +43,9 @@ def measure_world_model(config: WorldModelConfig, batch: int = 16, length: int =
     """Median time of one world-model optimiser step at batch x length on frames of ``image_size``."""
     model = WorldModel(config, device)
     data = {key: value.to(device) for key, value in synthetic_batch(config, batch, length, image_size).items()}
-    update_ms = _median_ms(lambda: model.update(data), repeats)
-    return {"wm_update_ms": update_ms, "wm_samples_per_s": batch * (length + 1) / (update_ms / 1000.0),
+    update_ms, update_cpu_ms = _median_ms(lambda: model.update(data), repeats)
+    return {"wm_update_ms": update_ms, "wm_update_cpu_ms": update_cpu_ms,
+            "wm_samples_per_s": batch * (length + 1) / (update_ms / 1000.0),
             "wm_parameters": float(sum(p.numel() for p in model.parameters()))}
 
 
@@ -58,5 +62,5 @@ def measure_cem(config: WorldModelConfig, cem: CEMConfig = CEMConfig(), ensemble
     mean = torch.zeros(cem.horizon, config.action_dim, device=device)
     generator = torch.Generator(device=device).manual_seed(0)
     with torch.inference_mode():
-        ms = _median_ms(lambda: plan(score_fn, cem, mean, generator=generator), repeats)
-    return {"cem_ms_per_action": ms, "cem_evaluations": float(cem.evaluations)}
+        ms, cpu_ms = _median_ms(lambda: plan(score_fn, cem, mean, generator=generator), repeats)
+    return {"cem_ms_per_action": ms, "cem_cpu_ms_per_action": cpu_ms, "cem_evaluations": float(cem.evaluations)}

@@ -27,6 +27,7 @@ class WorldModelConfig:
     stoch_classes: int = 16
     hidden_dim: int = 200
     change_hidden: int = 128
+    change_prior_logit: float = -4.0
     unimix: float = 0.01
     kl_balance: float = 0.8
     free_nats: float = 1.0

@@ -12,6 +12,13 @@ from core.models.config import EnsembleConfig, WorldModelConfig
 from core.models.networks import EnsembleMLP
 
 
+def _member_variance(predictions: torch.Tensor) -> torch.Tensor:
+    """Unbiased variance over the leading member axis; written out because ``Tensor.var(0)`` reduces
+    a strided axis several times slower, and this runs on every CEM candidate."""
+    deviations = predictions - predictions.mean(0, keepdim=True)
+    return deviations.square().sum(0) / (predictions.shape[0] - 1)
+
+
 class _Ensemble(nn.Module):
     """K vectorised MLP members trained by regression on the same data from different initialisations;
     the variance across their predictions is the exploration reward (Eq. disag_rew)."""
@@ -31,7 +38,7 @@ class _Ensemble(nn.Module):
 
     def _variance(self, inputs: torch.Tensor) -> torch.Tensor:
         """Variance across members, averaged over output dimensions: (...)."""
-        return self._predict(inputs).var(0).mean(-1)
+        return _member_variance(self._predict(inputs)).mean(-1)
 
     def _regression_step(self, inputs: torch.Tensor, targets: torch.Tensor, name: str) -> dict[str, float]:
         assert targets.shape == (*inputs.shape[:-1], self.out_dim), (targets.shape, inputs.shape)
@@ -43,7 +50,7 @@ class _Ensemble(nn.Module):
         grad_norm = nn.utils.clip_grad_norm_(self.parameters(), self.config.grad_clip)
         self.optimizer.step()
         with torch.no_grad():
-            disagreement = predictions.var(0).mean()
+            disagreement = _member_variance(predictions).mean()
         return {f"loss/{name}": loss.item(), f"loss/{name}_grad_norm": grad_norm.item(),
                 f"explore/{name}_train_disagreement": disagreement.item()}
 
@@ -69,29 +76,35 @@ class ChangeEnsemble(_Ensemble):
         super().__init__(config, cells + model_config.stoch_dim + model_config.action_dim, cells, device)
 
     def pool(self, change: torch.Tensor) -> torch.Tensor:
-        """Change probabilities (..., C, C) -> pooled cells (..., P*P)."""
+        """Change probabilities (..., C, C) -> pooled cells (..., P*P), the mean over each block."""
         lead, size = change.shape[:-2], change.shape[-1]
         pooled = F.avg_pool2d(change.reshape(-1, 1, size, size), size // self.config.pooled_size)
         return pooled.reshape(*lead, -1)
 
-    def inputs(self, change: torch.Tensor, stoch: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """change (..., C, C), stoch (..., S), action (..., A) -> member input (..., in)."""
-        return torch.cat([self.pool(change), stoch, action], -1)
+    def inputs(self, pooled: torch.Tensor, stoch: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """pooled change (..., P*P), stoch (..., S), action (..., A) -> member input (..., in)."""
+        return torch.cat([pooled, stoch, action], -1)
 
     def predict(self, change: torch.Tensor, stoch: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """Each member's pooled next change, (K, ..., P*P)."""
-        return self._predict(self.inputs(change, stoch, action))
+        """Each member's pooled next change from change (..., C, C), (K, ..., P*P)."""
+        return self._predict(self.inputs(self.pool(change), stoch, action))
 
     def disagreement(self, change: torch.Tensor, stoch: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """Eq. (disag_rew): Var_k of the predicted next change, averaged over cells -> (...)."""
-        return self._variance(self.inputs(change, stoch, action))
+        """Eq. (disag_rew): Var_k of the predicted next change given change (..., C, C), averaged over
+        cells -> (...)."""
+        return self.pooled_disagreement(self.pool(change), stoch, action)
+
+    def pooled_disagreement(self, pooled: torch.Tensor, stoch: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """``disagreement`` on already pooled change (..., P*P): the planner pools once for both terms."""
+        return self._variance(self.inputs(pooled, stoch, action))
 
     def loss_inputs(self, change: torch.Tensor, stoch: torch.Tensor, actions: torch.Tensor
                     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Sequences change (L+1, B, C, C), stoch (L+1, B, S), actions (L, B, A) -> (inputs, targets)."""
         steps = actions.shape[0]
         assert change.shape[0] == stoch.shape[0] == steps + 1, (change.shape, stoch.shape, actions.shape)
-        return self.inputs(change[:-1], stoch[:-1], actions), self.pool(change[1:])
+        pooled = self.pool(change)
+        return self.inputs(pooled[:-1], stoch[:-1], actions), pooled[1:]
 
     def loss(self, change: torch.Tensor, stoch: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """Mean squared error of every member on the sequences (see ``loss_inputs``)."""

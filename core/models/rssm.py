@@ -89,34 +89,37 @@ class RSSM(nn.Module):
                          torch.zeros(batch, config.stoch_dim, device=device),
                          torch.zeros(batch, config.stoch_groups, config.stoch_classes, device=device))
 
-    def _logits(self, raw: torch.Tensor) -> torch.Tensor:
-        """Raw head output -> group logits mixed with 1% uniform (keeps every class reachable, KL finite)."""
-        logits = raw.unflatten(-1, (self.config.stoch_groups, self.config.stoch_classes))
-        if self.config.unimix <= 0.0:
-            return logits
-        probs = (1.0 - self.config.unimix) * logits.softmax(-1) + self.config.unimix / self.config.stoch_classes
-        return probs.log()
+    def _stochastic(self, raw: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Raw head output (..., G*K) -> (log-probabilities (..., G, K), one-hot sample (..., G*K)).
 
-    def sample(self, logits: torch.Tensor) -> torch.Tensor:
-        """One-hot sample per group with straight-through gradients, flattened to (..., G*K)."""
-        probs = logits.softmax(-1)
-        # Gumbel-max: argmax(logits + Gumbel noise) is a categorical draw, and far cheaper than multinomial.
-        index = (logits - torch.empty_like(logits).exponential_().log()).argmax(-1)
-        one_hot = F.one_hot(index, self.config.stoch_classes).to(probs.dtype)
-        return (one_hot + probs - probs.detach()).flatten(-2)
+        Probabilities are mixed with ``unimix`` uniform (every class stays reachable, the KL finite).
+        The sample inverts each group's CDF with one uniform number (K times fewer random draws than
+        Gumbel-max; CEM samples 512 candidates x 10 steps x 4 iterations), with straight-through
+        gradients when training.
+        """
+        config = self.config
+        probs = raw.unflatten(-1, (config.stoch_groups, config.stoch_classes)).softmax(-1)
+        if config.unimix > 0.0:
+            probs = (1.0 - config.unimix) * probs + config.unimix / config.stoch_classes
+        uniform = torch.rand(probs.shape[:-1], device=probs.device, dtype=probs.dtype).unsqueeze(-1)
+        index = (probs.cumsum(-1) < uniform).sum(-1).clamp_(max=config.stoch_classes - 1)
+        one_hot = F.one_hot(index, config.stoch_classes).to(probs.dtype)
+        if torch.is_grad_enabled():
+            one_hot = one_hot + probs - probs.detach()
+        return probs.log(), one_hot.flatten(-2)
 
     def img_step(self, state: RSSMState, action: torch.Tensor) -> RSSMState:
         """Prior step: s_t, a_t -> s_{t+1} ~ p(s_{t+1} | s_t, a_t)."""
         assert action.shape == (*state.shape, self.config.action_dim), (action.shape, state.shape)
         deter = self.cell(self.input_layer(torch.cat([state.stoch, action], -1)), state.deter)
-        logits = self._logits(self.prior_head(deter))
-        return RSSMState(deter, self.sample(logits), logits)
+        logits, stoch = self._stochastic(self.prior_head(deter))
+        return RSSMState(deter, stoch, logits)
 
     def posterior(self, prior: RSSMState, embed: torch.Tensor) -> RSSMState:
         """Posterior given the prior step's deterministic state and the next frame's embedding h_{t+1}."""
         assert embed.shape == (*prior.shape, self.config.embed_dim), (embed.shape, prior.shape)
-        logits = self._logits(self.posterior_head(torch.cat([prior.deter, embed], -1)))
-        return RSSMState(prior.deter, self.sample(logits), logits)
+        logits, stoch = self._stochastic(self.posterior_head(torch.cat([prior.deter, embed], -1)))
+        return RSSMState(prior.deter, stoch, logits)
 
     def filter(self, start: RSSMState, actions: torch.Tensor, embeds: torch.Tensor) -> tuple[RSSMState, RSSMState]:
         """Posterior and prior states for every embedding: actions (L, B, A) (the action that led to each

@@ -40,6 +40,8 @@ class WorldModel(nn.Module):
         self.decoder = ImageDecoder(config.feature_dim, config.decode_size, config.conv_depth)
         self.embed_decoder = mlp(config.feature_dim, config.hidden_dim, config.embed_dim, layers=1)
         self.change_head = mlp(config.feature_dim, config.change_hidden, config.change_size**2, layers=2)
+        # Change images are sparse: start the head at a few percent per pixel, not at 50%.
+        nn.init.constant_(self.change_head[-1].bias, config.change_prior_logit)
         self.device = torch.device(device)
         self.to(self.device, memory_format=torch.channels_last)
         self.optimizer = torch.optim.Adam(self.parameters(), lr=config.learning_rate, eps=1e-5)

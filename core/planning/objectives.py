@@ -42,12 +42,20 @@ def _with_start(first: RSSMState, states: RSSMState) -> RSSMState:
                      torch.cat([first.logits[None], states.logits[:-1]]))
 
 
-def _change_disagreement(world_model: WorldModel, ensemble: ChangeEnsemble, first: RSSMState,
-                         states: RSSMState, actions: torch.Tensor, next_change: torch.Tensor) -> torch.Tensor:
-    """Eq. (disag_rew) summed over the horizon: Var_k p_psi(k)(. | r_theta(c_t | s_t), s_t, a_t) -> (N,)."""
+def _change_terms(world_model: WorldModel, ensemble: ChangeEnsemble, first: RSSMState, states: RSSMState,
+                  actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(environment change, change disagreement), each summed over the horizon -> (N,), (N,).
+
+    The change images are pooled once: the mean of the pooled cells is the mean changed fraction
+    (Eq. max_ec), and the pooled cells are the ensemble's c_t input (Eq. disag_rew).
+    """
+    pooled = ensemble.pool(world_model.change(states))
+    environment = pooled.mean(-1).sum(0)
+    first_pooled = ensemble.pool(world_model.change(first[:1])).expand(first.shape[0], -1)
     taken = _with_start(first, states)
-    change = torch.cat([world_model.change(first)[None], next_change[:-1]])
-    return ensemble.disagreement(change, taken.stoch, actions).sum(0)
+    change_taken = torch.cat([first_pooled[None], pooled[:-1]])
+    disagreement = ensemble.pooled_disagreement(change_taken, taken.stoch, actions).sum(0)
+    return environment, disagreement
 
 
 def environment_change(world_model: WorldModel, start: RSSMState) -> ScoreFn:
@@ -67,7 +75,7 @@ def change_disagreement(world_model: WorldModel, ensemble: ChangeEnsemble, start
     @torch.no_grad()
     def score(actions: torch.Tensor) -> torch.Tensor:
         first, states = _rollout(world_model, start, actions)
-        return _change_disagreement(world_model, ensemble, first, states, actions, world_model.change(states))
+        return _change_terms(world_model, ensemble, first, states, actions)[1]
 
     return score
 
@@ -79,9 +87,7 @@ def alan(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState,
     @torch.no_grad()
     def score(actions: torch.Tensor) -> torch.Tensor:
         first, states = _rollout(world_model, start, actions)
-        next_change = world_model.change(states)
-        environment = next_change.mean((-1, -2)).sum(0)
-        disagreement = _change_disagreement(world_model, ensemble, first, states, actions, next_change)
+        environment, disagreement = _change_terms(world_model, ensemble, first, states, actions)
         return weights.change * environment + weights.change_disagreement * disagreement
 
     return score

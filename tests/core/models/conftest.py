@@ -1,0 +1,28 @@
+"""Fixtures for the model tests: one torch thread, a private data directory, one trained tiny model."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from core.models import WorldModelConfig
+from tests.core.models.synthetic import train_world_model
+
+TRAIN_UPDATES = 80
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _one_thread() -> None:
+    torch.set_num_threads(1)
+
+
+@pytest.fixture(autouse=True)
+def _data_dir(tmp_path, monkeypatch):
+    monkeypatch.setenv("ALAN_DATA", str(tmp_path / "data"))
+    return tmp_path / "data"
+
+
+@pytest.fixture(scope="session")
+def trained_world_model():
+    """A tiny world model trained on the pushing world -> (model, per-update metrics)."""
+    return train_world_model(WorldModelConfig.tiny(), TRAIN_UPDATES, batch=16, length=10, seed=0)

@@ -1,0 +1,82 @@
+"""The exploration objectives score candidates through the trained world model, and CEM on environment
+change finds sequences with more expected change than random shooting at the same budget."""
+
+from __future__ import annotations
+
+import torch
+
+from core.models import ChangeEnsemble, EnsembleConfig, LatentEnsemble, batch_to_tensors
+from core.planning import (
+    CEMConfig,
+    ObjectiveWeights,
+    alan,
+    change_disagreement,
+    environment_change,
+    latent_disagreement,
+    plan,
+    random_shooting,
+)
+from tests.core.models.synthetic import pushing_batch
+
+
+def _start(model, seed: int):
+    """The posterior after the first frame of a pushing trajectory (robot near the object), batch (1,)."""
+    data = batch_to_tensors(pushing_batch(1, 1, size=model.config.obs_size, seed=seed), model.device)
+    with torch.no_grad():
+        return model.observe(data["frames"], data["actions"])[:1, 0]
+
+
+def _expected(score_fn, actions: torch.Tensor, repeats: int = 128) -> float:
+    """Mean score of one sequence (H, A) over ``repeats`` sampled rollouts."""
+    torch.manual_seed(0)
+    return float(score_fn(actions[:, None].expand(-1, repeats, -1)).mean())
+
+
+def test_cem_finds_more_expected_change_than_random_shooting(trained_world_model):
+    model, _ = trained_world_model
+    config = CEMConfig(candidates=128, horizon=6, iterations=4, elites=16)
+    wins = 0
+    for seed in range(3):
+        score_fn = environment_change(model, _start(model, seed))
+        torch.manual_seed(seed)
+        cem = plan(score_fn, config, torch.zeros(6, 7), generator=torch.Generator().manual_seed(seed))
+        shooting = random_shooting(score_fn, 6, 7, config.evaluations, batch=config.candidates,
+                                   generator=torch.Generator().manual_seed(seed))
+        wins += _expected(score_fn, cem.actions) > _expected(score_fn, shooting.actions)
+    assert wins >= 2, wins
+
+
+def test_objectives_score_every_candidate(trained_world_model):
+    model, _ = trained_world_model
+    config = model.config
+    start = _start(model, 11)
+    change_ensemble = ChangeEnsemble(EnsembleConfig(members=3, hidden_dim=32), config)
+    latent_ensemble = LatentEnsemble(EnsembleConfig(members=3, hidden_dim=32), config)
+    actions = torch.rand(5, 9, config.action_dim) * 2 - 1
+    functions = {
+        "environment_change": environment_change(model, start),
+        "change_disagreement": change_disagreement(model, change_ensemble, start),
+        "alan": alan(model, change_ensemble, start),
+        "latent_disagreement": latent_disagreement(model, latent_ensemble, start),
+    }
+    for name, score_fn in functions.items():
+        scores = score_fn(actions)
+        assert scores.shape == (9,), (name, scores.shape)
+        assert torch.isfinite(scores).all(), name
+        assert (scores >= 0).all(), name
+    environment_bound = actions.shape[0]
+    assert (functions["environment_change"](actions) <= environment_bound).all()
+
+
+def test_alan_adds_its_two_terms(trained_world_model):
+    model, _ = trained_world_model
+    start = _start(model, 12)
+    ensemble = ChangeEnsemble(EnsembleConfig(members=3, hidden_dim=32), model.config)
+    actions = torch.rand(4, 6, model.config.action_dim) * 2 - 1
+    weights = ObjectiveWeights(change=2.0, change_disagreement=5.0)
+    scores = []
+    for score_fn in (alan(model, ensemble, start, weights), environment_change(model, start),
+                     change_disagreement(model, ensemble, start)):
+        torch.manual_seed(4)
+        scores.append(score_fn(actions))
+    torch.testing.assert_close(scores[0], 2.0 * scores[1] + 5.0 * scores[2])
