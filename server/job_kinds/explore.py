@@ -6,6 +6,7 @@ from typing import Any
 
 from server.job_kinds.results import jsonable
 from server.jobs import JobContext, JobKind
+from storage import crud
 from storage.models import Run
 
 
@@ -16,8 +17,19 @@ def run_explore(context: JobContext) -> dict[str, Any]:
     assert context.run_id is not None, "an exploration job belongs to a run"
     with context.lab.read_sessions() as session:
         config = ExploreConfig.from_dict(session.get_one(Run, context.run_id).config)
+    run_id = context.run_id
+
+    def record_metrics(step: int, values: dict[str, float]) -> None:
+        with context.lab.sessions() as session:
+            crud.log_metrics(session, run_id, step, values)
+
     summary = run_exploration(
-        config, context.lab.store, context.run_id, progress=context.progress, should_stop=context.should_stop
+        config,
+        context.lab.store,
+        run_id,
+        progress=context.progress,
+        should_stop=context.should_stop,
+        metrics=record_metrics,
     )
     return jsonable(summary)
 

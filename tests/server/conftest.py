@@ -2,12 +2,23 @@
 
 from __future__ import annotations
 
+import json
+import os
+import shutil
+import threading
+from pathlib import Path
+
 import numpy as np
 import pytest
+
+# Offscreen MuJoCo rendering (what `make test` exports too), set before anything imports mujoco.
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 from fastapi.testclient import TestClient
 
 from core.types import Trajectory
 from server.app import create_app
+from server.jobs import JOB_KINDS, JobContext, JobKind, register_job_kind
 from server.lab import Lab
 from server.settings import Settings
 from storage import crud
@@ -20,6 +31,45 @@ def settings(tmp_path, monkeypatch) -> Settings:
     monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
     monkeypatch.delenv("ALAN_DB_URL", raising=False)
     return Settings(data_dir=tmp_path, viser_enabled=False, workers=2, heartbeat_seconds=0.2, keepalive_seconds=0.5)
+
+
+@pytest.fixture(scope="session")
+def segmenter_checkpoint(tmp_path_factory) -> Path:
+    """A robot segmenter m_phi trained briefly on ground-truth masks of kitchen1 at the smoke preset's
+    image size: enough for f_c to run as it does in the lab (these tests check the server, not its accuracy)."""
+    import torch
+
+    from core.change.segmenter import SegmenterConfig, save_segmenter
+    from core.change.training import TrainConfig, train_segmenter
+    from core.explore import resolve
+    from core.kitchen import AlanKitchenEnv
+
+    torch.set_num_threads(1)
+    env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=resolve("smoke").env.image_size)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    frames, masks = [], []
+    for index in range(12):
+        env.randomize_arm(rng, near_objects=index % 2 == 0)
+        frames.append(env.render_camera(env.policy_camera)["rgb"])
+        masks.append(env.robot_mask())
+    env.close()
+    config = TrainConfig(epochs=4, batch_size=4, network=SegmenterConfig(resolution=32, channels=(8, 16, 16)))
+    model, _ = train_segmenter(np.stack(frames), np.stack(masks), config)
+    path = tmp_path_factory.mktemp("segmenter") / "segmenter.pt"
+    save_segmenter(model, path, {"purpose": "tests/server"})
+    return path
+
+
+@pytest.fixture
+def explorable(settings, segmenter_checkpoint) -> Settings:
+    """Settings whose data directory already holds a robot segmenter, so exploration starts at once."""
+    from core.change.checkpoints import model_path
+
+    target = model_path(settings.data_dir)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy(segmenter_checkpoint, target)
+    return settings
 
 
 @pytest.fixture
@@ -72,3 +122,59 @@ def add_run(
         run = crud.update_run(session, run.id, status=status)
     ids = [lab.store.append(run.id, index, make_trajectory(rng, success=s)) for index, s in enumerate(successes)]
     return run, ids
+
+
+WAIT = 60
+
+
+def read_events(client, auth, job_id: int, until=None) -> list[tuple[str, dict]]:
+    """(event kind, data) of the job's event stream, read until the server closes it (the job ended)
+    or until ``until(kind, data)`` holds for an event."""
+    events, kind = [], None
+    with client.stream("GET", f"/api/jobs/events?job_id={job_id}", headers=auth) as response:
+        assert response.status_code == 200
+        assert response.headers["content-type"].startswith("text/event-stream")
+        for line in response.iter_lines():
+            if line.startswith("event:"):
+                kind = line.split(":", 1)[1].strip()
+            elif line.startswith("data:"):
+                events.append((kind, json.loads(line.split(":", 1)[1])))
+                if until is not None and until(*events[-1]):
+                    break
+    return events
+
+
+class Gate:
+    """A job kind whose jobs report progress and then wait at a safe point until released or stopped."""
+
+    def __init__(self, name: str, owns_run: bool = False) -> None:
+        self.name = name
+        self.release = threading.Event()
+        self.started = threading.Semaphore(0)
+        self.kind = JobKind(name=name, function=self.run, description="test gate", owns_run=owns_run)
+
+    def run(self, context: JobContext) -> dict:
+        context.progress({"kind": "step", "done": 1, "total": 2})
+        self.started.release()
+        while not self.release.wait(0.01):
+            context.check_stop()
+        context.progress({"kind": "step", "done": 2, "total": 2})
+        return {"answer": 42, "params": context.params}
+
+
+@pytest.fixture
+def gate():
+    gate = Gate("test-gate")
+    register_job_kind(gate.kind)
+    yield gate
+    gate.release.set()
+    JOB_KINDS.pop(gate.name, None)
+
+
+@pytest.fixture
+def run_gate():
+    gate = Gate("test-run-gate", owns_run=True)
+    register_job_kind(gate.kind)
+    yield gate
+    gate.release.set()
+    JOB_KINDS.pop(gate.name, None)

@@ -1,0 +1,102 @@
+"""Real exploration through the API: a smoke run watched on the event stream, stop and resume, restart recovery."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+from PIL import Image
+
+from server.app import create_app
+
+from .conftest import read_events
+
+pytestmark = pytest.mark.slow
+
+
+def create_run(client, auth, **extra) -> dict:
+    body = {"kitchen": "kitchen1", "target": "cabinet", "method": "alan", "preset": "smoke", **extra}
+    response = client.post("/api/runs", json=body, headers=auth)
+    assert response.status_code == 201, response.text
+    (run,) = response.json()
+    return run
+
+
+def stored_one(kind: str, data: dict) -> bool:
+    return kind == "progress" and data.get("kind") == "trajectory"
+
+
+def test_a_smoke_exploration_end_to_end(explorable, auth):
+    with TestClient(create_app(explorable)) as client:
+        run = create_run(client, auth)
+        assert run["status"] in ("queued", "running") and run["total_trajectories"] == 4 and run["job_id"] is not None
+        events = read_events(client, auth, run["job_id"])
+
+        done = [data["done"] for kind, data in events if stored_one(kind, data)]
+        assert done == [1, 2, 3, 4]
+        assert all(data["run_id"] == run["id"] for _, data in events)
+        fractions = [data["fraction"] for kind, data in events if stored_one(kind, data)]
+        assert fractions == [0.25, 0.5, 0.75, 1.0]
+        assert events[-1] == ("job", {"job_id": run["job_id"], "kind": "explore", "run_id": run["id"],
+                                      "status": "finished", "error": None})
+
+        finished = client.get(f"/api/runs/{run['id']}").json()
+        assert finished["status"] == "finished" and finished["progress"] == 1.0
+        assert finished["trajectory_count"] == 4 and finished["finished_at"] is not None
+        job = client.get(f"/api/jobs/{run['job_id']}").json()
+        assert job["status"] == "finished" and job["result"]["stored"] == 4
+
+        page = client.get("/api/trajectories", params={"run_id": run["id"]}).json()
+        assert page["total"] == 4 and [t["index"] for t in page["items"]] == [0, 1, 2, 3]
+        assert [t["phase"] for t in page["items"]] == ["random", "random", "explore", "explore"]
+        frame = client.get(f"/api/trajectories/{page['items'][2]['id']}/frames/0.png")
+        assert frame.status_code == 200
+        size = finished["config"]["env"]["image_size"]
+        assert np.asarray(Image.open(io.BytesIO(frame.content))).shape == (size, size, 3)
+
+        curves = client.get(f"/api/metrics/runs/{run['id']}", params={"prefix": "loss/"}).json()
+        assert curves and all(point["name"].startswith("loss/") for point in curves)
+        successes = client.get("/api/metrics/successes", params={"run_id": run["id"]}).json()
+        assert len(successes["runs"][0]["cumulative"]) == 4
+
+
+def test_stop_then_resume_continues_without_duplicates(explorable, auth):
+    with TestClient(create_app(explorable)) as client:
+        run = create_run(client, auth, trajectories=6)
+        read_events(client, auth, run["job_id"], until=stored_one)
+        stopped = client.post(f"/api/runs/{run['id']}/stop", headers=auth)
+        assert stopped.status_code == 202
+        events = read_events(client, auth, run["job_id"])
+        assert events[-1][1]["status"] == "stopped"
+        after_stop = client.get(f"/api/runs/{run['id']}").json()
+        assert after_stop["status"] == "stopped" and 1 <= after_stop["trajectory_count"] < 6
+        assert client.post(f"/api/runs/{run['id']}/stop", headers=auth).status_code == 409
+        assert client.post(f"/api/runs/{run['id']}/start", headers=auth).status_code == 409
+
+        resumed = client.post(f"/api/runs/{run['id']}/resume", headers=auth)
+        assert resumed.status_code == 202 and resumed.json()["kind"] == "explore"
+        events = read_events(client, auth, resumed.json()["id"])
+        assert events[-1][1]["status"] == "finished"
+        start = next(data for kind, data in events if kind == "progress" and data.get("kind") == "start")
+        assert start["resumed"] and start["done"] == after_stop["trajectory_count"]
+        page = client.get("/api/trajectories", params={"run_id": run["id"]}).json()
+        assert [t["index"] for t in page["items"]] == list(range(6))
+
+
+def test_a_restart_interrupts_the_run_and_resume_finishes_it(explorable, auth):
+    with TestClient(create_app(explorable)) as client:
+        run = create_run(client, auth, trajectories=6)
+        read_events(client, auth, run["job_id"], until=stored_one)
+    # The lifespan's shutdown stopped the job at a safe point; the next server finds it interrupted.
+    with TestClient(create_app(explorable)) as client:
+        interrupted = client.get(f"/api/runs/{run['id']}").json()
+        assert interrupted["status"] == "interrupted"
+        assert client.get(f"/api/jobs/{run['job_id']}").json()["status"] == "interrupted"
+        resumed = client.post(f"/api/runs/{run['id']}/resume", headers=auth)
+        assert resumed.status_code == 202
+        events = read_events(client, auth, resumed.json()["id"])
+        assert events[-1][1]["status"] == "finished"
+        finished = client.get(f"/api/runs/{run['id']}").json()
+        assert finished["status"] == "finished" and finished["trajectory_count"] == 6
