@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import io
 import logging
 import threading
 from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
+from PIL import Image
 
 from core.kitchen import KITCHENS
 from server.schemas import RunCreate
 from server.viser_replay import ReplayPanel
+from storage.models import Goal
 
 if TYPE_CHECKING:
     from server.lab import Lab
@@ -207,13 +210,15 @@ class OperatorPanels:
         from fastapi import HTTPException
 
         from server.services import goals
+        from storage import crud
 
         target = self._goal_target()
         if target is None:
             return None
         settings = self.lab.settings
         suffix = name.rsplit(".", 1)[-1].lower()
-        content_type = {"png": "image/png", "jpg": "image/jpeg", "jpeg": "image/jpeg", "webp": "image/webp", "bmp": "image/bmp"}.get(suffix)
+        by_suffix = {kind.split("/")[1]: kind for kind in goals.ACCEPTED_TYPES} | {"jpg": "image/jpeg"}
+        content_type = by_suffix.get(suffix, f"application/x-{suffix}")
         try:
             if len(content) > settings.max_upload_bytes:
                 raise HTTPException(413, f"the upload is over the limit of {settings.max_upload_bytes} bytes")
@@ -221,36 +226,36 @@ class OperatorPanels:
         except HTTPException as error:
             self.say(f"Goal refused ({error.status_code}): {error.detail}")
             return None
-        with self.lab.sessions.begin() as session:
-            goal_id = goals.create_goal(session, self.view.kitchen, target, "uploaded", image, name=name).id
+        with self.lab.sessions() as session:
+            goal = crud.create_goal(
+                session, kitchen=self.view.kitchen, target=target, source="uploaded", image_png=goals.encode_png(image), name=name
+            )
+            goal_id = goal.id
         self.goal_image.image = image
         self.say(f"Goal #{goal_id} uploaded for {self.view.kitchen}/{target}.")
         return goal_id
 
     def capture_goal(self) -> int | None:
-        """Capture a goal with the scripted expert, as ``POST /api/goals/capture`` does; returns its id."""
+        """Capture a goal with the scripted expert through the handler of ``POST /api/goals/capture``."""
         from fastapi import HTTPException
 
-        from server.services import goals
-        from server.services.capture import capture_goal
+        from server.api.routes.goals import capture
+        from server.schemas import GoalCapture
 
         target = self._goal_target()
         if target is None:
             return None
         self.say(f"Capturing a {target} goal…")
         try:
-            captured = capture_goal(self.view.kitchen, target, seed=0, image_size=self.lab.settings.policy_image_size)
+            goal = capture(GoalCapture(kitchen=self.view.kitchen, target=target), self.lab, operator=None)
         except HTTPException as error:
-            self.say(f"Capture failed: {error.detail}")
+            self.say(f"Capture failed ({error.status_code}): {error.detail}")
             return None
-        with self.lab.sessions.begin() as session:
-            goal_id = goals.create_goal(
-                session, self.view.kitchen, target, "captured", captured.image,
-                object_state=captured.object_state, sim_state=captured.sim_state,
-            ).id
-        self.goal_image.image = captured.image
-        self.say(f"Goal #{goal_id} captured for {self.view.kitchen}/{target} after {captured.steps} expert steps.")
-        return goal_id
+        with self.lab.read_sessions() as session:
+            png = session.get_one(Goal, goal.id).image_png
+        self.goal_image.image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+        self.say(f"Goal #{goal.id} captured for {self.view.kitchen}/{target}.")
+        return goal.id
 
     def on_new_trajectory(self, run_id: int, count: int) -> None:
         self.replay.on_new_trajectory(run_id, count)

@@ -22,7 +22,7 @@ VIEW_LABELLER = "viser"
 class ReplayPanel:
     """Replays the watched run's trajectories in the mirror and the frame image, and labels them.
 
-    Labels go through ``server.services.labels.set_label``, the code behind ``PUT /api/.../label``.
+    Labels go through ``storage.crud.set_label``, the code behind ``PUT /api/trajectories/{id}/label``.
     """
 
     def __init__(self, server: viser.ViserServer, lab: Lab, view: ViserView, say: Callable[[str], None]) -> None:
@@ -111,24 +111,24 @@ class ReplayPanel:
         self.view.replay_step(trajectory, t)
 
     def show_verdicts(self) -> None:
-        from server.services.labels import current_labels
+        from storage import crud
 
         with self.lab.read_sessions() as session:
-            labels = [(label.labeller, label.success) for label in current_labels(session, self.trajectory_id)]
+            labels = [(label.labeller, label.success) for label in crud.current_labels(session, self.trajectory_id)]
         oracle = "success" if self.trajectory is not None and self.trajectory.success else "no success"
         human = ", ".join(f"{name}: {'success' if success else 'no success'}" for name, success in labels) or "none yet"
         self.verdicts.content = f"Trajectory id {self.trajectory_id}. Oracle: **{oracle}**. Labels: {human}."
 
     def label(self, success: bool) -> None:
         """Write the operator's label of the shown trajectory, as the dashboard's S / F keys do."""
-        from server.services.labels import set_label
+        from storage import crud
 
         if self.trajectory_id is None:
             self.say("No trajectory to label.")
             return
         labeller = self.labeller.value.strip() or VIEW_LABELLER
-        with self.lab.sessions.begin() as session:
-            set_label(session, self.trajectory_id, labeller, success, note="labelled in the Viser view")
+        with self.lab.sessions() as session:
+            crud.set_label(session, self.trajectory_id, labeller, success, note="labelled in the Viser view")
         self.say(f"Saved: trajectory {self.trajectory_id} **{'success' if success else 'no success'}** by {labeller}.")
         self.show_verdicts()
         self.refresh_chart(self.view.watched_run)

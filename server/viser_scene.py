@@ -5,6 +5,8 @@ from __future__ import annotations
 import logging
 import threading
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, TypeVar
 
 import mujoco
 import numpy as np
@@ -18,6 +20,7 @@ from core.kitchen.priors import PriorConfig, SimObjectDetector, detect_points, l
 from core.kitchen.scene import ARM_JOINTS, FINGER_JOINTS
 
 log = logging.getLogger("alan.viser")
+T = TypeVar("T")
 
 MASK_COLOURS = np.array([[230, 57, 70], [42, 157, 143], [233, 196, 106], [69, 123, 157]], dtype=np.float32)
 """Overlay colour of each object of a kitchen, in KITCHENS order (the last one is spare)."""
@@ -59,6 +62,9 @@ class KitchenScene:
     ``show_record`` poses the mirror from a stored step (proprioception and object state), so the view
     never touches the sampler's simulation; ``pick`` highlights an object, renders its point cloud and
     the arm's reset target, and calls ``on_pick`` so that the panels use it as the mask of new runs.
+
+    An EGL context belongs to the thread that made it current, and viser runs callbacks on a pool, so
+    the scene's own env lives on one render thread: ``call`` runs a function there and waits for it.
     """
 
     def __init__(self, server: viser.ViserServer, kitchen: str, on_pick: Callable[[str], None], image_size: int = 128) -> None:
@@ -68,8 +74,8 @@ class KitchenScene:
         self.labels: tuple[str, ...] = tuple(KITCHENS[kitchen])
         self.on_pick = on_pick
         self.lock = threading.RLock()
-        self.env = AlanKitchenEnv(kitchen=kitchen, target=self.labels[0], image_size=image_size)
-        self.env.reset(seed=0)
+        self._render_thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"alan-viser-render-{kitchen}")
+        self.env = self.call(self._make_env, kitchen, image_size)
         self.model: mujoco.MjModel = self.env.model
         self.data: mujoco.MjData = self.env.data
         self.detector = SimObjectDetector(self.env)
@@ -90,6 +96,15 @@ class KitchenScene:
         server.initial_camera.up = (0.0, 0.0, 1.0)
         self._attach_picking()
         self.prior_nodes: list[viser.SceneNodeHandle] = []
+
+    def _make_env(self, kitchen: str, image_size: int) -> AlanKitchenEnv:
+        env = AlanKitchenEnv(kitchen=kitchen, target=self.labels[0], image_size=image_size)
+        env.reset(seed=0)
+        return env
+
+    def call(self, function: Callable[..., T], *args: Any) -> T:
+        """Run ``function(*args)`` on the scene's render thread (where its env renders) and return the result."""
+        return self._render_thread.submit(function, *args).result()
 
     def _attach_picking(self) -> None:
         """Every mesh handle that draws only bodies of one object picks that object when clicked."""
@@ -126,15 +141,7 @@ class KitchenScene:
         assert label in self.labels, f"{label!r} is not an object of {self.kitchen}: {self.labels}"
         with self.lock:
             self.picked = label
-            self._sync_env()
-            config = PriorConfig()
-            cameras = self.env.cameras if config.both_cameras else (self.env.policy_camera,)
-            detectors = {camera: SimObjectDetector(self.env, camera) for camera in cameras}
-            clouds = [detect_points(self.env, detectors[camera], camera, label, config.size) for camera in cameras]
-            points = np.concatenate(clouds).astype(np.float32)
-            assert len(points) > 0, f"no camera's detector sees {label!r}"
-            prior = locate(self.env, label, config, detectors)
-            target = (prior.centre + prior.standoff).astype(np.float32)
+            points, target = self.call(self._prior, label)
             for node in self.prior_nodes:
                 node.remove()
             colour = tuple(int(c) for c in MASK_COLOURS[self.labels.index(label)])
@@ -148,12 +155,27 @@ class KitchenScene:
         self.on_pick(label)
         return {"points": points, "reset_target": target}
 
+    def _prior(self, label: str) -> tuple[np.ndarray, np.ndarray]:
+        """(points (N, 3), reset target (3,)) of ``label`` at the mirror's pose; on the render thread."""
+        self._sync_env()
+        config = PriorConfig()
+        cameras = self.env.cameras if config.both_cameras else (self.env.policy_camera,)
+        detectors = {camera: SimObjectDetector(self.env, camera) for camera in cameras}
+        clouds = [detect_points(self.env, detectors[camera], camera, label, config.size) for camera in cameras]
+        points = np.concatenate(clouds).astype(np.float32)
+        assert len(points) > 0, f"no camera's detector sees {label!r}"
+        prior = locate(self.env, label, config, detectors)
+        return points, (prior.centre + prior.standoff).astype(np.float32)
+
+    def _camera(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        self._sync_env()
+        rgb = self.env.render_camera(self.env.policy_camera)["rgb"]
+        return rgb, dict(self.detector.detect(rgb))
+
     def camera_image(self) -> np.ndarray:
         """The policy camera's view of the mirror with the detector's masks overlaid (the picked one stronger)."""
         with self.lock:
-            self._sync_env()
-            rgb = self.env.render_camera(self.env.policy_camera)["rgb"]
-            masks = dict(self.detector.detect(rgb))
+            rgb, masks = self.call(self._camera)
         return overlay_masks(rgb, masks, self.labels, self.picked)
 
     def show_record(self, proprio: np.ndarray, object_state: np.ndarray) -> None:
@@ -169,4 +191,5 @@ class KitchenScene:
             for node in self.prior_nodes:
                 node.remove()
             self.server.scene.reset()
-            self.env.close()
+            self.call(self.env.close)
+        self._render_thread.shutdown(wait=True)

@@ -177,6 +177,10 @@ class ViserView:
         for thread in (self._builder, self._follower):
             if thread is not None:
                 thread.join(timeout=30)
+        if self.scene is not None:
+            # Closes the scene's renderer on its own render thread (an EGL context cannot move threads).
+            self.scene.remove()
+            self.scene = None
         if self.server is not None:
             self.server.stop()
             self.server = None

@@ -55,17 +55,23 @@ def test_clicking_an_object_mesh_picks_it_and_shows_its_prior(scene):
         # The cloud sits on the object's prior part, and the target is the kitchen's own reset target.
         part = scene.env.part_position(label)
         assert np.linalg.norm(points.mean(axis=0) - part) < 0.08, (label, points.mean(axis=0), part)
-        prior = locate(scene.env, label, PriorConfig())
+        prior = scene.call(locate, scene.env, label, PriorConfig())
         target = np.asarray(scene.prior_nodes[1].position)
         np.testing.assert_allclose(target, prior.centre + prior.standoff, atol=1e-4)
 
 
+def _random_steps(env, seed: int, steps: int) -> dict:
+    _, info = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        _, _, _, _, info = env.step(rng.uniform(-1, 1, 7).astype(np.float32))
+    return info
+
+
 def test_the_mirror_follows_stored_records(scene):
     env = scene.env
-    observation, info = env.reset(seed=3)
-    rng = np.random.default_rng(0)
-    for _ in range(4):
-        observation, _, _, _, info = env.step(rng.uniform(-1, 1, 7).astype(np.float32))
+    # The scene's env renders on the scene's render thread (EGL contexts are per thread).
+    info = scene.call(_random_steps, env, 3, 4)
     scene.show_record(info["proprio"], info["object_state"])
     # Stored records are float32: the mirror matches the simulation to that precision.
     np.testing.assert_allclose(scene.mirror.qpos[env.ik.qpos_index], env.data.qpos[env.ik.qpos_index], atol=1e-5)
@@ -77,8 +83,7 @@ def test_the_mirror_follows_stored_records(scene):
 
 def test_the_camera_image_shows_the_detected_masks(scene):
     scene.pick("cabinet")
-    raw = scene.env.render_camera(scene.env.policy_camera)["rgb"]
-    masks = dict(scene.detector.detect(raw))
+    raw, masks = scene.call(scene._camera)
     image = scene.camera_image()
     assert image.shape == raw.shape and image.dtype == np.uint8
     covered = np.zeros(raw.shape[:2], dtype=bool)
