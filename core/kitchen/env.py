@@ -165,6 +165,12 @@ class AlanKitchenEnv(gym.Env):
         return self._observation(), self._info()
 
     def step(self, action):
+        info = self.advance(action)
+        truncated = self._t >= self.episode_length
+        return self._observation(), 0.0, False, truncated, info
+
+    def advance(self, action) -> dict[str, Any]:
+        """``step`` without the camera render: controller, physics, oracle; returns the step's info."""
         action = np.clip(np.asarray(action, dtype=np.float64).reshape(7), -1.0, 1.0)
         target_pos, target_rot = self.ik.target_from_action(self.data, action)
         self.data.ctrl[:7] = self.ik.solve(self.data.qpos, target_pos, target_rot)
@@ -181,8 +187,7 @@ class AlanKitchenEnv(gym.Env):
             verdict = oracle.judge(self.target, self._start_state, self.objects.object_state(self.data))
             if verdict["success"]:
                 self._events = {**verdict, "step": self._t}
-        truncated = self._t >= self.episode_length
-        return self._observation(), 0.0, False, truncated, self._info()
+        return self._info()
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -213,6 +218,11 @@ class AlanKitchenEnv(gym.Env):
             "reset_target": self._reset_target.astype(np.float32),
             "t": self._t,
         }
+
+    @property
+    def reset_target(self) -> np.ndarray:
+        """Where this episode's reset aimed the end effector (world frame)."""
+        return self._reset_target.copy()
 
     def ee_position(self) -> np.ndarray:
         return self.ik.site_pose(self.data)[0]

@@ -87,11 +87,11 @@ class CameraLayout:
 
 CAMERAS: dict[str, tuple[CameraLayout, CameraLayout]] = {
     "kitchen1": (
-        CameraLayout("left", (-0.95, -0.75, 2.75), (0.0, 0.55, 1.95)),
-        CameraLayout("right", (1.05, -0.65, 2.65), (-0.05, 0.55, 1.95)),
+        CameraLayout("left", (-1.0, -0.15, 2.75), (0.05, 0.5, 1.9)),
+        CameraLayout("right", (1.0, -0.25, 2.7), (-0.1, 0.5, 1.95)),
     ),
     "kitchen2": (
-        CameraLayout("left", (-0.35, -0.95, 2.8), (-0.2, 0.45, 1.9)),
-        CameraLayout("right", (1.05, -0.6, 2.65), (-0.2, 0.4, 1.95)),
+        CameraLayout("left", (-0.95, -0.2, 2.9), (0.05, 0.5, 1.85)),
+        CameraLayout("right", (1.1, -0.45, 2.85), (-0.25, 0.5, 1.95)),
     ),
 }
