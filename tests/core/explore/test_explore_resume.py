@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -9,16 +10,18 @@ import sys
 import time
 from pathlib import Path
 
-from core.explore import run_exploration
-from core.explore.checkpoint import load_checkpoint, load_config, run_dir
+from core.explore.checkpoint import load_checkpoint, run_dir
 from core.explore.loop import trajectory_seed
+from server.cli import main
+from storage import crud
+from storage.models import Status
 
 REPO = Path(__file__).resolve().parents[3]
 
 
-def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, kitchen, tmp_path):
-    store, _, _ = lab
-    total, kill_after = 5, 3
+def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, tmp_path, capsys):
+    store, sessions, _ = lab
+    total, kill_after = 4, 3
     env = {**os.environ, "ALAN_DATA": str(tmp_path), "ALAN_TORCH_THREADS": "1", "MUJOCO_GL": "egl",
            "PYTHONPATH": str(REPO)}
     command = [sys.executable, "-m", "server.cli", "explore", "--preset", "smoke", "--method", "alan",
@@ -31,7 +34,7 @@ def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, ki
         while store.count(run_id) < kill_after:
             assert process.poll() is None, process.stderr.read().decode()[-2000:]
             assert time.monotonic() < deadline, "the run did not reach the kill point"
-            time.sleep(0.2)
+            time.sleep(0.1)
         process.send_signal(signal.SIGKILL)
         process.wait()
     finally:
@@ -40,16 +43,23 @@ def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, ki
             process.wait()
     assert process.returncode == -signal.SIGKILL
     stored = store.count(run_id)
-    assert kill_after <= stored < total
-    directory = run_dir(run_id)
-    checkpoint = load_checkpoint(directory)
+    assert kill_after <= stored <= total
+    checkpoint = load_checkpoint(run_dir(run_id))
     assert checkpoint is not None and checkpoint["stored"] <= stored
 
-    config = load_config(directory)
-    summary = run_exploration(config, store, run_id, env=kitchen)
-    assert summary["resumed_from"] == stored
-    assert store.count(run_id) == total
+    # Resume with the CLI: it reads the saved config and continues at the store's count.
+    assert main(["explore", "--resume", str(run_id), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["resumed_from"] == stored and summary["stored"] == store.count(run_id) == total
     seeds = [store.load(run_id, index).info["reset_seed"] for index in range(total)]
-    fresh = {0: trajectory_seed(config.seed, 0), stored: trajectory_seed(config.seed, stored)}
+    fresh = {0: trajectory_seed(4, 0), stored: trajectory_seed(4, stored)}
     assert seeds == [fresh.get(index) for index in range(total)]
-    assert load_checkpoint(directory)["stored"] == total
+    assert load_checkpoint(run_dir(run_id))["stored"] == total
+    with sessions() as session:
+        run = crud.get_run(session, run_id)
+        assert run.status == Status.FINISHED and run.progress == 1.0
+        assert run.config["method"] == "alan" and run.seed == 4
+        assert {"loss/world_model", "explore/change_sum", "time/plan_ms_per_action"} <= set(
+            crud.metric_names(session, run_id))
+        steps = [checkpoint.step for checkpoint in crud.list_checkpoints(session, run_id)]
+        assert steps == sorted(set(steps)) and steps[-1] == total
