@@ -6,30 +6,27 @@ from typing import Any
 
 from server.job_kinds.results import jsonable
 from server.jobs import JobContext, JobKind
-from storage.models import Goal
 
 
 def run_reach_job(context: JobContext) -> dict[str, Any]:
-    """kNN retrieval then CEM refinement (core.goals.run_reach); each trial lands as a GoalTrial row."""
-    from core.goals import ReachConfig, load_run_context, run_reach
-    from server.cli.reach import StoreTrialSink, goal_spec_from_row
+    """kNN retrieval then CEM refinement over the run's data (``core.goals.run_reach`` through the
+    store-backed ``server.cli.reach.reach_stored_goal``); each trial lands as a GoalTrial row."""
+    from core.goals import ReachConfig
+    from server.cli.reach import reach_stored_goal
 
     assert context.run_id is not None, "a reach job belongs to the run whose data it uses"
     params = context.params
-    with context.lab.read_sessions() as session:
-        goal = goal_spec_from_row(session.get_one(Goal, params["goal_id"]))
     config = ReachConfig(
         top_trajectories=params["top_trajectories"], executions=params["executions"], seed=params["seed"]
     )
-    run = load_run_context(context.run_id, context.lab.store)
-    context.check_stop()
-    summary = run_reach(
-        goal,
-        run,
-        StoreTrialSink(context.lab.engine),
+    summary = reach_stored_goal(
+        context.lab.engine,
+        params["goal_id"],
+        context.run_id,
         config=config,
         progress=context.progress,
         should_stop=context.should_stop,
+        replace=True,
     )
     return jsonable(summary)
 

@@ -30,8 +30,12 @@ def stored_one(kind: str, data: dict) -> bool:
 
 def test_a_smoke_exploration_end_to_end(explorable, auth):
     with TestClient(create_app(explorable)) as client:
-        run = create_run(client, auth)
-        assert run["status"] in ("queued", "running") and run["total_trajectories"] == 4 and run["job_id"] is not None
+        run = create_run(client, auth, start=False)
+        assert run["status"] == "queued" and run["total_trajectories"] == 4 and run["job_id"] is None
+        started = client.post(f"/api/runs/{run['id']}/start", headers=auth)
+        assert started.status_code == 202 and started.json()["kind"] == "explore"
+        run["job_id"] = started.json()["id"]
+        assert client.post(f"/api/runs/{run['id']}/start", headers=auth).status_code == 409
         events = read_events(client, auth, run["job_id"])
 
         done = [data["done"] for kind, data in events if stored_one(kind, data)]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, status
 
 from server.deps import LabDep, OperatorDep, ReadSessionDep
-from server.errors import Conflict
+from server.errors import Conflict, Unprocessable
 from server.schemas import GoalTrialPublic, JobsStarted, ReachCreate
 from server.services.goals import get_goal
 from server.services.runs import LIVE, get_run, trajectory_counts
@@ -16,13 +16,15 @@ router = APIRouter(prefix="/reach", tags=["reach"])
 
 @router.post("", response_model=JobsStarted, status_code=status.HTTP_202_ACCEPTED)
 def start_reach(body: ReachCreate, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobsStarted:
-    """One "reach" job per run. 404 for an unknown goal or run, 409 for a run that is still exploring
-    or has no trajectories to retrieve from."""
-    get_goal(session, body.goal_id)
+    """One "reach" job per run. 404 for an unknown goal or run, 422 for a run of another kitchen,
+    409 for a run that is still exploring or has no trajectories to retrieve from."""
+    goal = get_goal(session, body.goal_id)
     run_ids = list(dict.fromkeys(body.run_ids))
     counts = trajectory_counts(session, run_ids)
     for run_id in run_ids:
         run = get_run(session, run_id)
+        if run.kitchen != goal.kitchen:
+            raise Unprocessable(f"goal {goal.id} is in {goal.kitchen}; run {run_id} explored {run.kitchen}")
         if run.status in LIVE:
             raise Conflict(f"run {run_id} is {run.status.value}; stop it or let it finish before reaching goals")
         if counts.get(run_id, (0, 0))[0] == 0:

@@ -62,17 +62,17 @@ def get_trajectory(
     record = store.get(trajectory_id)
     labels = [LabelPublic.model_validate(label) for label in crud.current_labels(session, trajectory_id)]
     mine = next((label for label in labels if operator is not None and label.labeller == operator.name), None)
-    return TrajectoryDetail.model_validate(row).model_copy(
-        update={
-            "method": row.run.method,
-            "labels": len(labels),
-            "my_label": mine,
-            "all_labels": labels,
-            "change_sum": [float(value) for value in record.change_sum],
-            "predicted_reward": None
-            if record.predicted_reward is None
-            else [float(value) for value in record.predicted_reward],
-        }
+    predicted = record.predicted_reward
+    return TrajectoryDetail(
+        **TrajectoryPublic.model_validate(row).model_dump(exclude={"method", "labels", "my_label"}),
+        method=row.run.method,
+        labels=len(labels),
+        my_label=mine,
+        all_labels=labels,
+        events=row.events,
+        info=row.info,
+        change_sum=[float(value) for value in record.change_sum],
+        predicted_reward=None if predicted is None else [float(value) for value in predicted],
     )
 
 

@@ -1,0 +1,100 @@
+"""``/api/runs``: creation (methods x seeds), validation, listing, details and the state rules of start/stop/resume."""
+
+from __future__ import annotations
+
+import pytest
+
+from ..conftest import add_run
+
+BODY = {"kitchen": "kitchen1", "target": "cabinet", "preset": "smoke", "start": False}
+
+
+def test_create_needs_an_operator(client):
+    assert client.post("/api/runs", json={**BODY, "method": "alan"}).status_code == 401
+    wrong = client.post("/api/runs", json={**BODY, "method": "alan"}, headers={"Authorization": "Bearer nope"})
+    assert wrong.status_code == 403
+    assert client.get("/api/runs").json() == []
+
+
+def test_create_several_methods_and_seeds_side_by_side(client, auth):
+    response = client.post("/api/runs", json={**BODY, "methods": ["alan", "ec"], "seeds": [0, 1]}, headers=auth)
+    assert response.status_code == 201
+    runs = response.json()
+    assert [(run["method"], run["seed"]) for run in runs] == [("alan", 0), ("alan", 1), ("ec", 0), ("ec", 1)]
+    assert {run["status"] for run in runs} == {"queued"}
+    assert {run["job_id"] for run in runs} == {None}
+    assert {run["total_trajectories"] for run in runs} == {4}
+    detail = client.get(f"/api/runs/{runs[3]['id']}").json()
+    assert detail["config"]["method"] == "ec" and detail["config"]["seed"] == 1
+    assert detail["config"]["preset"] == "smoke" and detail["checkpoints"] == 0
+
+
+def test_create_with_a_trajectory_budget(client, auth):
+    (run,) = client.post("/api/runs", json={**BODY, "method": "random", "trajectories": 7}, headers=auth).json()
+    assert run["total_trajectories"] == 7 and run["trajectory_count"] == 0
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"kitchen": "kitchen3"},
+        {"target": "knife", "kitchen": "kitchen2"},
+        {"method": None},
+        {"method": "dreamer"},
+        {"preset": "huge"},
+        {"seeds": [-1]},
+        {"trajectories": 0},
+        {"colour": "red"},
+    ],
+)
+def test_create_rejects_bad_requests(client, auth, change):
+    body = {**BODY, "method": "alan", **change}
+    if body["method"] is None:
+        del body["method"]
+    response = client.post("/api/runs", json=body, headers=auth)
+    assert response.status_code == 422, response.text
+    assert response.json()["detail"]
+    assert client.get("/api/runs").json() == []
+
+
+def test_list_filters_and_newest_first(client, lab):
+    first, _ = add_run(lab, method="alan", successes=(True, False))
+    second, _ = add_run(lab, method="ec", successes=(False,))
+    runs = client.get("/api/runs").json()
+    assert [run["id"] for run in runs] == [second.id, first.id]
+    assert runs[1]["trajectory_count"] == 2 and runs[1]["success_count"] == 1
+    assert [run["id"] for run in client.get("/api/runs", params={"method": "ec"}).json()] == [second.id]
+    assert client.get("/api/runs", params={"status": "running"}).json() == []
+    assert client.get("/api/runs", params={"method": "nope"}).status_code == 422
+
+
+def test_unknown_runs_are_404(client, auth):
+    assert client.get("/api/runs/404").status_code == 404
+    for action in ("start", "stop", "resume"):
+        response = client.post(f"/api/runs/404/{action}", headers=auth)
+        assert response.status_code == 404 and "no run" in response.json()["detail"]
+    assert client.get("/api/runs/not-a-number").status_code == 422
+
+
+def test_wrong_states_are_409(client, lab, auth):
+    finished, _ = add_run(lab, status="finished")
+    for action in ("start", "stop", "resume"):
+        response = client.post(f"/api/runs/{finished.id}/{action}", headers=auth)
+        assert response.status_code == 409, action
+        assert "finished" in response.json()["detail"]
+    (queued,) = client.post("/api/runs", json={**BODY, "method": "alan"}, headers=auth).json()
+    assert client.post(f"/api/runs/{queued['id']}/resume", headers=auth).status_code == 409
+
+
+def test_actions_need_an_operator(client, lab):
+    run, _ = add_run(lab, status="stopped")
+    for action in ("start", "stop", "resume"):
+        assert client.post(f"/api/runs/{run.id}/{action}").status_code == 401
+
+
+def test_stopping_a_run_that_was_never_started(client, auth):
+    (run,) = client.post("/api/runs", json={**BODY, "method": "alan"}, headers=auth).json()
+    stopped = client.post(f"/api/runs/{run['id']}/stop", headers=auth)
+    assert stopped.status_code == 202 and stopped.json()["status"] == "stopped"
+    assert client.get(f"/api/runs/{run['id']}").json()["status"] == "stopped"
+    assert client.post(f"/api/runs/{run['id']}/start", headers=auth).status_code == 409
