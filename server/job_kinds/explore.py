@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import logging
+import math
 from typing import Any
 
 from server.job_kinds.results import jsonable
 from server.jobs import JobContext, JobKind
 from storage import crud
 from storage.models import Run
+
+log = logging.getLogger("alan.jobs.explore")
 
 
 def run_explore(context: JobContext) -> dict[str, Any]:
@@ -20,8 +24,13 @@ def run_explore(context: JobContext) -> dict[str, Any]:
     run_id = context.run_id
 
     def record_metrics(step: int, values: dict[str, float]) -> None:
+        # SQLite stores NaN as NULL, which the Metric table refuses; a diverged loss must not end the run
+        # (it still shows in the progress events), so only the numbers are kept.
+        finite = {name: value for name, value in values.items() if not math.isnan(value)}
+        if len(finite) < len(values):
+            log.warning("run %s step %s: not storing NaN metrics %s", run_id, step, sorted(set(values) - set(finite)))
         with context.lab.sessions() as session:
-            crud.log_metrics(session, run_id, step, values)
+            crud.log_metrics(session, run_id, step, finite)
 
     summary = run_exploration(
         config,

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from fastapi import APIRouter, status
 
-from server.deps import LabDep, OperatorDep, ReadSessionDep
-from server.errors import Conflict, Unprocessable
-from server.schemas import GoalTrialPublic, JobsStarted, ReachCreate
+from server.deps import LabDep, OperatorDep, ReadSessionDep, SessionDep
+from server.errors import Conflict, NotFound, Unprocessable
+from server.schemas import GoalTrialPublic, JobsStarted, LabelSet, ReachCreate
 from server.services.goals import get_goal
 from server.services.runs import LIVE, get_run, trajectory_counts
 from storage import crud
+from storage.models import GoalTrial
 
 router = APIRouter(prefix="/reach", tags=["reach"])
 
@@ -39,3 +40,11 @@ def list_trials(session: ReadSessionDep, goal_id: int | None = None, run_id: int
     """Goal-reaching trials, optionally of one goal or one run."""
     trials = crud.list_goal_trials(session, goal_id=goal_id, run_id=run_id)
     return [GoalTrialPublic.model_validate(trial) for trial in trials]
+
+
+@router.put("/trials/{trial_id}/label", response_model=GoalTrialPublic)
+def label_trial(trial_id: int, body: LabelSet, session: SessionDep, operator: OperatorDep) -> GoalTrialPublic:
+    """The operator's verdict on a trial (how uploaded goals, which have no oracle state, are judged)."""
+    if session.get(GoalTrial, trial_id) is None:
+        raise NotFound(f"no goal trial with id {trial_id}")
+    return GoalTrialPublic.model_validate(crud.update_goal_trial(session, trial_id, human_success=body.success))
