@@ -117,7 +117,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "world_model": dataclasses.asdict(WorldModelConfig.small()),
     },
     "smoke": {
-        "env": {"image_size": 64, "episode_length": 6},
+        "env": {"image_size": 64, "episode_length": 5},
         "schedule": {
             "random_trajectories": 2,
             "explore_trajectories": 2,

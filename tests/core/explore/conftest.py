@@ -39,11 +39,11 @@ def segmenter_checkpoint(tmp_path_factory, kitchen) -> Path:
     kitchen.reset(seed=0)
     rng = np.random.default_rng(0)
     frames, masks = [], []
-    for index in range(12):
+    for index in range(8):
         kitchen.randomize_arm(rng, near_objects=index % 2 == 0)
         frames.append(kitchen.render_camera(kitchen.policy_camera)["rgb"])
         masks.append(kitchen.robot_mask())
-    config = TrainConfig(epochs=4, batch_size=4, network=SegmenterConfig(resolution=32, channels=(8, 16, 16)))
+    config = TrainConfig(epochs=3, batch_size=4, network=SegmenterConfig(resolution=32, channels=(8, 16, 16)))
     model, _ = train_segmenter(np.stack(frames), np.stack(masks), config)
     path = tmp_path_factory.mktemp("segmenter") / "segmenter.pt"
     save_segmenter(model, path, {"purpose": "tests/core/explore"})
