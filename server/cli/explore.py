@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from typing import Any
 
@@ -87,8 +88,10 @@ def _handle(args: argparse.Namespace) -> int:
                     crud.add_checkpoint(session, run_id, event["step"], event["path"], event["metrics"])
 
     def record_metrics(step: int, values: dict[str, float]) -> None:
+        # The Metric table holds numbers only; a diverged (NaN) loss still shows in the progress events.
+        finite = {name: value for name, value in values.items() if math.isfinite(value)}
         with sessions() as session:
-            crud.log_metrics(session, run_id, step, values)
+            crud.log_metrics(session, run_id, step, finite)
 
     with sessions() as session:
         crud.update_run(session, run_id, status="running")
