@@ -228,7 +228,7 @@ class GoalTrialPublic(_Public):
 
 
 class JobCreate(_Strict):
-    kind: Literal["segmenter"]
+    kind: Literal["segmenter", "reproduce"]
     params: dict[str, Any] = Field(default_factory=dict)
 
 

@@ -1,0 +1,21 @@
+"""Reproducing the paper's exploration figure (Fig. 7) and goal table (Table I): the plan of runs and the report.
+
+What runs where: ``server.cli.reproduce.run_reproduction`` explores and reaches goals through the lab's
+store (``alan reproduce`` and the server's "reproduce" job call it); this package holds what needs no
+storage: the plan (``ReproduceConfig``, ``RunKey``, the resumable ``Manifest``) and the report built
+from plain records (``write_report``: the figure PNG, the goal table in Markdown and CSV, raw CSVs).
+"""
+
+from core.reproduce.plan import Manifest, ReproduceConfig, RunKey, kitchen_of
+from core.reproduce.report import ExplorationRecord, GoalTrialRecord, exploration_curves, write_report
+
+__all__ = [
+    "ExplorationRecord",
+    "GoalTrialRecord",
+    "Manifest",
+    "ReproduceConfig",
+    "RunKey",
+    "exploration_curves",
+    "kitchen_of",
+    "write_report",
+]

@@ -1,0 +1,116 @@
+"""The plan of a reproduction: which (object, method, seed) runs, and a manifest that makes it resumable."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from core.explore.methods import METHODS
+from core.kitchen.layout import KITCHENS
+
+MANIFEST_NAME = "manifest.json"
+
+
+def kitchen_of(target: str) -> str:
+    """The kitchen that holds ``target``."""
+    for kitchen, targets in KITCHENS.items():
+        if target in targets:
+            return kitchen
+    raise KeyError(f"unknown target {target!r}; known: {', '.join(t for ts in KITCHENS.values() for t in ts)}")
+
+
+@dataclass(frozen=True)
+class RunKey:
+    """One exploration run of the reproduction: an object, a method, a seed."""
+
+    target: str
+    method: str
+    seed: int
+
+    @property
+    def kitchen(self) -> str:
+        return kitchen_of(self.target)
+
+    @property
+    def name(self) -> str:
+        return f"{self.target}/{self.method}/seed{self.seed}"
+
+
+@dataclass(frozen=True)
+class ReproduceConfig:
+    """What to reproduce: every target x method x seed explored at ``preset`` (``trajectories`` total per
+    run, the preset's otherwise), then each run reaches its object's captured goal (top 2 x 5 trials,
+    goal features ``features``)."""
+
+    preset: str = "small"
+    targets: tuple[str, ...] = ("cabinet", "knife")
+    methods: tuple[str, ...] = ("alan", "ec", "awr", "lexa", "random")
+    seeds: int = 2
+    trajectories: int | None = None
+    features: str = "tcn"
+    device: str | None = None
+
+    def __post_init__(self) -> None:
+        for target in self.targets:
+            kitchen_of(target)
+        unknown = [method for method in self.methods if method not in METHODS]
+        assert not unknown, f"unknown methods {unknown}; known: {sorted(METHODS)}"
+        assert self.seeds >= 1, self.seeds
+        assert self.targets and self.methods, (self.targets, self.methods)
+
+    def keys(self) -> list[RunKey]:
+        """Runs in the order they are explored: object by object, then seed, then method."""
+        return [RunKey(target, method, seed) for target in self.targets for seed in range(self.seeds)
+                for method in self.methods]
+
+    def identity(self) -> dict[str, Any]:
+        """What two invocations must share to continue one reproduction in the same output folder."""
+        return {"preset": self.preset, "trajectories": self.trajectories, "features": self.features}
+
+
+@dataclass
+class RunEntry:
+    """The manifest's record of one run: its id in the store and which stages have finished."""
+
+    run_id: int
+    explored: bool = False
+    reached: bool = False
+
+
+@dataclass
+class Manifest:
+    """``DIR/manifest.json``: the store's run and goal ids of a reproduction and what has finished.
+
+    Written after every stage (atomically: a temporary file, then a rename), so an interrupted
+    reproduction continues where it stopped and a finished run is never explored again.
+    """
+
+    path: Path
+    identity: dict[str, Any]
+    runs: dict[str, RunEntry] = field(default_factory=dict)
+    goals: dict[str, int] = field(default_factory=dict)
+
+    @classmethod
+    def open(cls, out_dir: Path, config: ReproduceConfig) -> Manifest:
+        """The manifest in ``out_dir`` (a new one when there is none). Raises ValueError when the folder
+        holds a reproduction with another preset, trajectory count or goal features."""
+        path = Path(out_dir) / MANIFEST_NAME
+        if not path.exists():
+            return cls(path=path, identity=config.identity())
+        data = json.loads(path.read_text())
+        if data["identity"] != config.identity():
+            raise ValueError(f"{path} belongs to a reproduction with {data['identity']}, not {config.identity()}; "
+                             "use another --out")
+        runs = {name: RunEntry(**entry) for name, entry in data["runs"].items()}
+        return cls(path=path, identity=data["identity"], runs=runs, goals=dict(data["goals"]))
+
+    def save(self) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        temporary = self.path.with_suffix(".tmp")
+        payload = {"identity": self.identity, "runs": {name: asdict(entry) for name, entry in self.runs.items()},
+                   "goals": self.goals}
+        temporary.write_text(json.dumps(payload, indent=2, sort_keys=True))
+        os.replace(temporary, self.path)

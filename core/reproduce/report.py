@@ -1,0 +1,174 @@
+"""The reproduction's report: the exploration figure (like Fig. 7), the goal table (like Table I), raw CSVs."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from core.goals.results import (
+    METHOD_ORDER,
+    TARGET_ORDER,
+    TARGET_TITLES,
+    TrialRecord,
+    format_table,
+    success_table,
+)
+
+METHOD_COLOURS = {"alan": "tab:red", "ec": "tab:blue", "awr": "tab:green", "lexa": "tab:orange", "random": "tab:gray"}
+"""ALAN in red, as in the paper's figure."""
+
+
+@dataclass(frozen=True)
+class ExplorationRecord:
+    """One stored trajectory of an exploration run, as the figure needs it (``success``: the oracle's)."""
+
+    target: str
+    method: str
+    seed: int
+    run_id: int
+    index: int
+    phase: str
+    success: bool
+
+
+@dataclass(frozen=True)
+class GoalTrialRecord:
+    """One goal-reaching trial of a run (``human_success``, when labelled, overrides the oracle)."""
+
+    target: str
+    method: str
+    seed: int
+    run_id: int
+    goal_id: int
+    trial: int
+    oracle_success: bool | None
+    human_success: bool | None
+    distance: float | None
+
+
+@dataclass(frozen=True)
+class Curve:
+    """Cumulative coincidental successes after each explored trajectory: the mean over seeds and the
+    band between the lowest and highest seed (the curves are cut to the shortest seed's length)."""
+
+    target: str
+    method: str
+    seeds: int
+    mean: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+
+
+def _ordered(names: set[str], order: Sequence[str]) -> list[str]:
+    return [name for name in order if name in names] + sorted(names - set(order))
+
+
+def exploration_curves(records: Sequence[ExplorationRecord]) -> list[Curve]:
+    """One curve per (target, method) over the explored phase (the random phase is every method's
+    shared start and is left out, as in the paper's plots of the exploration phase)."""
+    per_run: dict[tuple[str, str, int], list[ExplorationRecord]] = {}
+    for record in records:
+        if record.phase == "explore":
+            per_run.setdefault((record.target, record.method, record.seed), []).append(record)
+    curves = []
+    for target in _ordered({key[0] for key in per_run}, TARGET_ORDER):
+        for method in _ordered({key[1] for key in per_run if key[0] == target}, METHOD_ORDER):
+            runs = [sorted(rows, key=lambda row: row.index) for key, rows in sorted(per_run.items())
+                    if key[0] == target and key[1] == method]
+            length = min(len(rows) for rows in runs)
+            cumulative = np.stack([np.cumsum([row.success for row in rows[:length]]) for rows in runs]).astype(float)
+            assert cumulative.shape == (len(runs), length), cumulative.shape
+            curves.append(Curve(target, method, len(runs), cumulative.mean(0), cumulative.min(0), cumulative.max(0)))
+    return curves
+
+
+def plot_exploration(curves: Sequence[Curve], path: Path, title: str = "") -> None:
+    """One panel per object (three to a row, like Fig. 7): mean cumulative successes against explored
+    trajectories, a band from the worst to the best seed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    targets = list(dict.fromkeys(curve.target for curve in curves))
+    assert targets, "nothing to plot: no explored trajectories"
+    columns = min(3, len(targets))
+    rows = -(-len(targets) // columns)
+    figure, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.4 * rows), squeeze=False)
+    for axis, target in zip(axes.flat, targets, strict=False):
+        for curve in (curve for curve in curves if curve.target == target):
+            steps = np.arange(1, len(curve.mean) + 1)
+            colour = METHOD_COLOURS.get(curve.method)
+            axis.plot(steps, curve.mean, color=colour, label=f"{curve.method.upper()} ({curve.seeds} seeds)")
+            if curve.seeds > 1:
+                axis.fill_between(steps, curve.low, curve.high, color=colour, alpha=0.2, linewidth=0)
+        axis.set_title(TARGET_TITLES.get(target, target))
+        axis.set_xlabel("explored trajectories")
+        axis.set_ylabel("cumulative coincidental successes")
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize="small", loc="upper left")
+    for axis in list(axes.flat)[len(targets):]:
+        axis.set_visible(False)
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows(rows)
+
+
+def write_report(out_dir: Path, exploration: Sequence[ExplorationRecord], trials: Sequence[GoalTrialRecord],
+                 title: str = "") -> dict[str, Path]:
+    """Write everything into ``out_dir`` and return the paths by name:
+
+    exploration.png (the figure), exploration_trajectories.csv (every stored trajectory: its oracle
+    verdict and the cumulative count over the explored phase), exploration_curves.csv (the plotted
+    mean and band), goal_table.md / goal_table.csv (success rate per method x object over all seeds'
+    trials), goal_trials.csv (every trial).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = {name: out_dir / file for name, file in (
+        ("figure", "exploration.png"), ("trajectories", "exploration_trajectories.csv"),
+        ("curves", "exploration_curves.csv"), ("table_md", "goal_table.md"), ("table_csv", "goal_table.csv"),
+        ("trials", "goal_trials.csv"))}
+
+    rows, counts = [], {}
+    for record in sorted(exploration, key=lambda r: (r.target, r.method, r.seed, r.index)):
+        key = (record.target, record.method, record.seed)
+        explored, successes = counts.get(key, (0, 0))
+        if record.phase == "explore":
+            explored, successes = explored + 1, successes + int(record.success)
+            counts[key] = (explored, successes)
+        rows.append([*dataclasses.astuple(record)[:6], int(record.success), explored, successes])
+    _write_csv(paths["trajectories"], ["target", "method", "seed", "run_id", "index", "phase", "success",
+                                       "explored", "cumulative_successes"], rows)
+
+    curves = exploration_curves(exploration)
+    _write_csv(paths["curves"], ["target", "method", "seeds", "explored", "mean", "low", "high"], [
+        [curve.target, curve.method, curve.seeds, step + 1, float(curve.mean[step]), float(curve.low[step]),
+         float(curve.high[step])] for curve in curves for step in range(len(curve.mean))])
+    plot_exploration(curves, paths["figure"], title)
+
+    _write_csv(paths["trials"], [item.name for item in dataclasses.fields(GoalTrialRecord)],
+               [dataclasses.astuple(trial) for trial in trials])
+    table = success_table(TrialRecord(t.method, t.target, t.oracle_success, t.human_success) for t in trials)
+    paths["table_md"].write_text(format_table(table) + "\n" if table else "no goal trials yet\n")
+    _write_csv(paths["table_csv"], ["method", "target", "successes", "judged", "trials", "rate"], [
+        [method, target, cell.successes, cell.judged, cell.trials, "" if cell.rate is None else cell.rate]
+        for method in _ordered(set(table), METHOD_ORDER)
+        for target, cell in sorted(table[method].items(), key=lambda item: TARGET_ORDER.index(item[0])
+                                   if item[0] in TARGET_ORDER else len(TARGET_ORDER))])
+    return paths

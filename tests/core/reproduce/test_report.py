@@ -1,0 +1,94 @@
+"""The reproduction's report from plain records: curves over seeds, the figure, the CSVs and the goal table."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from core.reproduce import (
+    ExplorationRecord,
+    GoalTrialRecord,
+    Manifest,
+    ReproduceConfig,
+    exploration_curves,
+    write_report,
+)
+
+
+def _run(method: str, seed: int, successes: list[bool], random_phase: int = 2) -> list[ExplorationRecord]:
+    run_id = 10 * seed + len(method)
+    rows = [ExplorationRecord("knife", method, seed, run_id, index, "random", True) for index in range(random_phase)]
+    return rows + [ExplorationRecord("knife", method, seed, run_id, random_phase + index, "explore", success)
+                   for index, success in enumerate(successes)]
+
+
+def test_curves_count_explored_successes_only_with_mean_and_band_over_seeds():
+    records = _run("alan", 0, [True, False, True]) + _run("alan", 1, [False, False, True, True])
+    records += _run("lexa", 0, [False, False, False])
+    curves = {curve.method: curve for curve in exploration_curves(records)}
+
+    assert list(curves) == ["lexa", "alan"], "the paper's method order"
+    alan = curves["alan"]
+    assert alan.seeds == 2 and alan.target == "knife"
+    # Seeds cut to the shortest (3 explored); the random phase's successes are not counted.
+    np.testing.assert_allclose(alan.mean, [0.5, 0.5, 1.5])
+    np.testing.assert_allclose(alan.low, [0, 0, 1])
+    np.testing.assert_allclose(alan.high, [1, 1, 2])
+    np.testing.assert_allclose(curves["lexa"].mean, [0, 0, 0])
+
+
+def test_write_report_writes_the_figure_the_tables_and_the_raw_data(tmp_path):
+    records = _run("alan", 0, [True, True]) + _run("ec", 0, [False, True])
+    trials = [GoalTrialRecord("knife", "alan", 0, 3, 1, trial, trial < 6, None, 0.1) for trial in range(10)]
+    trials += [GoalTrialRecord("knife", "ec", 0, 2, 1, trial, False, trial == 0, 0.2) for trial in range(10)]
+    paths = write_report(tmp_path, records, trials, title="test")
+
+    assert paths["figure"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with open(paths["trajectories"]) as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 8
+    alan_rows = [row for row in rows if row["method"] == "alan"]
+    assert [row["cumulative_successes"] for row in alan_rows] == ["0", "0", "1", "2"]
+    assert [row["explored"] for row in alan_rows] == ["0", "0", "1", "2"]
+    with open(paths["curves"]) as handle:
+        curve_rows = list(csv.DictReader(handle))
+    assert [(row["method"], row["explored"], float(row["mean"])) for row in curve_rows] == [
+        ("ec", "1", 0.0), ("ec", "2", 1.0), ("alan", "1", 1.0), ("alan", "2", 2.0)]
+
+    table = paths["table_md"].read_text().splitlines()
+    assert table[0] == "| | Knife |"
+    # A human label overrides the oracle (EC's first trial).
+    assert table[2:] == ["| EC | 0.10 |", "| ALAN | 0.60 |"]
+    with open(paths["table_csv"]) as handle:
+        cells = {row["method"]: row for row in csv.DictReader(handle)}
+    assert cells["alan"]["successes"] == "6" and cells["alan"]["trials"] == "10" and float(cells["alan"]["rate"]) == 0.6
+    with open(paths["trials"]) as handle:
+        assert len(list(csv.DictReader(handle))) == 20
+
+
+def test_manifest_round_trip_and_refuses_another_reproduction(tmp_path):
+    from core.reproduce.plan import RunEntry
+
+    config = ReproduceConfig(preset="smoke", targets=("cabinet",), methods=("alan",), seeds=1)
+    manifest = Manifest.open(tmp_path, config)
+    manifest.runs["cabinet/alan/seed0"] = RunEntry(run_id=4, explored=True)
+    manifest.goals["cabinet"] = 2
+    manifest.save()
+
+    again = Manifest.open(tmp_path, config)
+    assert again.runs == {"cabinet/alan/seed0": RunEntry(run_id=4, explored=True, reached=False)}
+    assert again.goals == {"cabinet": 2}
+    with pytest.raises(ValueError, match="use another --out"):
+        Manifest.open(tmp_path, ReproduceConfig(preset="small", targets=("cabinet",), methods=("alan",), seeds=1))
+
+
+def test_config_orders_runs_and_rejects_unknown_names():
+    config = ReproduceConfig(targets=("cabinet", "pot"), methods=("alan", "ec"), seeds=2)
+    assert [key.name for key in config.keys()][:3] == ["cabinet/alan/seed0", "cabinet/ec/seed0", "cabinet/alan/seed1"]
+    assert config.keys()[-1].kitchen == "kitchen2"
+    with pytest.raises(KeyError):
+        ReproduceConfig(targets=("sink",))
+    with pytest.raises(AssertionError):
+        ReproduceConfig(methods=("plan2explore",))

@@ -1,0 +1,119 @@
+"""``alan reproduce`` end to end at smoke scale: one object x two methods x one seed, stopped, resumed, skipped."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from core.reproduce import ReproduceConfig
+from core.types import Cancelled
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture
+def lab_data(tmp_path, monkeypatch):
+    """A fresh ALAN_DATA holding a tiny robot segmenter (trained on ground-truth masks) so nothing trains m_phi."""
+    from core.change.checkpoints import model_path
+    from core.change.segmenter import SegmenterConfig, save_segmenter
+    from core.change.training import TrainConfig, train_segmenter
+    from core.explore import resolve
+    from core.kitchen import AlanKitchenEnv
+
+    monkeypatch.setenv("ALAN_DATA", str(tmp_path / "data"))
+    monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
+    monkeypatch.delenv("ALAN_DB_URL", raising=False)
+    torch.set_num_threads(1)
+    env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=resolve("smoke").env.image_size)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    frames, masks = [], []
+    for index in range(8):
+        env.randomize_arm(rng, near_objects=index % 2 == 0)
+        frames.append(env.render_camera(env.policy_camera)["rgb"])
+        masks.append(env.robot_mask())
+    env.close()
+    config = TrainConfig(network=SegmenterConfig(resolution=32, channels=(8, 16, 16)), epochs=2, batch_size=4)
+    model, _ = train_segmenter(np.stack(frames), np.stack(masks), config)
+    save_segmenter(model, model_path(tmp_path / "data"), {"command": "tests/core/reproduce"})
+    return tmp_path
+
+
+def _runs(engine) -> list:
+    from storage import crud
+    from storage.db import session_factory
+
+    with session_factory(engine)() as session:
+        return [(run.id, run.name, run.status.value) for run in crud.list_runs(session)]
+
+
+def test_reproduce_writes_the_report_resumes_a_stopped_run_and_skips_finished_ones(lab_data, capsys):
+    from core.explore import resolve
+    from server.cli import main
+    from server.cli.reproduce import run_reproduction
+    from storage.db import make_engine, upgrade
+
+    out = lab_data / "out"
+    config = ReproduceConfig(preset="smoke", targets=("cabinet",), methods=("alan", "random"), seeds=1,
+                             features="pixels")
+    engine = make_engine()
+    upgrade(engine)
+    trajectories = resolve("smoke").schedule.total_trajectories
+
+    # Stop during the second run's exploration: the first run is finished, the second is left stopped.
+    seen = []
+    with pytest.raises(Cancelled):
+        run_reproduction(engine, config, out, run_progress=seen.append,
+                         should_stop=lambda: any(e.get("run") == "cabinet/random/seed0" and e.get("kind") == "trajectory"
+                                                 for e in seen))
+    first_runs = _runs(engine)
+    assert [(name, status) for _, name, status in first_runs] == [
+        ("reproduce cabinet/random/seed0", "stopped"), ("reproduce cabinet/alan/seed0", "finished")]
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["runs"]["cabinet/alan/seed0"]["explored"] and not manifest["runs"]["cabinet/random/seed0"]["explored"]
+
+    # The command continues: the first run is skipped, the stopped one resumes under the same id, both reach.
+    assert main(["reproduce", "--preset", "smoke", "--out", str(out), "--targets", "cabinet", "--methods", "alan",
+                 "random", "--seeds", "1", "--features", "pixels", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert summary["runs"] == {name: entry["run_id"] for name, entry in manifest["runs"].items()}
+    assert all(entry["explored"] and entry["reached"] for entry in manifest["runs"].values())
+    runs = _runs(engine)
+    reproduce_runs = [run for run in runs if run[1].startswith("reproduce ")]
+    assert [run[0] for run in reproduce_runs] == [run[0] for run in first_runs], "no new exploration run"
+    assert all(status == "finished" for _, _, status in runs)
+    assert summary["trajectories"] == 2 * trajectories and summary["trials"] == 2 * 10
+
+    for name in ("figure", "trajectories", "curves", "table_md", "table_csv", "trials"):
+        assert (out / summary["files"][name].split("/")[-1]).stat().st_size > 0, name
+    assert (out / "exploration.png").read_bytes()[:4] == b"\x89PNG"
+    with open(out / "exploration_trajectories.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 2 * trajectories and {row["method"] for row in rows} == {"alan", "random"}
+    table = (out / "goal_table.md").read_text().splitlines()
+    assert table[0] == "| | Cabinet |" and [line.split(" |")[0] for line in table[2:]] == ["| ALAN", "| RANDOM"]
+    with open(out / "goal_table.csv") as handle:
+        assert [(row["method"], row["trials"]) for row in csv.DictReader(handle)] == [("alan", "10"), ("random", "10")]
+
+    # A third invocation finds everything finished: nothing explored, nothing reached again.
+    events = []
+    again = run_reproduction(engine, config, out, progress=events.append)
+    stages = [event for event in events if event["stage"] in ("explore", "reach")]
+    assert len(stages) == 4 and all(event["skipped"] for event in stages)
+    assert _runs(engine) == runs and again["trials"] == 20
+    engine.dispose()
+
+
+def test_reproduce_job_parameters_are_validated():
+    from server.job_kinds.reproduce import reproduce_config
+
+    config = reproduce_config({"preset": "smoke", "targets": ["knife"], "methods": ["alan"], "seeds": 1})
+    assert config.keys()[0].name == "knife/alan/seed0"
+    for params in ({"targets": ["sink"]}, {"methods": ["dqn"]}, {"seeds": 0}, {"out": "/etc"}):
+        with pytest.raises(ValueError):
+            reproduce_config(params)
