@@ -70,7 +70,9 @@ class AlanKitchenEnv(gym.Env):
         distances = [np.linalg.norm(np.array(camera.pos) - home_ee) for camera in layout.CAMERAS[kitchen]]
         self.policy_camera = self.cameras[int(np.argmax(distances))]
         self.prior_target: priors.PriorTarget | None = None
+        self._prior_arm: np.ndarray | None = None  # reset joints for the un-jittered prior target
         self.interventions = 0
+        self.divergences = 0  # physics blow-ups caught and repaired (should stay 0)
         self._fresh = True
         self._t = 0
         self._start_state = self.objects.object_state(self.data)
@@ -132,10 +134,28 @@ class AlanKitchenEnv(gym.Env):
                 best, best_error = qpos[self._arm_qpos].copy(), error
         return best
 
+    def _sample_workspace_start(self, attempts: int = 10) -> tuple[np.ndarray, np.ndarray]:
+        """A uniformly drawn gripper-down start the arm actually reaches: redrawn when IK falls short
+        or the arm, once placed, is pushed away by furniture it would pass through."""
+        for _ in range(attempts):
+            target = self.np_random.uniform(WORKSPACE_RESET_LOW, WORKSPACE_RESET_HIGH)
+            arm = self.solve_reset(target, "down")
+            self._place_arm(arm)
+            if np.linalg.norm(self.ee_position() - target) < 0.02:
+                break
+        return target, arm
+
+    def _refine(self, arm: np.ndarray, position: np.ndarray) -> np.ndarray:
+        """IK from ``arm`` to ``position``, keeping that configuration's gripper orientation."""
+        qpos = self._initial_qpos.copy()
+        qpos[self._arm_qpos] = arm
+        _, rotation = self.ik.forward(qpos)
+        self.ik.posture = arm
+        return self.ik.solve(qpos, position, rotation, 30)
+
     # ----------------------------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = options or {}
         if seed is not None or self._fresh or self.reset_mode == "all_objects":
             self._restore_initial_scene()
             if seed is not None or self._fresh:
@@ -148,16 +168,18 @@ class AlanKitchenEnv(gym.Env):
                     self.interventions += 1
         orientation = layout.OBJECTS[self.target].reset_orientation
         if self.reset_mode == "workspace":
-            self._reset_target = self.np_random.uniform(WORKSPACE_RESET_LOW, WORKSPACE_RESET_HIGH)
-            orientation = "down"
+            self._reset_target, arm = self._sample_workspace_start()
         else:
             if self.prior_target is None:
                 self._place_arm(layout.HOME_QPOS)
                 self.prior_target = priors.locate(self, self.target, self.prior_config)
+                nominal = np.clip(self.prior_target.centre + self.prior_target.standoff,
+                                  layout.WORKSPACE_LOW, layout.WORKSPACE_HIGH)
+                self._prior_arm = self.solve_reset(nominal, orientation)
             self._reset_target = self.prior_target.reset_target(self.np_random, self.prior_config.jitter)
-        self._reset_target = np.clip(self._reset_target, layout.WORKSPACE_LOW, layout.WORKSPACE_HIGH)
-        arm = self.solve_reset(self._reset_target, orientation)
-        self._place_arm(arm)
+            self._reset_target = np.clip(self._reset_target, layout.WORKSPACE_LOW, layout.WORKSPACE_HIGH)
+            arm = self._refine(self._prior_arm, self._reset_target)  # a small step from the nominal pose
+            self._place_arm(arm)
         self.ik.posture = arm
         self._t = 0
         self._start_state = self.objects.object_state(self.data)
@@ -180,6 +202,7 @@ class AlanKitchenEnv(gym.Env):
             # The solver diverged: put the whole kitchen back and count it as an intervention.
             self._restore_initial_scene()
             self.interventions += 1
+            self.divergences += 1
         # mj_step leaves positions-derived quantities one substep stale; recompute them for the readings.
         mujoco.mj_forward(self.model, self.data)
         self._t += 1

@@ -107,8 +107,8 @@ def expert_policy(env: AlanKitchenEnv) -> Policy:
         "knife": (Waypoint((0, 0, 0.03), False), Waypoint((0, 0, 0.004), False, 0.008),
                   Waypoint((0, 0, 0.004), True, 0.03, hold=1), Waypoint((0, 0, 0.15), True)),
         "pan": (Waypoint((0, -0.03, 0), False, 0.02), Waypoint((0, 0, 0), False, 0.01),
-                Waypoint((0, 0, 0), True, 0.03, hold=1), Waypoint((0, 0, 0.022), True, 0.008),
-                Waypoint((0, -0.16, 0.022), True)),
+                Waypoint((0, 0, 0), True, 0.03, hold=1), Waypoint((0, 0, 0.03), True, 0.008),
+                Waypoint((0, -0.16, 0.03), True)),
         "shelf": (Waypoint((-0.07, 0, 0), True, 0.02), Waypoint((0.16, 0, 0), True)),
         "pot": (Waypoint((0, -0.14, -0.06), True, 0.02), Waypoint((0, 0.06, -0.06), True)),
     }

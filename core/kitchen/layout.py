@@ -31,8 +31,8 @@ class ObjectLayout:
 
     kind: "hinge" (a door, state = joint angle), "slide" (a panel, state = position) or "free"
     (a body, state = position and quaternion). ``body`` names the moving body (its subtree is the
-    object's mask); ``prior_geoms`` are the geom-name prefixes of the part the reset aims at
-    (a handle for doors and the pan, the whole body otherwise).
+    object's mask); ``prior_geoms`` names the geoms of the part the reset aims at (a handle's bar for
+    the doors and the pan, the knife's handle, the pot's lid).
     """
 
     label: str

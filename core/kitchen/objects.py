@@ -39,7 +39,7 @@ class SceneObjects:
             bodies = subtree_bodies(model, model.body(item.body).id)
             geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies and model.geom_group[g] < 3]
             self.geoms[item.label] = np.array(geoms)
-            parts = [g for g in geoms if model.geom(g).name.startswith(item.prior_geoms)]
+            parts = [g for g in geoms if model.geom(g).name in item.prior_geoms]
             assert parts, f"{item.label}: no geoms named {item.prior_geoms}"
             self.prior_geoms[item.label] = np.array(parts)
         robot_bodies = subtree_bodies(model, model.body(scene.ROBOT_ROOT).id)

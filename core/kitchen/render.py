@@ -42,8 +42,8 @@ class KitchenRenderer:
 
     def render(self, data: mujoco.MjData, camera: str, height: int, width: int, depth: bool = False,
                segmentation: bool = False, pretty: bool = False) -> dict[str, np.ndarray]:
-        """``rgb`` (H, W, 3) uint8, and when asked ``depth`` (H, W) float32 metres and ``segmentation``
-        (H, W) int32 geom ids (-1 where no geom)."""
+        """``rgb`` (H, W, 3) uint8, and when asked ``depth`` (H, W) float32 metres (pixels that see no
+        geometry read the far clipping distance) and ``segmentation`` (H, W) int32 geom ids (-1: none)."""
         renderer = self._renderer(height, width, pretty)
         renderer.update_scene(data, camera=camera)
         result = {"rgb": renderer.render().copy()}

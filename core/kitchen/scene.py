@@ -75,7 +75,7 @@ def _add_pan(world: mujoco.MjsBody) -> None:
     peg = _geom(stand, "pan_peg", CAPSULE, (0.008,), rgba=grey)
     peg.fromto = [0, -0.012, base[2], 0, -0.012 - layout.PAN_PEG_LENGTH, base[2]]
     # A knob at the tip: the pan's loop has to be lifted over it to come off.
-    _geom(stand, "pan_peg_tip", SPHERE, (0.013,), (0, -0.012 - layout.PAN_PEG_LENGTH, base[2] + 0.002), grey)
+    _geom(stand, "pan_peg_tip", SPHERE, (0.012,), (0, -0.012 - layout.PAN_PEG_LENGTH, base[2] + 0.002), grey)
 
     pos, quat = layout.PAN_HOOK_POSE
     pan = world.add_body(name="pan", pos=list(pos), quat=list(quat))
@@ -133,7 +133,7 @@ def _add_fridge(world: mujoco.MjsBody) -> None:
     # The bar stands 8 cm off the door so an open gripper fits around it.
     bar.fromto = [handle_x, -0.10, 0.24, handle_x, -0.10, 0.46]
     for i, z in enumerate((0.25, 0.45)):
-        post = _geom(door, f"fridge_handle_post{i}", CAPSULE, (0.008,), rgba=metal, mass=0.01)
+        post = _geom(door, f"fridge_post{i}", CAPSULE, (0.008,), rgba=metal, mass=0.01)
         post.fromto = [handle_x, -0.015, z, handle_x, -0.10, z]
 
 
@@ -176,12 +176,13 @@ def _name_handles(spec: mujoco.MjSpec) -> None:
         body = spec.body(body_name)
         if body is None:
             continue
-        index = 0
+        visual = [geom for geom in body.geoms if geom.type == CYLINDER and geom.group != 4 and not geom.name]
+        bar = max(visual, key=lambda geom: geom.size[1])  # the grip; the shorter cylinders are its posts
+        bar.name = label
+        for index, post in enumerate(geom for geom in visual if geom is not bar):
+            post.name = f"{label}_post{index}"
         for geom in body.geoms:
-            if geom.type == CYLINDER and geom.group != 4 and not geom.name:
-                geom.name = f"{label}{index}"
-                index += 1
-            elif geom.type == CYLINDER and geom.group == 4:
+            if geom.type == CYLINDER and geom.group == 4:
                 _slippery_about_axis(geom)
 
 
@@ -211,7 +212,7 @@ def build_model(kitchen: str) -> mujoco.MjModel:
         spec.joint(name).damping = [50.0 if name[-1] in "1234" else 8.0, 0.0, 0.0]
     for name in FINGER_JOINTS:
         spec.joint(name).damping = [5.0, 0.0, 0.0]
-        spec.joint(name).armature = 0.02
+        spec.joint(name).armature = 0.05
     for actuator in spec.actuators:
         if "gripper" in actuator.name:  # a firmer grip than the stock 500 N/m: holds the 0.7 kg pan
             actuator.gainprm[0] = 1500.0
