@@ -28,9 +28,9 @@ class TimeContrastiveConfig:
     """
 
     image_size: int = 64
-    channels: tuple[int, ...] = (32, 64, 64, 128)
+    channels: tuple[int, ...] = (16, 32, 64, 64)
     embed_dim: int = 64
-    steps: int = 800
+    steps: int = 400
     batch: int = 32
     learning_rate: float = 3e-4
     positive_window: int = 2

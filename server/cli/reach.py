@@ -159,11 +159,33 @@ def stored_table(session: Any) -> dict[str, Any]:
     return success_table(TrialRecord(*row) for row in rows)
 
 
+def create_uploaded_goal(session: Any, data: bytes, kitchen: str, target: str, size: int, name: str = "") -> Any:
+    """Validate an uploaded image (``core.goals.decode_goal_image``: ValueError with the reason when it
+    is not usable), resize it to ``size`` and store it as an uploaded Goal row."""
+    from core.goals import decode_goal_image, encode_png
+    from storage import crud
+
+    image = decode_goal_image(data, size)
+    return crud.create_goal(session, kitchen=kitchen, target=target, source="uploaded", image_png=encode_png(image),
+                            name=name)
+
+
+def create_captured_goal(session: Any, kitchen: str, target: str, size: int, seed: int = 0) -> Any:
+    """Capture a goal with the scripted expert (``core.goals.capture_goal``) and store it with its object
+    state and simulator snapshot; RuntimeError when the expert does not get there."""
+    from core.goals import capture_goal, encode_png
+    from storage import crud
+
+    captured = capture_goal(kitchen, target, image_size=size, seed=seed)
+    return crud.create_goal(session, kitchen=kitchen, target=target, source="captured",
+                            image_png=encode_png(captured.goal.image), name=f"{captured.goal.name} seed {seed}",
+                            object_state=captured.goal.object_state.tolist(),
+                            sim_state=captured.sim_state.astype("float64").tobytes())
+
+
 def _store_goal(engine: Any, spec: str, run_id: int, seed: int) -> int:
     """Store the goal named on the command line and return its id (a number is taken as an id)."""
     from core.explore.checkpoint import load_config, run_dir
-    from core.goals import capture_goal, decode_goal_image, encode_png
-    from storage import crud
     from storage.db import session_factory
 
     if spec.isdigit():
@@ -172,20 +194,13 @@ def _store_goal(engine: Any, spec: str, run_id: int, seed: int) -> int:
     size = config.env.image_size
     with session_factory(engine)() as session:
         if spec == "capture":
-            captured = capture_goal(config.kitchen, config.target, image_size=size, seed=seed)
-            goal = crud.create_goal(session, kitchen=config.kitchen, target=config.target, source="captured",
-                                    image_png=encode_png(captured.goal.image), name=captured.goal.name,
-                                    object_state=captured.goal.object_state.tolist(),
-                                    sim_state=captured.sim_state.astype("float64").tobytes())
-            print(f"captured goal {goal.id}: {config.target} {captured.event} after {captured.steps} expert steps",
-                  file=sys.stderr)
+            goal = create_captured_goal(session, config.kitchen, config.target, size, seed)
+            print(f"captured goal {goal.id}: {goal.name}", file=sys.stderr)
             return goal.id
         path = Path(spec)
         if not path.is_file():
             raise SystemExit(f"--goal {spec!r} is neither a goal id, 'capture', nor an image file")
-        image = decode_goal_image(path.read_bytes(), size)
-        goal = crud.create_goal(session, kitchen=config.kitchen, target=config.target, source="uploaded",
-                                image_png=encode_png(image), name=path.name)
+        goal = create_uploaded_goal(session, path.read_bytes(), config.kitchen, config.target, size, path.name)
         print(f"stored {path} as uploaded goal {goal.id}", file=sys.stderr)
         return goal.id
 
@@ -220,7 +235,10 @@ def _handle(args: argparse.Namespace) -> int:
     if args.goal is None or args.run is None:
         raise SystemExit("alan reach needs --goal and --run (or --table)")
     configure_threads()
-    goal_id = _store_goal(engine, args.goal, args.run, args.seed)
+    try:
+        goal_id = _store_goal(engine, args.goal, args.run, args.seed)
+    except (ValueError, FileNotFoundError, RuntimeError) as error:
+        raise SystemExit(f"cannot use --goal {args.goal!r} with run {args.run}: {error}") from error
     config = ReachConfig(top_trajectories=args.top, executions=args.executions, features=args.features,
                          seed=args.seed)
     bars: dict[str, Any] = {}

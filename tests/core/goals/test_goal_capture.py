@@ -11,7 +11,7 @@ from core.kitchen.oracle import judge
 pytestmark = pytest.mark.slow
 
 
-@pytest.mark.parametrize("target", ["cabinet", "knife"])
+@pytest.mark.parametrize("target", ["knife"])  # the cabinet is captured through `alan reach --goal capture`
 def test_a_captured_goal_shows_the_object_in_its_goal_state(target):
     capture = capture_goal("kitchen1", target, image_size=32, seed=0, settle_steps=2)
     goal = capture.goal

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -9,6 +11,7 @@ import torch
 from core.goals import ReachConfig, TrialRecord, load_run_context, run_reach, success_table
 from core.goals.goal import GoalSpec, encode_png
 from core.goals.reach import GoalActor, judge_trial
+from core.kitchen.oracle import judge
 from core.types import Cancelled, Trajectory
 
 pytestmark = pytest.mark.slow
@@ -98,10 +101,11 @@ def test_reach_end_to_end_at_smoke_scale_stores_ten_trials(explored):
     assert store.count(run_id) == 4, "trials never land in the exploration run"
     assert store.count(summary["reach_run_id"]) == 10
     stored = store.get(trials[0].trajectory_id)
-    assert stored.phase == "goal" and stored.length == 6
+    steps = source.length
+    assert stored.phase == "goal" and stored.length == steps, "a trial lasts the run's episode length"
     assert stored.info["goal"]["goal_id"] == goal_id and stored.info["goal"]["rank"] == 0
     assert stored.info["goal"]["source_index"] == source_index
-    assert stored.change.shape == (7, 32, 32)
+    assert stored.change.shape == (steps + 1, *source.change.shape[1:])
     # A second attempt must ask to replace the first one's trial rows.
     with pytest.raises(ValueError, match="already has 10 trials"):
         reach_stored_goal(engine, goal_id, run_id, ReachConfig(features="pixels"))
@@ -116,14 +120,14 @@ def test_refinement_starts_from_the_retrieved_actions_and_cancels(explored):
                       check_stop=lambda: None)
     observation, info = env.reset(seed=5)
     actor.begin(observation, info)
-    torch.testing.assert_close(actor.mean, torch.as_tensor(source.actions[:3]))
+    torch.testing.assert_close(actor.mean, torch.tensor(np.array(source.actions[:3])))
     action, score = actor.act(observation, info)
     assert action.shape == (7,) and -1.0 <= action.min() and action.max() <= 1.0
     assert actor.mean.shape == (2, 7), "the warm start keeps the rest of the plan toward the matched step"
     assert score <= 0.0 and len(actor.distances) == 1
 
-    # should_stop is asked before each trial and before each of its 6 steps: stop when trial 1 would start.
-    stop_after = iter(range(1 + 6))
+    # should_stop is asked before each trial and before each of its steps: stop when trial 1 would start.
+    stop_after = iter(range(1 + source.length))
     goal = GoalSpec(image=goal_image, kitchen="kitchen1", target="cabinet", source="uploaded", goal_id=7)
 
     class Collect:
@@ -140,7 +144,7 @@ def test_refinement_starts_from_the_retrieved_actions_and_cancels(explored):
                   should_stop=lambda: next(stop_after, None) is None)
     assert len(sink.results) == 1
     assert sink.results[0].oracle_success is None, "an uploaded goal is judged by operators"
-    assert sink.results[0].trajectory.phase == "goal" and sink.results[0].trajectory.length == 6
+    assert sink.results[0].trajectory.phase == "goal" and sink.results[0].trajectory.length == source.length
 
 
 def _trajectory_with_door(angles: list[float]) -> Trajectory:
@@ -174,3 +178,58 @@ def test_captured_goals_need_the_goal_event_and_uploaded_ones_get_a_hint():
     assert judge_trial(uploaded, closes) == (None, "closed")
     records = [TrialRecord("alan", "cabinet", judge_trial(captured, t)[0]) for t in (opens, closes)]
     assert success_table(records)["alan"]["cabinet"].rate == 0.5
+
+
+def test_the_cli_stores_an_uploaded_goal_reaches_it_and_prints_the_table(explored, tmp_path, capsys):
+    from server.cli import main
+    from server.cli.reach import stored_table
+    from storage import crud
+    from storage.db import session_factory
+
+    engine, store, run_id, env = explored
+    path = tmp_path / "my_goal.png"
+    path.write_bytes(encode_png(np.array(store.load(run_id, 3).frames[4])))
+    code = main(["reach", "--goal", str(path), "--run", str(run_id), "--features", "pixels", "--top", "1",
+                 "--executions", "2", "--json"])
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["trials"] == 2 and summary["success_rate"] is None and summary["oracle_successes"] is None
+    assert summary["matches"][0]["index"] == 3 and summary["matches"][0]["step"] == 4
+    with session_factory(engine)() as session:
+        goal = crud.get_goal(session, summary["goal_id"])
+        assert goal.source == "uploaded" and goal.name == "my_goal.png" and goal.object_state is None
+        trials = crud.list_goal_trials(session, goal_id=goal.id)
+        assert [(trial.trial, trial.oracle_success) for trial in trials] == [(0, None), (1, None)]
+        expected = stored_table(session)
+
+    assert main(["reach", "--goal", "capture", "--run", str(run_id), "--features", "pixels", "--top", "1",
+                 "--executions", "1", "--json"]) == 0
+    captured = json.loads(capsys.readouterr().out)
+    assert captured["trials"] == 1 and captured["oracle_successes"] in (0, 1)
+    with session_factory(engine)() as session:
+        goal = crud.get_goal(session, captured["goal_id"])
+        start = store.load(run_id, 0).object_state[0]
+        assert goal.source == "captured" and len(goal.object_state) == len(start)
+        assert judge("cabinet", start, np.array(goal.object_state))["event"] == "opened", "the goal holds"
+        assert crud.list_goal_trials(session, goal_id=goal.id)[0].oracle_success is not None
+        expected = stored_table(session)
+    with pytest.raises(SystemExit, match="neither a goal id"):
+        main(["reach", "--goal", str(tmp_path / "missing.png"), "--run", str(run_id)])
+
+    assert main(["reach", "--table", "--json"]) == 0
+    table = json.loads(capsys.readouterr().out)
+    assert table["alan"]["cabinet"]["trials"] == expected["alan"]["cabinet"].trials
+    assert table["alan"]["cabinet"]["judged"] == expected["alan"]["cabinet"].judged
+
+
+def test_a_perturbed_kitchen_frame_retrieves_its_own_trajectory_first(explored):
+    from core.goals.features import PixelFeatures
+    from core.goals.knn import retrieve
+    from tests.core.goals.synthetic import perturb
+
+    engine, store, run_id, env = explored
+    trajectories = [np.array(store.load(run_id, index).frames) for index in range(store.count(run_id))]
+    steps = len(trajectories[0]) - 1
+    for known, step in [(1, steps), (2, steps - 1), (3, steps)]:
+        ranked = retrieve(perturb(trajectories[known][step], seed=step), trajectories, PixelFeatures())
+        assert ranked[0].trajectory == known, (known, step, ranked)
