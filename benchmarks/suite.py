@@ -1,0 +1,157 @@
+"""``alan bench``: every named figure measured in one process, one after the other, with the machine recorded."""
+
+from __future__ import annotations
+
+import os
+import platform
+import resource
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from benchmarks.api import ApiBench
+from benchmarks.exploration import TrajectoryBench
+from core.models.config import EnsembleConfig, WorldModelConfig
+from core.planning.cem import CEMConfig
+
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class BenchSizes:
+    """How much of each measurement to run. The defaults are the full bench; ``QUICK`` cuts repeats and
+    counts, never the sizes the figures are defined at (128² frames, the paper preset's world model and
+    batch, CEM at 512 x 10 x 4 with 5 members, the small preset's trajectory, 50 API clients).
+
+    ``world_model=None`` means the paper preset's model; ``wm_batch`` / ``wm_length`` likewise default
+    to the paper preset's batch. Tests inject tiny values for every field to check the schema in seconds.
+    """
+
+    env_steps: int = 50
+    image_size: int = 128
+    change_steps: int = 20
+    change_repeats: int = 5
+    world_model: WorldModelConfig | None = None
+    wm_batch: int | None = None
+    wm_length: int | None = None
+    wm_repeats: int = 5
+    cem: CEMConfig = field(default_factory=lambda: CEMConfig(candidates=512, horizon=10, iterations=4))
+    ensemble: EnsembleConfig = field(default_factory=lambda: EnsembleConfig(members=5))
+    cem_repeats: int = 5
+    trajectory: TrajectoryBench = field(default_factory=TrajectoryBench)
+    store_appends: int = 10
+    list_count: int = 10_000
+    api: ApiBench = field(default_factory=ApiBench)
+
+
+FULL = BenchSizes()
+QUICK = replace(
+    FULL,
+    env_steps=3,
+    change_repeats=1,
+    wm_repeats=1,
+    cem_repeats=1,
+    trajectory=TrajectoryBench(random_trajectories=2, pretrain_updates=4, explore_trajectories=2),
+    store_appends=3,
+    api=ApiBench(requests_per_client=4, trajectories=50),
+)
+
+
+def machine() -> dict[str, Any]:
+    """What the figures were measured on: cores, torch threads and device, versions, load."""
+    import mujoco
+    import torch
+
+    from core.runtime import select_device
+
+    model = platform.processor()
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.exists():
+        names = [line.split(":", 1)[1].strip() for line in cpuinfo.read_text().splitlines()
+                 if line.startswith("model name")]
+        model = names[0] if names else model
+    return {
+        "cores": os.cpu_count(),
+        "cpu": model,
+        "torch_threads": torch.get_num_threads(),
+        "device": str(select_device()),
+        "torch": torch.__version__,
+        "mujoco": mujoco.__version__,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "mujoco_gl": os.environ.get("MUJOCO_GL", ""),
+        "load_average": [round(value, 2) for value in os.getloadavg()],
+    }
+
+
+def _paper_world_model(sizes: BenchSizes) -> tuple[WorldModelConfig, int, int]:
+    from core.explore import resolve
+
+    paper = resolve("paper")
+    return (sizes.world_model or paper.world_model, sizes.wm_batch or paper.schedule.batch_size,
+            sizes.wm_length or paper.schedule.batch_length)
+
+
+def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: Progress | None = None) -> dict[str, Any]:
+    """Every figure of ``alan bench`` as one flat dict (plus ``machine``, ``sizes``, ``seconds``).
+
+    Peers are measured back to back in the same process: the lab's kitchen next to FrankaKitchen-v1's
+    MJCF, the world-model update next to CEM. ``work_dir`` holds the scratch databases (a temporary
+    directory by default, removed afterwards).
+    """
+    from benchmarks.api import measure_api_labels
+    from benchmarks.change import measure_change
+    from benchmarks.exploration import measure_trajectory
+    from benchmarks.kitchen import measure_env_rates
+    from benchmarks.models import measure_cem, measure_world_model
+    from benchmarks.storage import kitchen_frames, measure_storage
+    from core.runtime import configure_threads, select_device
+
+    say = progress or (lambda message: None)
+    configure_threads()
+    started = time.perf_counter()
+    figures: dict[str, Any] = {"machine": machine()}
+    with tempfile.TemporaryDirectory(prefix="alan-bench-", dir=work_dir) as scratch:
+        scratch_dir = Path(scratch)
+
+        def step(name: str, measure: Callable[[], dict[str, Any]]) -> None:
+            say(f"{name} ...")
+            began = time.perf_counter()
+            figures.update(measure())
+            say(f"{name}: {time.perf_counter() - began:.1f} s")
+
+        def kitchen() -> dict[str, Any]:
+            rates = measure_env_rates(steps=sizes.env_steps)
+            env_hz = rates["kitchen/alan_kitchen1/steps_per_s"]
+            stock_hz = rates["kitchen/stock_frankakitchen/steps_per_s"]
+            return {"env_hz": env_hz, "env_hz_kitchen2": rates["kitchen/alan_kitchen2/steps_per_s"],
+                    "franka_kitchen_v1_hz": stock_hz, "env_hz_ratio": env_hz / stock_hz, **rates}
+
+        step("kitchen rates (AlanKitchenEnv vs FrankaKitchen-v1 MJCF)", kitchen)
+        say("kitchen frames for the change metric and the store ...")
+        frames = kitchen_frames(steps=sizes.change_steps, image_size=sizes.image_size)
+        step("change metric f_c", lambda: measure_change(frames, sizes.change_repeats))
+        config, batch, length = _paper_world_model(sizes)
+        device = str(select_device())
+
+        def world_model() -> dict[str, Any]:
+            update = measure_world_model(config, batch=batch, length=length, repeats=sizes.wm_repeats, device=device,
+                                         image_size=sizes.image_size)
+            planning = measure_cem(config, cem=sizes.cem, ensemble=sizes.ensemble, repeats=sizes.cem_repeats,
+                                   device=device)
+            return {**update, "wm_batch": float(batch), "wm_length": float(length), **planning}
+
+        step("world-model update and CEM", world_model)
+        step("one explored trajectory with concurrent training",
+             lambda: measure_trajectory(sizes.trajectory, scratch_dir / "explore"))
+        step("store", lambda: measure_storage(scratch_dir / "store", frames=frames, list_count=sizes.list_count,
+                                              appends=sizes.store_appends))
+        step("API label latency against alan serve", lambda: measure_api_labels(sizes.api, scratch_dir / "api"))
+    figures["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    figures["machine"]["load_average_end"] = [round(value, 2) for value in os.getloadavg()]
+    figures["sizes"] = asdict(sizes)
+    figures["seconds"] = time.perf_counter() - started
+    return figures

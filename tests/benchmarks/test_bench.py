@@ -1,0 +1,77 @@
+"""``alan bench --quick --json`` prints one JSON object with every named figure (tiny sizes; speed is not asserted)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+import torch
+
+from benchmarks import suite
+from benchmarks.api import ApiBench
+from benchmarks.exploration import TrajectoryBench
+from core.explore import resolve
+from core.models.config import EnsembleConfig, WorldModelConfig
+from core.planning.cem import CEMConfig
+
+pytestmark = pytest.mark.slow
+
+TINY = suite.BenchSizes(
+    env_steps=1,
+    image_size=32,
+    change_steps=3,
+    change_repeats=1,
+    world_model=WorldModelConfig.tiny(),
+    wm_batch=2,
+    wm_length=3,
+    wm_repeats=1,
+    cem=CEMConfig(candidates=8, horizon=2, iterations=1, elites=2),
+    ensemble=EnsembleConfig(members=2, hidden_dim=16, layers=1),
+    cem_repeats=1,
+    trajectory=TrajectoryBench(preset="smoke", random_trajectories=1, pretrain_updates=1, explore_trajectories=2),
+    store_appends=2,
+    list_count=20,
+    api=ApiBench(clients=3, requests_per_client=2, trajectories=3),
+)
+
+FIGURES = {
+    "env_hz", "franka_kitchen_v1_hz", "env_hz_ratio", "change_ms_per_frame", "wm_update_ms", "wm_samples_per_s",
+    "cem_ms_per_action", "trajectory_s", "store_append_ms", "frame_read_ms", "list_10k_ms", "bytes_per_trajectory",
+    "api_label_p50_ms", "api_label_p99_ms", "peak_rss_mb",
+}
+
+
+def test_bench_quick_json_has_every_named_figure(tmp_path, monkeypatch, capsys):
+    from server.cli import main
+
+    monkeypatch.setenv("ALAN_DATA", str(tmp_path / "data"))
+    monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
+    monkeypatch.delenv("ALAN_DB_URL", raising=False)
+    monkeypatch.setattr(suite, "QUICK", TINY)
+    torch.set_num_threads(1)
+
+    assert main(["bench", "--quick", "--json", "--work-dir", str(tmp_path)]) == 0
+    captured = capsys.readouterr()
+    figures = json.loads(captured.out)  # exactly one JSON object: anything else on stdout fails here
+    assert "kitchen rates" in captured.err and "API label latency" in captured.err
+
+    missing = FIGURES - set(figures)
+    assert not missing, f"missing figures {sorted(missing)}"
+    for name in FIGURES:
+        assert isinstance(figures[name], float) and math.isfinite(figures[name]) and figures[name] > 0, (
+            name, figures[name])
+    assert figures["env_hz_ratio"] == pytest.approx(figures["env_hz"] / figures["franka_kitchen_v1_hz"])
+    assert figures["api_label_p50_ms"] <= figures["api_label_p99_ms"]
+    assert figures["api_requests"] == 3 * 2 and figures["api_clients"] == 3
+    assert figures["wm_samples_per_s"] == pytest.approx(2 * 4 / (figures["wm_update_ms"] / 1000))
+    assert figures["cem_evaluations"] == 8
+    assert figures["trajectory_preset"] == "smoke/alan"
+    assert figures["trajectory_steps"] == resolve("smoke").env.episode_length
+    assert figures["quick"] is True and figures["sizes"]["api"]["clients"] == 3
+
+    machine = figures["machine"]
+    assert machine["cores"] >= 1 and machine["torch_threads"] == 1 and machine["device"] == "cpu"
+    assert {"torch", "mujoco", "load_average", "load_average_end"} <= set(machine)
+    leftovers = [path for path in tmp_path.iterdir() if path.name.startswith("alan-bench-")]
+    assert not leftovers, "scratch databases are removed"
