@@ -209,6 +209,9 @@ class ReachCreate(_Strict):
     run_ids: list[int] = Field(min_length=1, max_length=16)
     top_trajectories: int = Field(default=2, ge=1, le=10)
     executions: int = Field(default=5, ge=1, le=20)
+    features: Literal["tcn", "world_model", "pixels"] = Field(
+        default="tcn", description="goal features phi: time-contrastive encoder, the world model's embedding, pixels"
+    )
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
 
 

@@ -17,7 +17,10 @@ def run_reach_job(context: JobContext) -> dict[str, Any]:
     assert context.run_id is not None, "a reach job belongs to the run whose data it uses"
     params = context.params
     config = ReachConfig(
-        top_trajectories=params["top_trajectories"], executions=params["executions"], seed=params["seed"]
+        top_trajectories=params["top_trajectories"],
+        executions=params["executions"],
+        features=params["features"],
+        seed=params["seed"],
     )
     summary = reach_stored_goal(
         context.lab.engine,

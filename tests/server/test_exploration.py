@@ -65,6 +65,23 @@ def test_a_smoke_exploration_end_to_end(explorable, auth):
         successes = client.get("/api/metrics/successes", params={"run_id": run["id"]}).json()
         assert len(successes["runs"][0]["cumulative"]) == 4
 
+        # Goal reaching with the run's data: one retrieved trajectory, executed once.
+        image = io.BytesIO()
+        Image.fromarray(np.asarray(Image.open(io.BytesIO(frame.content)))).save(image, format="PNG")
+        files = {"file": ("goal.png", image.getvalue(), "image/png")}
+        goal = client.post("/api/goals", files=files, data={"kitchen": "kitchen1", "target": "cabinet"}, headers=auth)
+        assert goal.status_code == 201
+        body = {"goal_id": goal.json()["id"], "run_ids": [run["id"]], "top_trajectories": 1, "executions": 1,
+                "features": "world_model"}
+        started = client.post("/api/reach", json=body, headers=auth)
+        assert started.status_code == 202, started.text
+        (reach_job,) = started.json()["job_ids"]
+        events = read_events(client, auth, reach_job)
+        assert events[-1][1]["status"] == "finished", events[-1]
+        (trial,) = client.get("/api/reach", params={"goal_id": goal.json()["id"]}).json()
+        assert trial["run_id"] == run["id"] and trial["trajectory_id"] is not None
+        assert trial["oracle_success"] is None, "an uploaded goal is judged by operators"
+
 
 def test_stop_then_resume_continues_without_duplicates(explorable, auth):
     with TestClient(create_app(explorable)) as client:
