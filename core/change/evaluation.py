@@ -19,13 +19,14 @@ def score_change(
     truth: Sequence[np.ndarray],
     kinds: Sequence[str],
     detection_cells: int = 1,
-) -> dict[str, float]:
+) -> dict[str, float | int | None]:
     """Figures of predicted against true change images, one (T+1, C, C) bool pair per episode.
 
     Frame 0 is left out (it is empty by construction). precision / recall / iou pool the cells of
     all frames of all episodes; robot_only_false_positive_rate is the mean share of cells set on
     robot-only episodes (where nothing may be set); detection_rate is the share of episodes whose
-    last frame truly changed whose prediction sets at least ``detection_cells`` cells there.
+    last frame truly changed whose prediction sets at least ``detection_cells`` cells there. A rate
+    without episodes to measure it on is None.
     """
     assert len(predicted) == len(truth) == len(kinds), (len(predicted), len(truth), len(kinds))
     hits = false_alarms = misses = 0
@@ -44,8 +45,8 @@ def score_change(
         "precision": hits / max(hits + false_alarms, 1),
         "recall": hits / max(hits + misses, 1),
         "iou": hits / max(hits + false_alarms + misses, 1),
-        "robot_only_false_positive_rate": float(np.mean(robot_only_rates)) if robot_only_rates else float("nan"),
-        "detection_rate": float(np.mean(detections)) if detections else float("nan"),
+        "robot_only_false_positive_rate": float(np.mean(robot_only_rates)) if robot_only_rates else None,
+        "detection_rate": float(np.mean(detections)) if detections else None,
         "detection_episodes": len(detections),
         "robot_only_episodes": len(robot_only_rates),
     }

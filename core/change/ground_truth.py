@@ -18,9 +18,11 @@ class TruthConfig:
 
     An object changed between two frames when its joint moved more than ``joint_tolerance``
     (radians for hinges, metres for slides) or its body moved more than ``position_tolerance``
-    metres or turned more than ``rotation_tolerance`` radians. Its changed pixels are those where
-    its mask differs between the frames, or where it covers both and the depth moved by more than
-    ``depth_tolerance`` metres (a door swinging in place). Robot pixels of either frame are removed.
+    metres or turned more than ``rotation_tolerance`` radians. Its changed pixels are those that
+    show a different geom in the two frames where one of the two belongs to it: where it left,
+    where it arrived, and where one of its parts took another's place (a handle sliding over a
+    panel). A uniformly coloured face moving within its own outline shows nothing and is not
+    counted. Robot pixels of either frame are removed.
     A cell of the (change_size)^2 truth is set where ``cell_fraction`` of its pixels changed, the
     same rule as f_c's.
     """
@@ -28,7 +30,6 @@ class TruthConfig:
     joint_tolerance: float = 0.02
     position_tolerance: float = 0.005
     rotation_tolerance: float = 0.05
-    depth_tolerance: float = 0.01
     change_size: int = 32
     cell_fraction: float = 0.25
 
@@ -37,29 +38,34 @@ class TruthConfig:
 class Episode:
     """A rendered trajectory with everything needed to judge f_c on it.
 
-    frames (T+1, H, W, 3) uint8 from the policy camera; robot_masks (T+1, H, W) bool;
-    object_masks {label: (T+1, H, W) bool}; depth (T+1, H, W) float32 metres;
-    object_states {label: (T+1, D) float32} in the kitchen's layout (see ``ObjectLayout``).
+    frames (T+1, H, W, 3) uint8 from the policy camera; segmentation (T+1, H, W) int32 geom ids
+    (-1 where none) of the same renders; robot_geoms the robot's geom ids; object_geoms
+    {label: geom ids}; object_states {label: (T+1, D) float32} in the kitchen's layout and kinds
+    {label: "hinge" | "slide" | "free"} (see ``core.kitchen.layout.ObjectLayout``).
     """
 
     kind: EpisodeKind
     kitchen: str
     target: str
     frames: np.ndarray
-    robot_masks: np.ndarray
-    object_masks: dict[str, np.ndarray]
-    depth: np.ndarray
+    segmentation: np.ndarray
+    robot_geoms: np.ndarray
+    object_geoms: dict[str, np.ndarray]
     object_states: dict[str, np.ndarray]
     kinds: dict[str, str]
 
     def __post_init__(self) -> None:
         steps = len(self.frames)
         assert self.frames.ndim == 4 and self.frames.dtype == np.uint8, self.frames.shape
-        assert self.robot_masks.shape == self.frames.shape[:3], (self.robot_masks.shape, self.frames.shape)
-        assert self.depth.shape == self.frames.shape[:3], (self.depth.shape, self.frames.shape)
-        for label, masks in self.object_masks.items():
-            assert masks.shape == self.frames.shape[:3], (label, masks.shape)
-            assert len(self.object_states[label]) == steps, (label, self.object_states[label].shape)
+        assert self.segmentation.shape == self.frames.shape[:3], (self.segmentation.shape, self.frames.shape)
+        for label, states in self.object_states.items():
+            assert len(states) == steps, (label, states.shape, steps)
+            assert label in self.object_geoms and label in self.kinds, label
+
+    @property
+    def robot_masks(self) -> np.ndarray:
+        """(T+1, H, W) bool: the simulator's robot mask of every frame."""
+        return np.isin(self.segmentation, self.robot_geoms)
 
 
 def _angle_between(first: np.ndarray, second: np.ndarray) -> float:
@@ -93,16 +99,18 @@ def changed_objects(episode: Episode, config: TruthConfig, reference: Reference 
 
 
 def truth_pixels(episode: Episode, config: TruthConfig, reference: Reference = "first") -> np.ndarray:
-    """(T+1, H, W) bool: pixels of changed objects that look different, outside the robot in both frames."""
+    """(T+1, H, W) bool: pixels where a changed object left, arrived or changed parts, outside the
+    robot in both frames."""
     references = reference_indices(len(episode.frames), reference)
     changed = changed_objects(episode, config, reference)
-    depth_moved = np.abs(episode.depth - episode.depth[references]) > config.depth_tolerance
-    truth = np.zeros(episode.frames.shape[:3], dtype=bool)
+    segmentation = episode.segmentation
+    different = segmentation != segmentation[references]
+    truth = np.zeros(segmentation.shape, dtype=bool)
     for column, label in enumerate(episode.object_states):
-        masks = episode.object_masks[label]
-        moved = (masks ^ masks[references]) | (masks & masks[references] & depth_moved)
-        truth |= moved & changed[:, column, None, None]
-    return truth & ~episode.robot_masks & ~episode.robot_masks[references]
+        mask = np.isin(segmentation, episode.object_geoms[label])
+        truth |= different & (mask | mask[references]) & changed[:, column, None, None]
+    robot = episode.robot_masks
+    return truth & ~robot & ~robot[references]
 
 
 def truth_cells(episode: Episode, config: TruthConfig, reference: Reference = "first") -> np.ndarray:

@@ -23,7 +23,7 @@ class SegmenterConfig:
     """
 
     resolution: int = 64
-    channels: tuple[int, ...] = (16, 32, 48, 64)
+    channels: tuple[int, ...] = (12, 24, 32, 48)
 
     def __post_init__(self) -> None:
         assert self.resolution % 2 ** (len(self.channels) - 1) == 0, (self.resolution, self.channels)

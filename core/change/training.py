@@ -19,7 +19,7 @@ class TrainConfig:
     """Optimisation of m_phi: Adam with a cosine schedule on BCE + soft Dice, flips and brightness jitter."""
 
     network: SegmenterConfig = field(default_factory=SegmenterConfig)
-    epochs: int = 12
+    epochs: int = 10
     batch_size: int = 32
     learning_rate: float = 3e-3
     weight_decay: float = 1e-5

@@ -5,35 +5,41 @@ from __future__ import annotations
 import numpy as np
 
 from core.change.evaluation import score_change
-from core.change.ground_truth import Episode, TruthConfig, changed_objects, object_changed, truth_cells
+from core.change.ground_truth import (
+    Episode,
+    TruthConfig,
+    changed_objects,
+    object_changed,
+    truth_cells,
+    truth_pixels,
+)
+
+ROBOT, DOOR, HANDLE, BOX = 1, 10, 11, 20
 
 
 def _episode(kind: str = "expert") -> Episode:
-    """Three 32x32 frames: a door (hinge) swings at frame 2; a box (free) never moves; the robot
-    covers the left columns throughout and, at frame 2, the top of the door's new part."""
+    """Three 32x32 frames (geom ids; 0 is static scenery): a door (hinge) slides right at frame 2,
+    its handle with it; a box (free) never moves; the robot covers the left columns throughout and,
+    at frame 2, the top of the door's new part."""
     steps, size = 3, 32
-    frames = np.zeros((steps, size, size, 3), np.uint8)
-    robot = np.zeros((steps, size, size), bool)
-    robot[:, :, :4] = True
-    door = np.zeros((steps, size, size), bool)
-    door[:, 8:16, 8:16] = True
-    door[2] = False
-    door[2, 8:16, 12:20] = True
-    robot[2, 8:12, 16:20] = True
-    box = np.zeros((steps, size, size), bool)
-    box[:, 20:28, 20:28] = True
-    depth = np.ones((steps, size, size), np.float32)
-    depth[2, 20:22, 20:22] = 0.5  # the box is still; its depth change must not count
+    segmentation = np.zeros((steps, size, size), np.int32)
+    segmentation[:, :, :4] = ROBOT
+    segmentation[:2, 8:16, 8:16] = DOOR
+    segmentation[:2, 12:14, 10:12] = HANDLE
+    segmentation[2, 8:16, 12:20] = DOOR
+    segmentation[2, 12:14, 14:16] = HANDLE
+    segmentation[2, 8:12, 16:20] = ROBOT
+    segmentation[:, 20:28, 20:28] = BOX
     door_state = np.array([[0.0], [0.01], [0.4]], np.float32)
     box_state = np.tile(np.array([0.1, 0.2, 0.3, 1, 0, 0, 0], np.float32), (steps, 1))
     return Episode(
         kind=kind,
         kitchen="kitchen1",
         target="cabinet",
-        frames=frames,
-        robot_masks=robot,
-        object_masks={"door": door, "box": box},
-        depth=depth,
+        frames=np.zeros((steps, size, size, 3), np.uint8),
+        segmentation=segmentation,
+        robot_geoms=np.array([ROBOT]),
+        object_geoms={"door": np.array([DOOR, HANDLE]), "box": np.array([BOX])},
         object_states={"door": door_state, "box": box_state},
         kinds={"door": "hinge", "box": "free"},
     )
@@ -60,7 +66,8 @@ def test_changed_objects_and_cells() -> None:
     assert changed.tolist() == [[False, False], [False, False], [True, False]]
     cells = truth_cells(episode, config)
     assert not cells[:2].any()
-    # The door left columns 8..11 and now covers 16..19 (cells of 4 px); the robot hides rows 8..11 of the latter.
+    # The door left columns 8..11 and now covers 16..19 (cells of 4 px); the robot hides rows 8..11 of
+    # the latter. Inside columns 12..15 only the handle's old and new places changed (too few pixels).
     expected = np.zeros((8, 8), bool)
     expected[2:4, 2] = True
     expected[3, 4] = True
@@ -69,12 +76,14 @@ def test_changed_objects_and_cells() -> None:
     assert np.array_equal(previous[2], cells[2]) and not previous[1].any()
 
 
-def test_depth_motion_inside_a_changed_object_counts() -> None:
+def test_part_swaps_count_and_still_objects_do_not() -> None:
     episode = _episode()
-    episode.object_masks["door"][2] = episode.object_masks["door"][0]
-    episode.depth[2, 8:16, 8:16] = 0.8
-    cells = truth_cells(episode, TruthConfig(change_size=8, cell_fraction=0.5))
-    assert cells[2, 2:4, 2:4].all() and cells[2].sum() == 4
+    pixels = truth_pixels(episode, TruthConfig())
+    assert pixels[2, 12:14, 10:12].all()  # the handle left: door face there now
+    assert pixels[2, 12:14, 14:16].all()  # the handle arrived over the door face
+    assert not pixels[2, 8:12, 12:16].any()  # door face in both frames
+    episode.segmentation[2, 20:22, 20:22] = 0  # the box looks different, but its state did not change
+    assert not truth_pixels(episode, TruthConfig())[2, 20:28, 20:28].any()
 
 
 def test_score_change_figures() -> None:
