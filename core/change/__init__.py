@@ -1,5 +1,6 @@
 """Environment change: the robot segmenter m_phi and the change metric f_c."""
 
+from core.change.checkpoints import load_or_train_segmenter, load_segmenter
 from core.change.metric import ChangeConfig, change_image, change_images, change_overlay_png
 from core.change.segmenter import RobotSegmenter, SegmenterConfig
 
@@ -10,4 +11,6 @@ __all__ = [
     "change_image",
     "change_images",
     "change_overlay_png",
+    "load_or_train_segmenter",
+    "load_segmenter",
 ]
