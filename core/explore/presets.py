@@ -46,6 +46,13 @@ class ScheduleConfig:
     checkpoint_every: int = 5
     synchronous: bool = False
 
+    def __post_init__(self) -> None:
+        counts = (self.random_trajectories, self.explore_trajectories, self.pretrain_updates, self.updates_per_trajectory)
+        assert min(counts) >= 0, counts
+        periods = (self.batch_size, self.batch_length, self.awr_top_n, self.awr_every, self.publish_every,
+                   self.checkpoint_every)
+        assert min(periods) >= 1, periods
+
     @property
     def total_trajectories(self) -> int:
         return self.random_trajectories + self.explore_trajectories
