@@ -20,13 +20,13 @@ class WorldModelConfig:
     obs_size: int = 64
     decode_size: int = 32
     change_size: int = 32
-    conv_depth: int = 16
+    conv_depth: int = 12
     embed_dim: int = 256
-    deter_dim: int = 200
+    deter_dim: int = 128
     stoch_groups: int = 16
-    stoch_classes: int = 16
-    hidden_dim: int = 200
-    change_hidden: int = 128
+    stoch_classes: int = 8
+    hidden_dim: int = 128
+    change_hidden: int = 64
     change_prior_logit: float = -4.0
     unimix: float = 0.01
     kl_balance: float = 0.8
@@ -60,10 +60,9 @@ class WorldModelConfig:
 
     @classmethod
     def small(cls, **overrides) -> WorldModelConfig:
-        """Sized to learn on two CPU cores: 64x64 in, 32x32 out, CEM within about 100 ms per action."""
-        values = dict(obs_size=64, decode_size=32, conv_depth=16, embed_dim=256, deter_dim=128, stoch_groups=16,
-                      stoch_classes=16, hidden_dim=128, change_hidden=96)
-        return cls(**{**values, **overrides})
+        """The defaults, sized for two CPU cores: 64x64 in, 32x32 out, narrow convolutions, a 128-wide
+        GRU; the sizes (and what each choice cost) are measured in benchmarks/models.py."""
+        return cls(**overrides)
 
     @classmethod
     def paper(cls, **overrides) -> WorldModelConfig:
@@ -83,7 +82,7 @@ class EnsembleConfig:
     """
 
     members: int = 5
-    hidden_dim: int = 128
+    hidden_dim: int = 64
     layers: int = 2
     pooled_size: int = 8
     learning_rate: float = 3e-4

@@ -13,7 +13,11 @@ ScoreFn = Callable[[torch.Tensor], torch.Tensor]
 
 @dataclass(frozen=True)
 class CEMConfig:
-    """Planner budget and sampling distribution; actions live in [action_low, action_high]."""
+    """Planner budget and sampling distribution; actions live in [action_low, action_high].
+
+    ``bfloat16`` scores candidates under bfloat16 autocast: about 1.6x faster on CPUs with AMX or
+    AVX512-BF16 (and on GPUs), much slower on CPUs without them; the CEM statistics stay float32.
+    """
 
     candidates: int = 512
     horizon: int = 10
@@ -25,6 +29,7 @@ class CEMConfig:
     momentum: float = 0.1
     action_low: float = -1.0
     action_high: float = 1.0
+    bfloat16: bool = False
 
     def __post_init__(self) -> None:
         assert 1 <= self.elites <= self.candidates, (self.elites, self.candidates)
@@ -77,9 +82,10 @@ def plan(score_fn: ScoreFn, config: CEMConfig, mean: torch.Tensor, std: torch.Te
             candidates[:, 0] = mean
 
         # Score
-        scores = score_fn(candidates)
+        with torch.autocast(mean.device.type, dtype=torch.bfloat16, enabled=config.bfloat16):
+            scores = score_fn(candidates)
         assert scores.shape == (config.candidates,), (scores.shape, config.candidates)
-        scores = torch.nan_to_num(scores, nan=-float("inf"))
+        scores = torch.nan_to_num(scores.float(), nan=-float("inf"))
 
         # Refit to elites
         elite_scores, elite_index = scores.topk(config.elites)
