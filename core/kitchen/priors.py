@@ -91,4 +91,12 @@ def locate(env: AlanKitchenEnv, label: str, config: PriorConfig = PriorConfig(),
     points = np.concatenate([detect_points(env, detectors[camera], camera, label, config.size) for camera in cameras])
     assert len(points) > 0, f"no camera's detector found {label!r}"
     standoff = np.array(layout.OBJECTS[label].standoff)
-    return PriorTarget(label, points.mean(axis=0), standoff, len(points))
+    return PriorTarget(label, point_cloud_centre(points), standoff, len(points))
+
+
+def point_cloud_centre(points: np.ndarray) -> np.ndarray:
+    """Centre of the cloud's robust bounding box (2nd to 98th percentile per axis). Unlike the mean it
+    is not dragged towards whichever end of an object the arm or the viewpoint leaves visible."""
+    assert points.ndim == 2 and points.shape[1] == 3, points.shape
+    low, high = np.percentile(points, [2, 98], axis=0)
+    return (low + high) / 2

@@ -14,7 +14,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("kitchen", help="the simulated play kitchens: pictures and self-checks")
     commands = parser.add_subparsers(dest="kitchen_command", required=True)
 
-    show = commands.add_parser("show", help="write PNGs of both cameras, object masks, robot mask and depth")
+    show = commands.add_parser("show", help="write PNGs of both cameras, object masks, robot mask and depth, "
+                                          "and a contact sheet <kitchen>.png")
     show.add_argument("--kitchen", choices=KITCHEN_NAMES, default="kitchen1")
     show.add_argument("--out", type=Path, required=True, help="directory for the PNGs")
     show.add_argument("--size", type=int, default=480, help="image height in pixels (width is 4/3 of it)")
@@ -40,7 +41,7 @@ def _show(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     size = (args.size, args.size * 4 // 3)
     palette = np.array([[230, 80, 60], [70, 170, 240], [250, 200, 60]], dtype=np.uint8)
-    written = []
+    written, tiles = [], {}
     for camera in tqdm(env.cameras, desc=f"{args.kitchen} cameras", file=sys.stderr):
         frame = env.render_camera(camera, size=size, depth=True, pretty=True)
         rgb = frame["rgb"]
@@ -57,6 +58,16 @@ def _show(args: argparse.Namespace) -> int:
             path = args.out / f"{args.kitchen}_{camera}_{name}.png"
             Image.fromarray(image).save(path)
             written.append(str(path))
+            tiles[camera, name] = image
+    # One sheet for people: both cameras on top, the policy camera's masks and depth below.
+    left, right = env.cameras
+    policy = env.policy_camera
+    depth_rgb = np.repeat(tiles[policy, "depth"][..., None], 3, axis=2)
+    sheet = np.concatenate([np.concatenate([tiles[left, "rgb"], tiles[right, "rgb"]], axis=1),
+                            np.concatenate([tiles[policy, "masks"], depth_rgb], axis=1)], axis=0)
+    path = args.out / f"{args.kitchen}.png"
+    Image.fromarray(sheet).save(path)
+    written.append(str(path))
     env.close()
     print(json.dumps({"kitchen": args.kitchen, "policy_camera": env.policy_camera, "files": written}))
     return 0

@@ -14,7 +14,8 @@ def test_show_writes_pictures_of_both_cameras(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("ALAN_DATA", str(tmp_path / "data"))
     assert main(["kitchen", "show", "--kitchen", "kitchen2", "--out", str(tmp_path), "--size", "60"]) == 0
     listing = json.loads(capsys.readouterr().out)
-    assert len(listing["files"]) == 8
+    assert len(listing["files"]) == 9
+    assert np.asarray(Image.open(tmp_path / "kitchen2.png")).shape == (120, 160, 3)
     rgb = np.asarray(Image.open(tmp_path / f"kitchen2_{listing['policy_camera']}_rgb.png"))
     assert rgb.shape == (60, 80, 3) and rgb.std() > 10, "a real picture, not a blank"
     masks = np.asarray(Image.open(tmp_path / "kitchen2_left_masks.png"))
