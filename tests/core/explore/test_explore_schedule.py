@@ -1,13 +1,21 @@
-"""The update-ratio schedule, per-trajectory seeds and atomic checkpoints."""
+"""The update-ratio schedule, trainer failures, per-trajectory seeds and atomic checkpoints."""
 
 from __future__ import annotations
 
+import threading
+
+import numpy as np
+import pytest
 import torch
 
+from core.explore.agent import ExplorationAgent
 from core.explore.checkpoint import load_checkpoint, load_config, run_dir, save_checkpoint, save_config
 from core.explore.loop import trajectory_seed
 from core.explore.presets import ScheduleConfig, resolve
-from core.explore.trainer import Schedule
+from core.explore.trainer import Schedule, Trainer
+from storage import crud
+from storage.db import make_engine, session_factory, upgrade
+from storage.store import TrajectoryStore
 
 
 def test_allowance_waits_for_the_random_phase_then_keeps_the_ratio():
@@ -38,3 +46,23 @@ def test_checkpoint_and_config_round_trip(tmp_path, monkeypatch):
     loaded = load_checkpoint(directory)
     assert loaded["updates"] == 5 and torch.equal(loaded["weights"]["w"], torch.arange(3.0))
     assert sorted(path.name for path in directory.iterdir()) == ["checkpoint.pt", "config.json"]
+
+
+def test_a_failing_trainer_surfaces_in_the_sampler(tmp_path, monkeypatch):
+    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
+    engine = make_engine()
+    upgrade(engine)
+    with session_factory(engine)() as session:
+        run_id = crud.create_run(session, kitchen="kitchen1", target="knife", method="ec", preset="smoke").id
+    config = resolve("smoke", method="ec")
+    # The schedule believes the random phase is stored, but the store is empty: sampling must fail.
+    schedule = Schedule(config.schedule, stored=config.schedule.random_trajectories, updates=0)
+    learner = ExplorationAgent(config, torch.device("cpu"))
+    trainer = Trainer(learner, TrajectoryStore(engine), run_id, schedule, np.random.default_rng(0), threading.Lock(),
+                      publish=lambda weights: None, record=lambda step, values: None)
+    trainer.start()
+    with pytest.raises(RuntimeError, match="trainer thread failed") as failure:
+        schedule.wait_for_updates(1, lambda: None)
+    assert isinstance(failure.value.__cause__, ValueError)
+    trainer.stop()
+    engine.dispose()
