@@ -142,7 +142,8 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
                                          image_size=sizes.image_size)
             planning = measure_cem(config, cem=sizes.cem, ensemble=sizes.ensemble, repeats=sizes.cem_repeats,
                                    device=device)
-            return {**update, "wm_batch": float(batch), "wm_length": float(length), **planning}
+            return {**update, "wm_batch": float(batch), "wm_length": float(length), "wm_config": asdict(config),
+                    **planning}
 
         step("world-model update and CEM", world_model)
         step("one explored trajectory with concurrent training",

@@ -250,9 +250,10 @@ def _handle(args: argparse.Namespace) -> int:
 
     def run_progress(event: dict[str, Any]) -> None:
         kind = event.get("kind")
-        if kind not in ("start", "trajectory", "trial"):
+        if kind not in ("start", "trajectory", "trial", "features"):
             return
-        label = f"{event['run']} {'trials' if kind == 'trial' else 'trajectories'}"
+        what = {"trial": "trials", "features": "goal features"}.get(kind, "trajectories")
+        label = f"{event['run']} {what}"
         if current.get("label") != label:
             if "bar" in current:
                 current["bar"].close()
