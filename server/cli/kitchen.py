@@ -50,7 +50,8 @@ def _show(args: argparse.Namespace) -> int:
             overlay[mask] = 0.4 * overlay[mask] + 0.6 * colour
         overlay[env.robot_mask(camera, size)] *= 0.35
         depth = frame["depth"]
-        near, far = np.percentile(depth, [1, 99])
+        seen = depth[depth < 0.99 * depth.max()] if (depth < 0.99 * depth.max()).any() else depth  # not the sky
+        near, far = np.percentile(seen, [1, 99])
         depth_image = (255 * (1 - np.clip((depth - near) / max(far - near, 1e-6), 0, 1))).astype(np.uint8)
         policy = env.render_camera(camera)["rgb"]
         for name, image in (("rgb", rgb), ("masks", overlay.astype(np.uint8)), ("depth", depth_image),
