@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -146,7 +146,7 @@ def train_encoder(
     encoder: TimeContrastiveEncoder,
     trajectories: Sequence[np.ndarray],
     progress: ProgressCallback | None = None,
-    should_stop: Any = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> dict[str, Any]:
     """Train ``encoder`` in place on the trajectories' frames; returns the training metadata."""
     config = encoder.config
@@ -243,7 +243,7 @@ class CachedTimeContrastive:
         if self.encoder is not None:
             return
         encoder = TimeContrastiveEncoder(self.config, self.context.device)
-        metadata = train_encoder(encoder, trajectories, self.context.progress)
+        metadata = train_encoder(encoder, trajectories, self.context.progress, self.context.should_stop)
         metadata["kitchen"] = self.context.kitchen
         save_encoder(encoder, self.path, metadata)
         self.encoder, self.metadata = encoder, metadata

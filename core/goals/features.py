@@ -62,13 +62,15 @@ class FeatureExtractor(Protocol):
 @dataclass(frozen=True)
 class ExtractorContext:
     """What a factory may use to build an extractor: the kitchen (for per-kitchen caches), the data
-    directory, the device, the run's world model (None when the run has none) and a progress callback."""
+    directory, the device, the run's world model (None when the run has none), a progress callback
+    and a ``should_stop`` poll for long fits (raise ``core.types.Cancelled`` when it turns true)."""
 
     kitchen: str
     data_dir: Path
     device: torch.device
     world_model: Any = None
     progress: Callable[[dict[str, Any]], None] | None = None
+    should_stop: Callable[[], bool] | None = None
 
 
 ExtractorFactory = Callable[[ExtractorContext], FeatureExtractor]

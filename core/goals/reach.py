@@ -25,6 +25,7 @@ class ReachConfig:
     """The paper's protocol (top 2 retrieved trajectories x 5 executions) and the refinement budget.
 
     ``cem``: None plans with the run's own CEM budget (``config.planner.cem`` of the run);
+    ``candidates`` / ``iterations``: when set, override that budget's sizes (elites scale along);
     ``init_std``: the spread of CEM's first sampling distribution around the retrieved actions.
     """
 
@@ -32,8 +33,20 @@ class ReachConfig:
     executions: int = 5
     features: str = "tcn"
     cem: Any = None
+    candidates: int | None = None
+    iterations: int | None = None
     init_std: float = 0.3
     seed: int = 0
+
+    def planner(self, run_cem: Any) -> Any:
+        """The CEM config the refinement plans with, given the run's own."""
+        cem = self.cem or run_cem
+        if self.candidates is not None:
+            elites = max(2, round(cem.elites * self.candidates / cem.candidates))
+            cem = dataclasses.replace(cem, candidates=self.candidates, elites=min(elites, self.candidates))
+        if self.iterations is not None:
+            cem = dataclasses.replace(cem, iterations=self.iterations)
+        return cem
 
     @property
     def trials(self) -> int:
@@ -110,7 +123,7 @@ class GoalActor:
         self.generator = generator
         self.check_stop = check_stop
         with torch.no_grad():
-            self.goal_embed = world_model.encode(torch.as_tensor(goal_image[None], device=self.device))[0]
+            self.goal_embed = world_model.encode(torch.tensor(goal_image[None], device=self.device))[0]
         self.distances: list[float] = []
 
     def begin(self, observation: np.ndarray, info: dict[str, Any]) -> None:
@@ -160,7 +173,7 @@ class GoalActor:
             return float((predicted[0] - self.goal_embed).norm())
 
     def _filter(self, state: Any, observation: np.ndarray, action: torch.Tensor | None = None) -> Any:
-        frame = torch.as_tensor(observation[None], device=self.device)
+        frame = torch.tensor(observation[None], device=self.device)
         if action is None:
             action = torch.zeros(1, self.retrieved.shape[1], device=self.device)
         with torch.no_grad():
@@ -168,13 +181,14 @@ class GoalActor:
 
 
 def retrieve_for_goal(goal: GoalSpec, run: RunContext, config: ReachConfig,
-                      progress: ProgressCallback | None = None) -> tuple[list[Match], str]:
+                      progress: ProgressCallback | None = None,
+                      should_stop: Callable[[], bool] | None = None) -> tuple[list[Match], str]:
     """Fit (or load) the configured phi on the run's frames and rank the run's trajectories for the
     goal by Eq. (gc-policy); returns all matches (``trajectory`` = position in ``run.trajectories``)
     and the extractor's name."""
     assert run.trajectories, f"run {run.run_id} has no exploration trajectories to search"
     context = ExtractorContext(kitchen=run.kitchen, data_dir=run.data_dir, device=run.world_model.device,
-                               world_model=run.world_model, progress=progress)
+                               world_model=run.world_model, progress=progress, should_stop=should_stop)
     extractor = make_extractor(config.features, context)
     frames = [trajectory.frames for _, trajectory in run.trajectories]
     extractor.fit(frames)
@@ -235,14 +249,14 @@ def run_reach(
 
     # Retrieve
     emit({"kind": "status", "message": f"ranking {len(run.trajectories)} trajectories by Eq. (gc-policy)"})
-    ranked, features = retrieve_for_goal(goal, run, config, emit)
+    ranked, features = retrieve_for_goal(goal, run, config, emit, should_stop)
     top = ranked[: config.top_trajectories]
     emit({"kind": "retrieved", "features": features, "matches": [
         {"index": run.trajectories[m.trajectory][0], "step": m.step, "distance": m.distance} for m in top]})
 
     # Execute each retrieved trajectory `executions` times, refining with CEM
     env = run.make_env()
-    cem_config = config.cem or run.cem
+    cem_config = config.planner(run.cem)
     results: list[TrialResult] = []
     try:
         for trial in range(len(top) * config.executions):

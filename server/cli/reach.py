@@ -27,6 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--features", default="tcn", help=FEATURE_CHOICES_HELP)
     parser.add_argument("--top", type=int, default=2, help="retrieved trajectories to execute")
     parser.add_argument("--executions", type=int, default=5, help="executions of each retrieved trajectory")
+    parser.add_argument("--candidates", type=int, default=None, help="CEM candidates (the run's planner budget otherwise)")
+    parser.add_argument("--iterations", type=int, default=None, help="CEM iterations (the run's otherwise)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--device", default=None, help="torch device (CUDA when present, CPU otherwise)")
     parser.add_argument("--replace", action="store_true", help="replace earlier trials of this goal with this run")
@@ -240,7 +242,7 @@ def _handle(args: argparse.Namespace) -> int:
     except (ValueError, FileNotFoundError, RuntimeError) as error:
         raise SystemExit(f"cannot use --goal {args.goal!r} with run {args.run}: {error}") from error
     config = ReachConfig(top_trajectories=args.top, executions=args.executions, features=args.features,
-                         seed=args.seed)
+                         candidates=args.candidates, iterations=args.iterations, seed=args.seed)
     bars: dict[str, Any] = {}
 
     def bar(kind: str, total: int, desc: str) -> Any:

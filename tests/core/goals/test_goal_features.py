@@ -123,3 +123,15 @@ def test_world_model_embedding_is_the_encoder_embedding(tmp_path):
 def test_pixel_features_centre_each_image():
     features = PixelFeatures(size=4).embed(np.full((1, 8, 8, 3), 200, np.uint8))
     np.testing.assert_allclose(features, 0.0, atol=1e-6)
+
+
+def test_feature_training_stops_when_asked(tmp_path):
+    from core.types import Cancelled
+
+    calls = iter(range(3))
+    context = ExtractorContext(kitchen="kitchen2", data_dir=tmp_path, device=torch.device("cpu"),
+                               should_stop=lambda: next(calls, None) is None)
+    extractor = CachedTimeContrastive(context, TINY)
+    with pytest.raises(Cancelled):
+        extractor.fit(synthetic_trajectories(3, 4, size=32))
+    assert not cache_path(tmp_path, "kitchen2").exists(), "a cancelled fit caches nothing"

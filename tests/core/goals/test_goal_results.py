@@ -38,3 +38,4 @@ def test_the_table_has_the_papers_rows_and_columns():
     assert text[2] == "| LEXA | 0.00 | - | - |"
     assert text[3] == "| EC | - | - | 1.00 |"
     assert text[4] == "| ALAN | 1.00 | 0.50 | - |"
+
