@@ -18,17 +18,17 @@ def _alan_rate(steps: int, kitchen: str, target: str, seed: int) -> dict[str, fl
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     env.step(np.zeros(7, dtype=np.float32))  # the first step pays for lazy set-up
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     for _ in range(steps):
         env.step(rng.uniform(-1, 1, 7).astype(np.float32))
-    elapsed = time.perf_counter() - start
+    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     render_start = time.perf_counter()
     for _ in range(steps):
         env.render_camera(env.policy_camera)
     render_elapsed = time.perf_counter() - render_start
     env.close()
     return {"steps_per_s": steps / elapsed, "ms_per_step": 1000 * elapsed / steps,
-            "render_ms": 1000 * render_elapsed / steps}
+            "cpu_ms_per_step": 1000 * cpu / steps, "render_ms": 1000 * render_elapsed / steps}
 
 
 def _stock_rate(steps: int, seed: int) -> dict[str, float]:
@@ -51,17 +51,17 @@ def _stock_rate(steps: int, seed: int) -> dict[str, float]:
         renderer.render("rgb_array")
 
     one_step()
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     for _ in range(steps):
         one_step()
-    elapsed = time.perf_counter() - start
+    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     render_start = time.perf_counter()
     for _ in range(steps):
         renderer.render("rgb_array")
     render_elapsed = time.perf_counter() - render_start
     renderer.close()
     return {"steps_per_s": steps / elapsed, "ms_per_step": 1000 * elapsed / steps,
-            "render_ms": 1000 * render_elapsed / steps}
+            "cpu_ms_per_step": 1000 * cpu / steps, "render_ms": 1000 * render_elapsed / steps}
 
 
 def measure_env_rates(steps: int = 50, seed: int = 0, stock_steps: int | None = None) -> dict[str, float]:
@@ -70,7 +70,8 @@ def measure_env_rates(steps: int = 50, seed: int = 0, stock_steps: int | None = 
     ``kitchen/alan_<kitchen>/*``: AlanKitchenEnv.step (IK, 50 physics substeps, policy camera render);
     ``kitchen/stock_frankakitchen/*``: the FrankaKitchen-v1 MJCF stepped 40 substeps and rendered
     through gymnasium's MujocoRenderer rgb_array (its frames take seconds on a CPU, hence fewer of them:
-    ``stock_steps``, default steps // 10, at least 3); ``*/render_ms`` is the render alone.
+    ``stock_steps``, default steps // 10, at least 3); ``*/render_ms`` is the render alone (wall clock);
+    ``*/cpu_ms_per_step`` is this process's CPU time per step, less sensitive to a busy machine.
     """
     stock_steps = stock_steps or max(3, steps // 10)
     results: dict[str, float] = {}
