@@ -82,7 +82,7 @@ def train_and_save(
         "history": history,
         "render_seconds": round(rendered - started, 1),
         "train_seconds": round(time.perf_counter() - rendered, 1),
-        "torch": torch.__version__,
+        "torch": str(torch.__version__),
     }
     save_segmenter(model, path, metadata)
     return model, metadata

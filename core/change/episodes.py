@@ -40,7 +40,7 @@ class EpisodeConfig:
     robot_only: int = 1
     steps: int = 20
     image_size: int = 128
-    seed: int = 5000
+    seed: int = 6000
     robot_only_scale: float = 0.6
     redraws: int = 3
 

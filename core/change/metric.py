@@ -37,16 +37,19 @@ class ChangeConfig:
         specks left after thresholding (0 disables it).
     change_size: side of the output change image (the paper's 32).
     cell_fraction: share of a cell's pixels that must have changed for the cell to be set.
+
+    The defaults were tuned against the simulator's truth (``alan change eval``) on the validation
+    episodes of seed 5000 with the shipped segmenter; the CLI reports figures on other seeds.
     """
 
     image_blur_sigma: float = 1.0
-    luminance_weight: float = 0.5
-    pixel_scale: float = 14.0
-    feature_levels: tuple[int, ...] = (1, 2)
-    feature_scale: float = 0.6
+    luminance_weight: float = 0.7
+    pixel_scale: float = 4.0
+    feature_levels: tuple[int, ...] = (0, 1)
+    feature_scale: float = 1.0
     threshold: float = 1.0
     score_blur_sigma: float = 1.0
-    robot_dilation: int = 3
+    robot_dilation: int = 2
     opening_size: int = 3
     change_size: int = 32
     cell_fraction: float = 0.25

@@ -19,7 +19,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     evaluate.add_argument("--expert", type=int, default=1, help="expert episodes per setting")
     evaluate.add_argument("--robot-only", type=int, default=1, help="robot-only episodes per setting")
     evaluate.add_argument("--steps", type=int, default=20, help="steps per episode")
-    evaluate.add_argument("--seed", type=int, default=5000, help="seed of the validation episodes")
+    evaluate.add_argument("--seed", type=int, default=6000,
+                          help="seed of the validation episodes (the defaults of f_c were tuned on 5000)")
     evaluate.add_argument("--iou-configurations", type=int, default=10,
                           help="fresh random configurations per kitchen for the segmenter's IoU")
     evaluate.add_argument("--iou-seed", type=int, default=7000, help="seed of those fresh renders")

@@ -69,12 +69,15 @@ def test_a_moved_object_is_found_where_it_was_and_is(untrained, seed: int) -> No
     change = change_images(frames, untrained, robot_masks=robots)
     assert not change[:2].any(), change[:2].sum(axis=(1, 2))
     # The metric removes the arm with a margin, so the truth leaves that margin out too
-    margin = cv2.dilate((robots[0] | robots[3]).astype(np.uint8), np.ones((9, 9), np.uint8)) > 0
+    size = 2 * ChangeConfig().robot_dilation + 1
+    margin = cv2.dilate((robots[0] | robots[3]).astype(np.uint8), np.ones((size, size), np.uint8)) > 0
     truth = _cells((boxes[0] ^ boxes[3]) & ~margin)
     found = change[3]
     recall = (found & truth).sum() / truth.sum()
-    precision = (found & truth).sum() / max(found.sum(), 1)
-    assert recall > 0.7 and precision > 0.6, (recall, precision, truth.sum(), found.sum())
+    # Blurring spreads a sharp edge into the neighbouring cell: precision allows one cell of slack
+    near_truth = cv2.dilate(truth.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    precision = (found & near_truth).sum() / max(found.sum(), 1)
+    assert recall > 0.7 and precision > 0.9, (recall, precision, truth.sum(), found.sum())
 
 
 def test_both_conventions(untrained) -> None:
