@@ -94,6 +94,7 @@ def plot_exploration(curves: Sequence[Curve], path: Path, title: str = "") -> No
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     targets = list(dict.fromkeys(curve.target for curve in curves))
     assert targets, "nothing to plot: no explored trajectories"
@@ -101,12 +102,19 @@ def plot_exploration(curves: Sequence[Curve], path: Path, title: str = "") -> No
     rows = -(-len(targets) // columns)
     figure, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.4 * rows), squeeze=False)
     for axis, target in zip(axes.flat, targets, strict=False):
-        for curve in (curve for curve in curves if curve.target == target):
+        panel = [curve for curve in curves if curve.target == target]
+        for curve in panel:
             steps = np.arange(1, len(curve.mean) + 1)
             colour = METHOD_COLOURS.get(curve.method)
-            axis.plot(steps, curve.mean, color=colour, label=f"{curve.method.upper()} ({curve.seeds} seeds)")
+            seeds = f"{curve.seeds} seed{'s' if curve.seeds > 1 else ''}"
+            axis.plot(steps, curve.mean, color=colour, drawstyle="steps-post", label=f"{curve.method.upper()} ({seeds})")
             if curve.seeds > 1:
-                axis.fill_between(steps, curve.low, curve.high, color=colour, alpha=0.2, linewidth=0)
+                axis.fill_between(steps, curve.low, curve.high, color=colour, alpha=0.2, linewidth=0, step="post")
+        # Counts: integer ticks from zero (a line at zero stays visible), room above the best seed.
+        top = 1.15 * max(1.0, max(float(curve.high.max()) for curve in panel))
+        axis.set_ylim(-0.03 * top, top)
+        axis.xaxis.set_major_locator(MaxNLocator(integer=True))
+        axis.yaxis.set_major_locator(MaxNLocator(integer=True))
         axis.set_title(TARGET_TITLES.get(target, target))
         axis.set_xlabel("explored trajectories")
         axis.set_ylabel("cumulative coincidental successes")
