@@ -37,13 +37,14 @@ def _toward(env: AlanKitchenEnv, position: np.ndarray, rotation: np.ndarray, clo
 class WaypointExpert:
     """Visits waypoints relative to the target's part, captured when the episode starts."""
 
-    def __init__(self, env: AlanKitchenEnv, waypoints: tuple[Waypoint, ...]):
+    def __init__(self, env: AlanKitchenEnv, waypoints: tuple[Waypoint, ...], yaw: float = 0.0):
         self.env = env
         self.waypoints = waypoints
         self.index = 0
         self.held = 0
         self.anchor = env.part_position(env.target)
-        self.rotation = nearest_rotation(layout.OBJECTS[env.target].reset_orientation, env.ik.site_pose(env.data)[1])
+        rotation = nearest_rotation(layout.OBJECTS[env.target].reset_orientation, env.ik.site_pose(env.data)[1])
+        self.rotation = axis_angle_to_mat(np.array([0.0, 0.0, yaw])) @ rotation
 
     def __call__(self, observation: np.ndarray, info: dict) -> np.ndarray:
         last = len(self.waypoints) - 1
@@ -98,18 +99,34 @@ class DoorExpert:
         return axis_angle_to_mat(self.axis * angle)
 
 
+def _knife_yaw(env: AlanKitchenEnv) -> float:
+    """How far the knife lies turned about the vertical from its authored pose, folded into
+    [-pi/2, pi/2] (the parallel gripper is symmetric), so the fingers close across its handle."""
+    rotation = env.data.xmat[env.model.body("knife").id].reshape(3, 3)
+    yaw = float(np.arctan2(rotation[1, 1], rotation[0, 1]) - np.pi / 2)  # its long (y) axis
+    return float((yaw + np.pi / 2) % np.pi - np.pi / 2)
+
+
 def expert_policy(env: AlanKitchenEnv) -> Policy:
-    """A scripted policy for ``env.target`` from the state right after ``env.reset`` (call it then)."""
+    """A scripted policy for ``env.target`` from the state right after ``env.reset`` (call it then).
+
+    Doors are opened, or closed when they start mostly open; the shelf panel is pushed towards its
+    far end; the knife is grasped across its handle however it lies."""
     target = env.target
     if target in ("cabinet", "fridge"):
         return DoorExpert(env)
+    shelf = env.model.joint("slide_cabinet") if target == "shelf" else None
+    push = 1.0
+    if shelf is not None and env.data.qpos[shelf.qposadr[0]] > shelf.range.mean():
+        push = -1.0  # mostly open: push it shut from the other side of the handle
     plans: dict[str, tuple[Waypoint, ...]] = {
         "knife": (Waypoint((0, 0, 0.03), False), Waypoint((0, 0, 0.004), False, 0.008),
                   Waypoint((0, 0, 0.004), True, 0.03, hold=1), Waypoint((0, 0, 0.15), True)),
         "pan": (Waypoint((0, -0.03, 0), False, 0.02), Waypoint((0, 0, 0), False, 0.01),
                 Waypoint((0, 0, 0), True, 0.03, hold=1), Waypoint((0, 0, 0.03), True, 0.008),
                 Waypoint((0, -0.16, 0.03), True)),
-        "shelf": (Waypoint((-0.07, 0, 0), True, 0.02), Waypoint((0.16, 0, 0), True)),
+        "shelf": (Waypoint((-0.07 * push, -0.07, 0), True, 0.03), Waypoint((-0.07 * push, 0, 0), True, 0.02),
+                  Waypoint((0.16 * push, 0, 0), True)),
         "pot": (Waypoint((0, -0.14, -0.06), True, 0.02), Waypoint((0, 0.06, -0.06), True)),
     }
-    return WaypointExpert(env, plans[target])
+    return WaypointExpert(env, plans[target], yaw=_knife_yaw(env) if target == "knife" else 0.0)
