@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -205,8 +205,8 @@ class ReachCreate(_Strict):
     """Reach a goal with each run's data: the paper's protocol runs the top 2 retrieved trajectories
     5 times each (10 trials); one job per run."""
 
-    goal_id: int = Field(ge=1)
-    run_ids: list[int] = Field(min_length=1, max_length=16)
+    goal_id: int = Field(ge=1, le=2**63 - 1)
+    run_ids: list[Annotated[int, Field(ge=1, le=2**63 - 1)]] = Field(min_length=1, max_length=16)
     top_trajectories: int = Field(default=2, ge=1, le=10)
     executions: int = Field(default=5, ge=1, le=20)
     features: Literal["tcn", "world_model", "pixels"] = Field(

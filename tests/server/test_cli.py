@@ -16,15 +16,9 @@ import pytest
 from fastapi.testclient import TestClient
 
 from server.app import create_app
+from server.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def alan(*args: str, data: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "ALAN_DATA": str(data)}
-    return subprocess.run(
-        [sys.executable, "-m", "server.cli", *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120
-    )
 
 
 def free_port() -> int:
@@ -33,19 +27,20 @@ def free_port() -> int:
         return probe.getsockname()[1]
 
 
-def test_operator_add_prints_a_token_that_authenticates(settings):
-    added = alan("operator", "add", "alice", data=settings.data_dir)
-    assert added.returncode == 0, added.stderr
-    token = added.stdout.strip()
-    assert len(token) >= 40 and token not in added.stderr
-    again = alan("operator", "add", "alice", data=settings.data_dir)
-    assert again.returncode == 1 and "already exists" in again.stderr
+def test_operator_add_prints_a_token_that_authenticates(settings, capsys):
+    assert main(["operator", "add", "alice"]) == 0
+    added = capsys.readouterr()
+    token = added.out.strip()
+    assert len(token) >= 40 and token not in added.err
+    assert main(["operator", "add", "alice"]) == 1
+    assert "already exists" in capsys.readouterr().err
     with TestClient(create_app(settings)) as client:
         me = client.get("/api/operators/me", headers={"Authorization": f"Bearer {token}"})
         assert me.status_code == 200 and me.json()["name"] == "alice"
     assert not settings.token_path.exists(), "the first-start token is only made when there is no operator yet"
-    listed = alan("operator", "list", data=settings.data_dir)
-    assert listed.returncode == 0 and "alice" in listed.stdout and token not in listed.stdout
+    assert main(["operator", "list"]) == 0
+    listed = capsys.readouterr().out
+    assert "alice" in listed and token not in listed
 
 
 @pytest.mark.slow

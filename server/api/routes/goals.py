@@ -8,6 +8,7 @@ import numpy as np
 from fastapi import APIRouter, File, Form, Query, Response, UploadFile, status
 from starlette.concurrency import run_in_threadpool
 
+from server.api.params import PathId
 from server.deps import LabDep, OperatorDep, ReadSessionDep
 from server.errors import Unprocessable
 from server.schemas import KITCHEN_TARGETS, GoalCapture, GoalPublic, Kitchen
@@ -82,10 +83,10 @@ def list_goals(
 
 
 @router.get("/{goal_id}", response_model=GoalPublic)
-def get_goal(goal_id: int, session: ReadSessionDep) -> GoalPublic:
+def get_goal(goal_id: PathId, session: ReadSessionDep) -> GoalPublic:
     return GoalPublic.model_validate(service.get_goal(session, goal_id))
 
 
 @router.get("/{goal_id}/image.png", response_class=Response, responses={200: {"content": {"image/png": {}}}})
-def goal_image(goal_id: int, session: ReadSessionDep) -> Response:
+def goal_image(goal_id: PathId, session: ReadSessionDep) -> Response:
     return Response(service.get_goal(session, goal_id).image_png, media_type="image/png")

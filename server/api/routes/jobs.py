@@ -9,6 +9,7 @@ from typing import Annotated
 from fastapi import APIRouter, Header, Query, Request, status
 from fastapi.responses import StreamingResponse
 
+from server.api.params import MAX_ID, PathId, QueryId
 from server.deps import LabDep, OperatorDep, ReadSessionDep
 from server.errors import Conflict, NotFound
 from server.events import Event
@@ -32,7 +33,7 @@ def list_jobs(
     session: ReadSessionDep,
     status: StatusName | None = None,
     kind: str | None = Query(default=None, max_length=32),
-    run_id: int | None = None,
+    run_id: QueryId = None,
     limit: int = Query(default=100, ge=1, le=1000),
 ) -> list[JobPublic]:
     """Newest first."""
@@ -53,8 +54,10 @@ async def events(
     request: Request,
     lab: LabDep,
     operator: OperatorDep,
-    job_id: int | None = Query(default=None, description="only this job's events; the stream ends when it does"),
-    last_event_id: Annotated[int | None, Header(alias="Last-Event-ID")] = None,
+    job_id: int | None = Query(
+        default=None, ge=0, le=MAX_ID, description="only this job's events; the stream ends when it does"
+    ),
+    last_event_id: Annotated[int | None, Header(alias="Last-Event-ID", ge=0, le=MAX_ID)] = None,
 ) -> StreamingResponse:
     """Progress and job state changes as Server-Sent Events (``event: progress`` / ``event: job``).
 
@@ -111,12 +114,12 @@ async def events(
 
 
 @router.get("/{job_id}", response_model=JobPublic)
-def get_job(job_id: int, session: ReadSessionDep) -> JobPublic:
+def get_job(job_id: PathId, session: ReadSessionDep) -> JobPublic:
     return JobPublic.model_validate(_get_job(session, job_id))
 
 
 @router.post("/{job_id}/cancel", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)
-def cancel_job(job_id: int, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
+def cancel_job(job_id: PathId, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
     """Ask a live job to stop at its next safe point; 409 when it already ended."""
     job = _get_job(session, job_id)
     if job.status in TERMINAL or not lab.jobs.cancel(job_id):

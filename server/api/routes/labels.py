@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from fastapi import APIRouter
 
-from fastapi import APIRouter, Query
-
+from server.api.params import PathId, QueryIds
 from server.deps import OperatorDep, ReadSessionDep, SessionDep
 from server.schemas import Agreement, LabellerAgreement, LabelPublic, LabelSet, PairAgreement
 from server.services import labels as service
@@ -16,21 +15,21 @@ router = APIRouter(tags=["labels"])
 
 
 @router.put("/trajectories/{trajectory_id}/label", response_model=LabelPublic)
-def set_label(trajectory_id: int, body: LabelSet, session: SessionDep, operator: OperatorDep) -> LabelPublic:
+def set_label(trajectory_id: PathId, body: LabelSet, session: SessionDep, operator: OperatorDep) -> LabelPublic:
     """The calling operator's verdict: coincidental success or not, with an optional note."""
     get_trajectory(session, trajectory_id)
     return LabelPublic.model_validate(crud.set_label(session, trajectory_id, operator.name, body.success, body.note))
 
 
 @router.get("/trajectories/{trajectory_id}/labels", response_model=list[LabelPublic])
-def current_labels(trajectory_id: int, session: ReadSessionDep) -> list[LabelPublic]:
+def current_labels(trajectory_id: PathId, session: ReadSessionDep) -> list[LabelPublic]:
     """Every labeller's current label of the trajectory."""
     get_trajectory(session, trajectory_id)
     return [LabelPublic.model_validate(label) for label in crud.current_labels(session, trajectory_id)]
 
 
 @router.get("/trajectories/{trajectory_id}/labels/history", response_model=list[LabelPublic])
-def label_history(trajectory_id: int, session: ReadSessionDep) -> list[LabelPublic]:
+def label_history(trajectory_id: PathId, session: ReadSessionDep) -> list[LabelPublic]:
     """Every label ever given to the trajectory, oldest first."""
     get_trajectory(session, trajectory_id)
     return [LabelPublic.model_validate(revision) for revision in crud.label_history(session, trajectory_id)]
@@ -39,7 +38,7 @@ def label_history(trajectory_id: int, session: ReadSessionDep) -> list[LabelPubl
 @router.get("/labels/agreement", response_model=Agreement)
 def agreement(
     session: ReadSessionDep,
-    run_id: Annotated[list[int], Query()] = [],  # noqa: B006 - FastAPI reads list defaults per request
+    run_id: QueryIds = [],  # noqa: B006 - FastAPI reads list defaults per request
 ) -> Agreement:
     """Each labeller against the oracle, and each pair of labellers on what both labelled."""
     labellers, pairs = service.agreement(session, run_id)

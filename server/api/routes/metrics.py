@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Literal
 
 from fastapi import APIRouter, Query
 
+from server.api.params import PathId, QueryIds
 from server.deps import ReadSessionDep
 from server.schemas import MethodCurve, MetricPoint, ReachCell, ReachTable, RunCurve, Successes
 from server.services import metrics as service
@@ -18,7 +19,7 @@ router = APIRouter(prefix="/metrics", tags=["metrics"])
 @router.get("/successes", response_model=Successes)
 def successes(
     session: ReadSessionDep,
-    run_id: Annotated[list[int], Query()] = [],  # noqa: B006 - FastAPI reads list defaults per request
+    run_id: QueryIds = [],  # noqa: B006 - FastAPI reads list defaults per request
     source: Literal["oracle", "human"] = "oracle",
 ) -> Successes:
     """Cumulative coincidental successes against trajectories, judged by the oracle or by the labels."""
@@ -30,7 +31,7 @@ def successes(
 
 @router.get("/runs/{run_id}", response_model=list[MetricPoint])
 def run_metrics(
-    run_id: int, session: ReadSessionDep, prefix: str | None = Query(default=None, max_length=64)
+    run_id: PathId, session: ReadSessionDep, prefix: str | None = Query(default=None, max_length=64)
 ) -> list[MetricPoint]:
     """The run's training and exploration curves (``loss/...``, ``explore/...``), by name then step."""
     get_run(session, run_id)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, status
 
+from server.api.params import PathId, QueryId
 from server.deps import LabDep, OperatorDep, ReadSessionDep, SessionDep
 from server.errors import Conflict, NotFound, Unprocessable
 from server.schemas import GoalTrialPublic, JobsStarted, LabelSet, ReachCreate
@@ -36,14 +37,14 @@ def start_reach(body: ReachCreate, session: ReadSessionDep, lab: LabDep, operato
 
 
 @router.get("", response_model=list[GoalTrialPublic])
-def list_trials(session: ReadSessionDep, goal_id: int | None = None, run_id: int | None = None) -> list[GoalTrialPublic]:
+def list_trials(session: ReadSessionDep, goal_id: QueryId = None, run_id: QueryId = None) -> list[GoalTrialPublic]:
     """Goal-reaching trials, optionally of one goal or one run."""
     trials = crud.list_goal_trials(session, goal_id=goal_id, run_id=run_id)
     return [GoalTrialPublic.model_validate(trial) for trial in trials]
 
 
 @router.put("/trials/{trial_id}/label", response_model=GoalTrialPublic)
-def label_trial(trial_id: int, body: LabelSet, session: SessionDep, operator: OperatorDep) -> GoalTrialPublic:
+def label_trial(trial_id: PathId, body: LabelSet, session: SessionDep, operator: OperatorDep) -> GoalTrialPublic:
     """The operator's verdict on a trial (how uploaded goals, which have no oracle state, are judged)."""
     if session.get(GoalTrial, trial_id) is None:
         raise NotFound(f"no goal trial with id {trial_id}")

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 from fastapi import APIRouter, Query, status
 
+from server.api.params import PathId
 from server.deps import LabDep, OperatorDep, ReadSessionDep, SessionDep
 from server.errors import Conflict, Unprocessable
 from server.jobs import RunBusy
@@ -77,14 +78,14 @@ def list_runs(
 
 
 @router.get("/{run_id}", response_model=RunDetail)
-def get_run(run_id: int, session: ReadSessionDep) -> RunDetail:
+def get_run(run_id: PathId, session: ReadSessionDep) -> RunDetail:
     run = service.get_run(session, run_id)
     public = publish(session, [run])[0]
     return RunDetail(**public.model_dump(), config=run.config, checkpoints=len(crud.list_checkpoints(session, run_id)))
 
 
 @router.post("/{run_id}/start", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)
-def start_run(run_id: int, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
+def start_run(run_id: PathId, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
     """Queue a run that was created without starting; 409 if it is live or has started before."""
     run = service.get_run(session, run_id)
     service.check_startable(run, resume=False)
@@ -92,7 +93,7 @@ def start_run(run_id: int, session: ReadSessionDep, lab: LabDep, operator: Opera
 
 
 @router.post("/{run_id}/resume", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)
-def resume_run(run_id: int, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
+def resume_run(run_id: PathId, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
     """Continue a stopped, interrupted or failed run from its last checkpoint."""
     run = service.get_run(session, run_id)
     service.check_startable(run, resume=True)
@@ -100,7 +101,7 @@ def resume_run(run_id: int, session: ReadSessionDep, lab: LabDep, operator: Oper
 
 
 @router.post("/{run_id}/stop", response_model=RunPublic, status_code=status.HTTP_202_ACCEPTED)
-def stop_run(run_id: int, session: SessionDep, lab: LabDep, operator: OperatorDep) -> RunPublic:
+def stop_run(run_id: PathId, session: SessionDep, lab: LabDep, operator: OperatorDep) -> RunPublic:
     """Ask a live run to stop at its next safe point (it checkpoints first); it then reads "stopped"."""
     run = service.get_run(session, run_id)
     service.check_stoppable(run)

@@ -7,6 +7,7 @@ from typing import Literal
 from fastapi import APIRouter, Query, Response
 
 from server import media
+from server.api.params import MAX_ID, PathId, QueryId, Step
 from server.deps import OptionalOperatorDep, ReadSessionDep, StoreDep
 from server.errors import NotFound
 from server.schemas import LabelPublic, Method, TrajectoryDetail, TrajectoryPage, TrajectoryPublic
@@ -21,14 +22,14 @@ PNG = {"content": {"image/png": {}}, "description": "a PNG image"}
 def list_trajectories(
     session: ReadSessionDep,
     operator: OptionalOperatorDep,
-    run_id: int | None = None,
+    run_id: QueryId = None,
     method: Method | None = None,
     phase: Literal["random", "explore", "goal"] | None = None,
     labelled: bool | None = Query(default=None, description="by the calling operator when a token is sent"),
     success: bool | None = Query(default=None, description="the oracle's verdict"),
     order: Literal["index", "change", "newest"] = "index",
     limit: int = Query(default=100, ge=1, le=1000),
-    offset: int = Query(default=0, ge=0),
+    offset: int = Query(default=0, ge=0, le=MAX_ID),
 ) -> TrajectoryPage:
     """Trajectory metadata, by run and index (or by total change, or newest first)."""
     labeller = operator.name if operator is not None else None
@@ -56,7 +57,7 @@ def list_trajectories(
 
 @router.get("/{trajectory_id}", response_model=TrajectoryDetail)
 def get_trajectory(
-    trajectory_id: int, session: ReadSessionDep, store: StoreDep, operator: OptionalOperatorDep
+    trajectory_id: PathId, session: ReadSessionDep, store: StoreDep, operator: OptionalOperatorDep
 ) -> TrajectoryDetail:
     row = service.get_trajectory(session, trajectory_id)
     record = store.get(trajectory_id)
@@ -83,14 +84,14 @@ def _frame_index(session, trajectory_id: int, t: int) -> None:
 
 
 @router.get("/{trajectory_id}/frames/{t}.png", response_class=Response, responses={200: PNG})
-def frame_png(trajectory_id: int, t: int, session: ReadSessionDep, store: StoreDep) -> Response:
+def frame_png(trajectory_id: PathId, t: Step, session: ReadSessionDep, store: StoreDep) -> Response:
     """Observation x_t, as stored."""
     _frame_index(session, trajectory_id, t)
     return Response(store.frame_png(trajectory_id, t), media_type="image/png")
 
 
 @router.get("/{trajectory_id}/change/{t}.png", response_class=Response, responses={200: PNG})
-def change_png(trajectory_id: int, t: int, session: ReadSessionDep, store: StoreDep) -> Response:
+def change_png(trajectory_id: PathId, t: Step, session: ReadSessionDep, store: StoreDep) -> Response:
     """The change image c_t = f_c(x_t, x_0), upscaled to the frame size."""
     _frame_index(session, trajectory_id, t)
     record = store.get(trajectory_id)
@@ -98,7 +99,7 @@ def change_png(trajectory_id: int, t: int, session: ReadSessionDep, store: Store
 
 
 @router.get("/{trajectory_id}/change/{t}/overlay.png", response_class=Response, responses={200: PNG})
-def overlay_png(trajectory_id: int, t: int, session: ReadSessionDep, store: StoreDep) -> Response:
+def overlay_png(trajectory_id: PathId, t: Step, session: ReadSessionDep, store: StoreDep) -> Response:
     """Frame x_t with its change image c_t drawn over it."""
     from core.change import change_overlay_png
 
@@ -111,7 +112,7 @@ def overlay_png(trajectory_id: int, t: int, session: ReadSessionDep, store: Stor
     "/{trajectory_id}/animation.gif", response_class=Response, responses={200: {"content": {"image/gif": {}}}}
 )
 def animation_gif(
-    trajectory_id: int, session: ReadSessionDep, store: StoreDep, fps: float = Query(default=5.0, gt=0, le=60)
+    trajectory_id: PathId, session: ReadSessionDep, store: StoreDep, fps: float = Query(default=5.0, gt=0, le=60)
 ) -> Response:
     service.get_trajectory(session, trajectory_id)
     return Response(media.gif_bytes(store.frames(trajectory_id), fps), media_type="image/gif")
@@ -121,7 +122,7 @@ def animation_gif(
     "/{trajectory_id}/animation.mp4", response_class=Response, responses={200: {"content": {"video/mp4": {}}}}
 )
 def animation_mp4(
-    trajectory_id: int, session: ReadSessionDep, store: StoreDep, fps: float = Query(default=5.0, gt=0, le=60)
+    trajectory_id: PathId, session: ReadSessionDep, store: StoreDep, fps: float = Query(default=5.0, gt=0, le=60)
 ) -> Response:
     service.get_trajectory(session, trajectory_id)
     return Response(media.mp4_bytes(store.frames(trajectory_id), fps), media_type="video/mp4")

@@ -61,7 +61,8 @@ def test_frames_and_change_images(client, lab):
     np.testing.assert_array_equal(change[::2, ::2] > 0, record.change[3])
     overlay = client.get(f"/api/trajectories/{ids[0]}/change/3/overlay.png")
     assert overlay.status_code == 200 and decode(overlay).shape[:2] == (16, 16)
-    for path in ("frames/5.png", "frames/-1.png", "change/9.png", "change/9/overlay.png"):
+    assert client.get(f"/api/trajectories/{ids[0]}/frames/-1.png").status_code == 422
+    for path in ("frames/5.png", "change/9.png", "change/9/overlay.png"):
         response = client.get(f"/api/trajectories/{ids[0]}/{path}")
         assert response.status_code == 404, path
     assert client.get("/api/trajectories/999/frames/0.png").status_code == 404

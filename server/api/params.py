@@ -1,0 +1,21 @@
+"""Bounded path and query parameters: ids fit the database's 64-bit integers, so no id reaches it unchecked."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import Path, Query
+from pydantic import Field
+
+MAX_ID = 2**63 - 1
+
+PathId = Annotated[int, Path(ge=0, le=MAX_ID)]
+"""A row id in the path; an id that names nothing is a 404, one out of range a 422."""
+
+QueryId = Annotated[int | None, Query(ge=0, le=MAX_ID)]
+"""An optional row id filter in the query string."""
+
+QueryIds = Annotated[list[Annotated[int, Field(ge=0, le=MAX_ID)]], Query()]
+"""A repeatable row id filter (``?run_id=1&run_id=2``)."""
+
+Step = Annotated[int, Path(ge=0, le=MAX_ID, description="step t of the trajectory, 0..T")]
