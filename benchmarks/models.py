@@ -64,3 +64,49 @@ def measure_cem(config: WorldModelConfig, cem: CEMConfig = CEMConfig(), ensemble
     with torch.inference_mode():
         ms, cpu_ms = _median_ms(lambda: plan(score_fn, cem, mean, generator=generator), repeats)
     return {"cem_ms_per_action": ms, "cem_cpu_ms_per_action": cpu_ms, "cem_evaluations": float(cem.evaluations)}
+
+
+def measure_choices(repeats: int = 3, batch: int = 16, length: int = 20) -> dict[str, float]:
+    """The design choices behind the default sizes, each measured against its alternative (CPU ms)."""
+    import dataclasses
+
+    import torch.nn.functional as F
+
+    from core.models.networks import ImageEncoder, image_to_input
+
+    figures: dict[str, float] = {}
+    frames = synthetic_batch(WorldModelConfig(), batch, length)["frames"].reshape(-1, 128, 128, 3)
+
+    # Resizing 128² frames to 64²: antialiased bilinear on uint8 (used) vs float conversion + area.
+    figures["resize_uint8_bilinear_ms"] = _median_ms(lambda: image_to_input(frames, 64), repeats)[1]
+    figures["resize_float_area_ms"] = _median_ms(lambda: F.interpolate(
+        frames.permute(0, 3, 1, 2).float(), size=(64, 64), mode="area"), repeats)[1]
+
+    # Encoder forward + backward at 64²: channels-last (used) vs contiguous NCHW.
+    images = image_to_input(frames, 64)
+    for layout, memory_format in (("channels_last", torch.channels_last), ("nchw", torch.contiguous_format)):
+        encoder = ImageEncoder(64, WorldModelConfig().conv_depth, 256).to(memory_format=memory_format)
+        inputs = images.contiguous(memory_format=memory_format)
+        figures[f"encoder_{layout}_ms"] = _median_ms(
+            lambda encoder=encoder, inputs=inputs: encoder(inputs).sum().backward(), repeats)[1]
+
+    # World-model update: the defaults vs one choice undone at a time.
+    variants = {
+        "default": {},
+        "conv_depth_16": {"conv_depth": 16},
+        "decode_64": {"decode_size": 64},
+        "observe_128": {"obs_size": 128},
+        "stoch_16x16": {"stoch_classes": 16},
+        "deter_200": {"deter_dim": 200, "hidden_dim": 200},
+    }
+    for name, overrides in variants.items():
+        config = dataclasses.replace(WorldModelConfig(), **overrides)
+        figures[f"wm_update_cpu_ms_{name}"] = measure_world_model(config, batch, length, repeats)["wm_update_cpu_ms"]
+
+    # CEM at 512 x 10 x 4 with 5 members: float32 vs bfloat16 scoring, ALAN and LEXA objectives.
+    for objective in ("alan", "lexa"):
+        for precision, cem in (("fp32", CEMConfig()), ("bf16", CEMConfig(bfloat16=True))):
+            result = measure_cem(WorldModelConfig(), cem=cem, objective=objective, repeats=repeats)
+            figures[f"cem_cpu_ms_{objective}_{precision}"] = result["cem_cpu_ms_per_action"]
+            figures[f"cem_ms_{objective}_{precision}"] = result["cem_ms_per_action"]
+    return figures

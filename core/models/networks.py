@@ -29,6 +29,8 @@ def image_to_input(frames: torch.Tensor, size: int) -> torch.Tensor:
     assert frames.ndim == 4 and frames.shape[-1] == 3, frames.shape
     assert frames.dtype == torch.uint8, frames.dtype
     images = frames.permute(0, 3, 1, 2)
+    if images.device.type != "cpu":
+        images = images.float()  # the uint8 fast path is CPU-only; GPUs resize floats just as fast
     if images.shape[-1] != size or images.shape[-2] != size:
         images = F.interpolate(images, size=(size, size), mode="bilinear", antialias=True)
     return (images.float() / 255.0 - 0.5).contiguous(memory_format=torch.channels_last)

@@ -11,7 +11,7 @@ from torch import nn
 
 from core.models.config import WorldModelConfig
 from core.models.networks import ImageDecoder, ImageEncoder, image_to_input, mlp
-from core.models.rssm import RSSM, RSSMState, categorical_kl
+from core.models.rssm import RSSM, RSSMState, categorical_kl, short_log_softmax
 
 
 def batch_to_tensors(batch: dict[str, np.ndarray], device: torch.device) -> dict[str, torch.Tensor]:
@@ -168,5 +168,5 @@ class WorldModel(nn.Module):
 
 
 def _entropy(logits: torch.Tensor) -> torch.Tensor:
-    log_probs = logits.log_softmax(-1)
+    log_probs = short_log_softmax(logits)
     return -(log_probs.exp() * log_probs).sum((-1, -2)).mean()

@@ -98,7 +98,12 @@ def alan(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState,
 
 def latent_disagreement(world_model: WorldModel, ensemble: LatentEnsemble, start: RSSMState,
                         weights: ObjectiveWeights = ObjectiveWeights()) -> ScoreFn:
-    """LEXA's explorer objective (Plan2Explore): latent ensemble variance along the imagined rollout."""
+    """LEXA's explorer objective (Plan2Explore): latent ensemble variance along the imagined rollout.
+
+    LEXA itself trains an explorer actor-critic in imagination on this reward; here the same reward is
+    maximised by CEM through the same world model as the other methods, so the comparison isolates
+    the objective (latent vs change-space disagreement) rather than the optimiser.
+    """
 
     @torch.no_grad()
     def score(actions: torch.Tensor) -> torch.Tensor:

@@ -5,10 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from core.models import WorldModelConfig
-from tests.core.models.synthetic import train_world_model
-
-TRAIN_UPDATES = 80
+from tests.core.models.synthetic import trained_tiny_world_model
 
 
 @pytest.fixture(autouse=True, scope="session")
@@ -25,4 +22,4 @@ def _data_dir(tmp_path, monkeypatch):
 @pytest.fixture(scope="session")
 def trained_world_model():
     """A tiny world model trained on the pushing world -> (model, per-update metrics)."""
-    return train_world_model(WorldModelConfig.tiny(), TRAIN_UPDATES, batch=16, length=10, seed=0)
+    return trained_tiny_world_model()

@@ -3,6 +3,8 @@ the change image marks where the object differs from its place at x_0 (the robot
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 ROBOT, OBJECT = 4, 6
@@ -66,3 +68,12 @@ def train_world_model(config, updates: int, batch: int = 16, length: int = 10, s
         metrics, _ = model.update(batch_to_tensors(data, model.device))
         losses.append(metrics)
     return model.eval(), losses
+
+
+@cache
+def trained_tiny_world_model():
+    """The tiny world model trained for 80 updates on the pushing world, trained once per test session
+    (shared by the model and the planning tests) -> (model, per-update metrics)."""
+    from core.models import WorldModelConfig
+
+    return train_world_model(WorldModelConfig.tiny(), updates=80, batch=16, length=10, seed=0)

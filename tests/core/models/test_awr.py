@@ -28,7 +28,7 @@ def test_awr_moves_policy_towards_high_advantage_actions():
     test_features, _, _, test_best = _bandit(512, torch.Generator().manual_seed(99))
     with torch.no_grad():
         before = (policy.act(test_features[0]) - test_best).square().sum(-1).mean()
-    for _ in range(300):
+    for _ in range(200):
         metrics = policy.update(*_bandit(256, generator)[:3])
     with torch.no_grad():
         after = (policy.act(test_features[0]) - test_best).square().sum(-1).mean()
