@@ -121,3 +121,13 @@ def test_a_restart_interrupts_the_run_and_resume_finishes_it(explorable, auth):
         assert events[-1][1]["status"] == "finished"
         finished = client.get(f"/api/runs/{run['id']}").json()
         assert finished["status"] == "finished" and finished["trajectory_count"] == 6
+
+
+def test_a_segmenter_job_loads_the_lab_segmenter(explorable, auth):
+    with TestClient(create_app(explorable)) as client:
+        started = client.post("/api/jobs", json={"kind": "segmenter"}, headers=auth)
+        assert started.status_code == 202 and started.json()["kind"] == "segmenter"
+        events = read_events(client, auth, started.json()["id"])
+        assert events[-1][1]["status"] == "finished"
+        job = client.get(f"/api/jobs/{started.json()['id']}").json()
+        assert job["result"]["parameters"] > 0 and job["result"]["data_dir"] == str(explorable.data_dir)
