@@ -48,7 +48,7 @@ class TrajectoryBench:
     method: str = "alan"
     random_trajectories: int = 3
     pretrain_updates: int = 10
-    explore_trajectories: int = 3
+    explore_trajectories: int = 4
 
     def __post_init__(self) -> None:
         assert self.explore_trajectories >= 2, "the first explored trajectory runs without concurrent training"

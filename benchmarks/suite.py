@@ -96,11 +96,12 @@ def _paper_world_model(sizes: BenchSizes) -> tuple[WorldModelConfig, int, int]:
 
 
 def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: Progress | None = None) -> dict[str, Any]:
-    """Every figure of ``alan bench`` as one flat dict (plus ``machine``, ``sizes``, ``seconds``).
+    """Every figure of ``alan bench`` as one flat dict (plus ``machine``, ``sizes``, ``seconds``, ``errors``).
 
     Peers are measured back to back in the same process: the lab's kitchen next to FrankaKitchen-v1's
     MJCF, the world-model update next to CEM. ``work_dir`` holds the scratch databases (a temporary
-    directory by default, removed afterwards).
+    directory by default, removed afterwards). A measurement that raises is recorded in ``errors`` (step
+    name -> the exception) and the bench goes on with the next one.
     """
     from benchmarks.api import measure_api_labels
     from benchmarks.change import measure_change
@@ -114,14 +115,28 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
     configure_threads()
     started = time.perf_counter()
     figures: dict[str, Any] = {"machine": machine()}
+    errors: dict[str, str] = {}
     with tempfile.TemporaryDirectory(prefix="alan-bench-", dir=work_dir) as scratch:
         scratch_dir = Path(scratch)
 
         def step(name: str, measure: Callable[[], dict[str, Any]]) -> None:
             say(f"{name} ...")
             began = time.perf_counter()
-            figures.update(measure())
+            try:
+                figures.update(measure())
+            except Exception as error:  # one failed measurement must not cost the others' figures
+                errors[name] = f"{type(error).__name__}: {error}"
+                say(f"{name}: FAILED after {time.perf_counter() - began:.1f} s: {errors[name]}")
+                return
             say(f"{name}: {time.perf_counter() - began:.1f} s")
+
+        cached: dict[str, Any] = {}
+
+        def frames() -> Any:
+            # Real kitchen frames for f_c and the store, rendered once.
+            if "frames" not in cached:
+                cached["frames"] = kitchen_frames(steps=sizes.change_steps, image_size=sizes.image_size)
+            return cached["frames"]
 
         def kitchen() -> dict[str, Any]:
             rates = measure_env_rates(steps=sizes.env_steps)
@@ -131,9 +146,7 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
                     "franka_kitchen_v1_hz": stock_hz, "env_hz_ratio": env_hz / stock_hz, **rates}
 
         step("kitchen rates (AlanKitchenEnv vs FrankaKitchen-v1 MJCF)", kitchen)
-        say("kitchen frames for the change metric and the store ...")
-        frames = kitchen_frames(steps=sizes.change_steps, image_size=sizes.image_size)
-        step("change metric f_c", lambda: measure_change(frames, sizes.change_repeats))
+        step("change metric f_c", lambda: measure_change(frames(), sizes.change_repeats))
         config, batch, length = _paper_world_model(sizes)
         device = str(select_device())
 
@@ -148,9 +161,10 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
         step("world-model update and CEM", world_model)
         step("one explored trajectory with concurrent training",
              lambda: measure_trajectory(sizes.trajectory, scratch_dir / "explore"))
-        step("store", lambda: measure_storage(scratch_dir / "store", frames=frames, list_count=sizes.list_count,
+        step("store", lambda: measure_storage(scratch_dir / "store", frames=frames(), list_count=sizes.list_count,
                                               appends=sizes.store_appends))
         step("API label latency against alan serve", lambda: measure_api_labels(sizes.api, scratch_dir / "api"))
+    figures["errors"] = errors
     figures["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     figures["machine"]["load_average_end"] = [round(value, 2) for value in os.getloadavg()]
     figures["sizes"] = asdict(sizes)

@@ -42,4 +42,6 @@ def _handle(args: argparse.Namespace) -> int:
                 print(f"{name:45s} {value:12.2f}")
             elif not isinstance(value, dict):
                 print(f"{name:45s} {value}")
-    return 0
+    for name, error in figures["errors"].items():
+        print(f"alan bench: {name} failed: {error}", file=sys.stderr)
+    return 1 if figures["errors"] else 0

@@ -51,9 +51,10 @@ def test_bench_quick_json_has_every_named_figure(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(suite, "QUICK", TINY)
     torch.set_num_threads(1)
 
-    assert main(["bench", "--quick", "--json", "--work-dir", str(tmp_path)]) == 0
+    code = main(["bench", "--quick", "--json", "--work-dir", str(tmp_path)])
     captured = capsys.readouterr()
     figures = json.loads(captured.out)  # exactly one JSON object: anything else on stdout fails here
+    assert figures["errors"] == {} and code == 0
     assert "kitchen rates" in captured.err and "API label latency" in captured.err
 
     missing = FIGURES - set(figures)
