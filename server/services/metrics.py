@@ -10,6 +10,7 @@ import numpy as np
 import sqlalchemy as sa
 from sqlalchemy.orm import Session
 
+from server.services.runs import is_reach_run
 from storage import crud
 from storage.models import Goal, GoalTrial, Run
 
@@ -22,7 +23,8 @@ def success_curves(session: Session, run_ids: Sequence[int], source: Source) -> 
     ``cumulative[i]`` is the number of successes among the run's first i + 1 trajectories. By
     ``source="human"`` the majority of the labels decides and an unlabelled trajectory counts as no
     success (``storage.crud.success_curve``). Method curves average the runs
-    of one (method, kitchen, target) over the length all of them reached.
+    of one (method, kitchen, target) over the length all of them reached. Without ``run_ids`` every
+    exploration run is included (the companion runs of goal-reaching trials are not).
     """
     query = sa.select(Run).order_by(Run.id)
     if run_ids:
@@ -36,6 +38,7 @@ def success_curves(session: Session, run_ids: Sequence[int], source: Source) -> 
             "cumulative": crud.success_curve(session, run.id, source),
         }
         for run in session.scalars(query).all()
+        if run_ids or not is_reach_run(run)
     ]
     groups: dict[tuple[str, str, str], list[list[int]]] = defaultdict(list)
     for curve in run_curves:

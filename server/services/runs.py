@@ -44,6 +44,12 @@ def get_run(session: Session, run_id: int) -> Run:
     return run
 
 
+def is_reach_run(run: Run) -> bool:
+    """Goal-reaching trials live in a companion run of their source run (``server.cli.reach``); it is
+    no exploration run, so listings and success curves leave it out unless asked."""
+    return "reach" in (run.config or {})
+
+
 def total_trajectories(run: Run) -> int:
     """How many trajectories the run's config plans, the random phase included."""
     schedule = run.config.get("schedule", {})

@@ -70,11 +70,12 @@ def list_runs(
     method: Method | None = None,
     kitchen: str | None = Query(default=None, max_length=32),
     status: StatusName | None = None,
+    include_reach: bool = Query(default=False, description="also the companion runs holding goal-reaching trials"),
     limit: int = Query(default=1000, ge=1, le=10_000),
 ) -> list[RunPublic]:
-    """Newest first."""
+    """Exploration runs, newest first."""
     runs = crud.list_runs(session, status=Status(status) if status else None, method=method, kitchen=kitchen, limit=limit)
-    return publish(session, runs)
+    return publish(session, [run for run in runs if include_reach or not service.is_reach_run(run)])
 
 
 @router.get("/{run_id}", response_model=RunDetail)

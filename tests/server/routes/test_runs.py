@@ -98,3 +98,17 @@ def test_stopping_a_run_that_was_never_started(client, auth):
     assert stopped.status_code == 202 and stopped.json()["status"] == "stopped"
     assert client.get(f"/api/runs/{run['id']}").json()["status"] == "stopped"
     assert client.post(f"/api/runs/{run['id']}/start", headers=auth).status_code == 409
+
+
+def test_goal_reaching_companion_runs_are_listed_only_when_asked(client, lab):
+    exploration, _ = add_run(lab, successes=(True,))
+    from storage import crud
+
+    with lab.sessions() as session:
+        companion = crud.create_run(session, kitchen="kitchen1", target="cabinet", method="alan", preset="smoke",
+                                    config={"reach": {"source_run": exploration.id, "goal_id": 1}})
+    assert [run["id"] for run in client.get("/api/runs").json()] == [exploration.id]
+    listed = client.get("/api/runs", params={"include_reach": True}).json()
+    assert [run["id"] for run in listed] == [companion.id, exploration.id]
+    curves = client.get("/api/metrics/successes").json()["runs"]
+    assert [curve["run_id"] for curve in curves] == [exploration.id]
