@@ -61,15 +61,17 @@ def evaluate_change(
 ) -> dict[str, Any]:
     """Every figure of ``alan change eval``: for the learned and the ground-truth robot mask, under
     both conventions, the ``score_change`` figures; the segmenter's IoU on the episodes' frames; the
-    cost per frame of f_c (segmenter pass included); and how the episodes break down."""
+    cost per frame of f_c (segmenter pass included; wall clock and this process's CPU time, which a
+    busy machine inflates less); and how the episodes break down."""
     assert (change.change_size, change.cell_fraction) == (truth.change_size, truth.cell_fraction), (change, truth)
     kinds = [episode.kind for episode in episodes]
-    predicted_masks, features, seconds = [], [], 0.0
+    predicted_masks, features, seconds, cpu_seconds = [], [], 0.0, 0.0
     for episode in episodes:
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         masks, maps = segmenter.predict_with_features(episode.frames)
         change_from_parts(episode.frames, masks, maps, change, "first")
         seconds += time.perf_counter() - started
+        cpu_seconds += time.process_time() - cpu_started
         predicted_masks.append(masks)
         features.append(maps)
     frames = sum(len(episode.frames) for episode in episodes)
@@ -86,6 +88,7 @@ def evaluate_change(
             np.concatenate(predicted_masks), np.concatenate([episode.robot_masks for episode in episodes])
         ),
         "ms_per_frame": 1000.0 * seconds / max(frames, 1),
+        "cpu_ms_per_frame": 1000.0 * cpu_seconds / max(frames, 1),
     }
     for reference in ("first", "previous"):
         reference_name: Reference = reference

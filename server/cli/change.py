@@ -86,7 +86,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         f"segmenter IoU {held_out['iou']:.3f} on {held_out['images']} fresh renders; f_c precision "
         f"{learned['precision']:.3f} recall {learned['recall']:.3f} robot-only FP {false_positives} "
         f"detection {detection}; "
-        f"{figures['ms_per_frame']:.1f} ms/frame",
+        f"{figures['ms_per_frame']:.1f} ms/frame ({figures['cpu_ms_per_frame']:.1f} CPU)",
         file=sys.stderr,
     )
     if args.json:
