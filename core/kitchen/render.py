@@ -21,12 +21,17 @@ class CameraIntrinsics:
 
 
 class KitchenRenderer:
-    """One cached ``mujoco.Renderer`` per (size, quality); policy frames have shadows, reflections and
-    multisampling off for speed, ``pretty`` frames keep them."""
+    """One cached ``mujoco.Renderer`` per (size, quality). Policy frames (and their depth and
+    segmentation) have shadows, reflections and multisampling off and draw the arm's coarse meshes,
+    for speed; ``pretty`` frames keep all of it and the detailed arm."""
 
     def __init__(self, model: mujoco.MjModel):
+        from core.kitchen.scene import POLICY_GEOM_GROUPS
+
         self.model = model
         self._renderers: dict[tuple[int, int, bool], mujoco.Renderer] = {}
+        self._policy_option = mujoco.MjvOption()
+        self._policy_option.geomgroup[:] = POLICY_GEOM_GROUPS
 
     def _renderer(self, height: int, width: int, pretty: bool) -> mujoco.Renderer:
         key = (height, width, pretty)
@@ -45,7 +50,7 @@ class KitchenRenderer:
         """``rgb`` (H, W, 3) uint8, and when asked ``depth`` (H, W) float32 metres (pixels that see no
         geometry read the far clipping distance) and ``segmentation`` (H, W) int32 geom ids (-1: none)."""
         renderer = self._renderer(height, width, pretty)
-        renderer.update_scene(data, camera=camera)
+        renderer.update_scene(data, camera=camera, scene_option=None if pretty else self._policy_option)
         result = {"rgb": renderer.render().copy()}
         if depth:
             renderer.enable_depth_rendering()

@@ -186,6 +186,24 @@ def _name_handles(spec: mujoco.MjSpec) -> None:
                 _slippery_about_axis(geom)
 
 
+POLICY_GEOM_GROUPS = (0, 1, 1, 1, 0, 0)
+"""Geom groups the policy camera draws: the robot's coarse collision meshes (group 3, 2.3k triangles)
+instead of its visual meshes (group 0, 134k triangles, which made up most of a frame's cost)."""
+
+
+def _prepare_policy_geoms(spec: mujoco.MjSpec) -> None:
+    """Paint the arm's collision geoms like its visual ones and move the other group-0 geoms (floor,
+    pedestal) to group 2, so that group 0 is exactly the arm's detailed look (for people's renders)."""
+    robot = {body.name for body in spec.body(ROBOT_ROOT).find_all(mujoco.mjtObj.mjOBJ_BODY)} | {ROBOT_ROOT}
+    for geom in spec.geoms:
+        owner = geom.parent.name
+        if geom.group == 3:
+            assert owner in robot, f"group 3 is the arm's collision geoms, found {geom.name!r} on {owner!r}"
+            geom.rgba = [0.95, 0.99, 0.92, 1.0]
+        elif geom.group == 0 and owner not in robot:
+            geom.group = 2
+
+
 @lru_cache(maxsize=4)
 def build_model(kitchen: str) -> mujoco.MjModel:
     """Compile the MuJoCo model of ``kitchen`` (cached; every environment gets its own MjData)."""
@@ -224,6 +242,7 @@ def build_model(kitchen: str) -> mujoco.MjModel:
         pos = np.array(camera.pos)
         spec.worldbody.add_camera(name=camera.name, pos=list(pos), quat=list(_lookat_quat(pos, np.array(camera.lookat))),
                          fovy=camera.fovy)
+    _prepare_policy_geoms(spec)
     # Offscreen buffers and shadow maps are allocated per renderer: keep them no larger than needed.
     spec.visual.global_.offwidth = 640
     spec.visual.global_.offheight = 480
