@@ -20,13 +20,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--quick", action="store_true", help="fewer repeats and counts, same sizes")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object on stdout")
+    parser.add_argument("--markdown", action="store_true",
+                        help="print the results as docs/benchmarks.md's Markdown table instead")
+    parser.add_argument("--from-json", default=None, metavar="FILE",
+                        help="do not measure: render the figures saved from an earlier --json run (with --markdown)")
     parser.add_argument("--work-dir", default=None, help="where scratch databases go (a temporary directory)")
     parser.set_defaults(handler=_handle)
 
 
 def _handle(args: argparse.Namespace) -> int:
+    from benchmarks.markdown import results_markdown
     from benchmarks.suite import FULL, QUICK, run_bench
 
+    if args.from_json is not None:
+        with open(args.from_json) as handle:
+            figures = json.load(handle)
+        print(results_markdown(figures) if args.markdown else json.dumps(figures, sort_keys=True))
+        return 0
     started = time.perf_counter()
 
     def progress(message: str) -> None:
@@ -34,7 +44,9 @@ def _handle(args: argparse.Namespace) -> int:
 
     figures = run_bench(QUICK if args.quick else FULL, work_dir=args.work_dir, progress=progress)
     figures["quick"] = bool(args.quick)
-    if args.json:
+    if args.markdown:
+        print(results_markdown(figures))
+    elif args.json:
         print(json.dumps(figures, sort_keys=True))
     else:
         for name, value in sorted(figures.items()):

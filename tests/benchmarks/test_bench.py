@@ -76,3 +76,12 @@ def test_bench_quick_json_has_every_named_figure(tmp_path, monkeypatch, capsys):
     assert {"torch", "mujoco", "load_average", "load_average_end"} <= set(machine)
     leftovers = [path for path in tmp_path.iterdir() if path.name.startswith("alan-bench-")]
     assert not leftovers, "scratch databases are removed"
+
+    # The saved object renders as docs/benchmarks.md's table without measuring again.
+    saved = tmp_path / "bench.json"
+    saved.write_text(captured.out)
+    assert main(["bench", "--from-json", str(saved), "--markdown"]) == 0
+    table = capsys.readouterr().out
+    assert table.startswith("Quick run on ") and "failed" not in table
+    rows = [line for line in table.splitlines() if line.startswith("| `")]
+    assert len(rows) >= 15 and any(f"{figures['env_hz']:.2f} steps/s" in row for row in rows)
