@@ -82,7 +82,7 @@ class JobContext:
         final = fraction is not None and fraction >= 1.0
         if final or now - self._last_write >= 0.25:
             self._last_write = now
-            self.lab.ledger.progress(self.job_id, fraction, event)
+            self.lab.ledger.progress(self.job_id, fraction, event, owns_run=JOB_KINDS[self.kind].owns_run)
 
     def request_stop(self, reason: str) -> None:
         self._stop_reason = reason

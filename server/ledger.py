@@ -40,14 +40,15 @@ class JobLedger:
                 run = _set_run(session, job.run_id, run_state)
                 run.started_at = run.started_at or now
 
-    def progress(self, job_id: int, fraction: float | None, event: dict[str, Any]) -> None:
+    def progress(self, job_id: int, fraction: float | None, event: dict[str, Any], owns_run: bool) -> None:
+        """Record a progress event (and a heartbeat); the run a job owns shares its fraction done."""
         with self._sessions.begin() as session:
             job = session.get_one(Job, job_id)
             job.heartbeat_at = utcnow()
             job.message = _describe(event)[:256]
             if fraction is not None:
                 job.progress = fraction
-                if job.run_id is not None and job.kind == "explore":
+                if owns_run and job.run_id is not None:
                     session.get_one(Run, job.run_id).progress = fraction
 
     def heartbeat(self, job_ids: list[int]) -> None:
