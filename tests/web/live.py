@@ -15,6 +15,9 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+from PIL import Image
+
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
     "--no-sandbox",
@@ -115,8 +118,14 @@ def chromium() -> Iterator[object]:
             browser.close()
 
 
-def save_screenshot(page, name: str) -> None:
-    """With ``ALAN_SCREENSHOTS=1``, keep a screenshot as docs/screenshots/<name>.png (what README shows)."""
-    if os.environ.get("ALAN_SCREENSHOTS") == "1":
-        SCREENSHOTS.mkdir(parents=True, exist_ok=True)
-        page.screenshot(path=str(SCREENSHOTS / f"{name}.png"))
+def save_screenshot(page_or_pixels, name: str) -> None:
+    """With ``ALAN_SCREENSHOTS=1``, keep a screenshot (of a page, or pixels already taken) as
+    docs/screenshots/<name>.png, which the README shows."""
+    if os.environ.get("ALAN_SCREENSHOTS") != "1":
+        return
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    path = SCREENSHOTS / f"{name}.png"
+    if isinstance(page_or_pixels, np.ndarray):
+        Image.fromarray(page_or_pixels).save(path)
+    else:
+        page_or_pixels.screenshot(path=str(path))
