@@ -113,6 +113,7 @@ class RobotSegmenter(nn.Module):
         was_training = self.training
         self.eval()
         frames = torch.as_tensor(frames)
+        assert len(frames) > 0, "predict_with_features needs at least one frame"
         height, width = frames.shape[1:3]
         masks, features = [], []
         for start in range(0, len(frames), batch_size):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
 from core.change.segmenter import RobotSegmenter, SegmenterConfig, read_segmenter, save_segmenter
@@ -58,8 +59,5 @@ def test_mask_iou_figures() -> None:
 
 
 def test_config_rejects_indivisible_resolution() -> None:
-    try:
+    with pytest.raises(AssertionError):
         SegmenterConfig(resolution=60, channels=(8, 16, 32, 64))
-    except AssertionError:
-        return
-    raise AssertionError("a resolution that the pooling cannot halve three times must be refused")
