@@ -94,12 +94,15 @@ JobFunction = Callable[[JobContext], dict[str, Any] | None]
 
 @dataclass(frozen=True)
 class JobKind:
-    """A kind of job the manager can run. ``owns_run``: the job's state drives its run's state."""
+    """A kind of job the manager can run. ``owns_run``: the job's state drives its run's state.
+    ``check_params`` raises ValueError for parameters the job would refuse, so the API can answer 422
+    instead of queueing a job that fails."""
 
     name: str
     function: JobFunction
     description: str
     owns_run: bool = False
+    check_params: Callable[[dict[str, Any]], object] | None = None
 
 
 JOB_KINDS: dict[str, JobKind] = {}

@@ -50,8 +50,16 @@ def run_reproduce_job(context: JobContext) -> dict[str, Any]:
     return jsonable(summary)
 
 
+def check_reproduce_params(params: dict[str, Any]) -> None:
+    reproduce_config(params)
+    name = str(params.get("name", "reproduction"))
+    if not NAME_PATTERN.match(name):
+        raise ValueError(f"reproduction name {name!r} must match {NAME_PATTERN.pattern}")
+
+
 REPRODUCE = JobKind(
     name="reproduce",
     function=run_reproduce_job,
     description="explore every object x method x seed, reach the goals, write the figure and the goal table",
+    check_params=check_reproduce_params,
 )

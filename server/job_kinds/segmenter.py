@@ -17,8 +17,14 @@ def run_segmenter(context: JobContext) -> dict[str, Any]:
     return jsonable({"parameters": parameters, "data_dir": context.lab.settings.data_dir})
 
 
+def check_segmenter_params(params: dict[str, Any]) -> None:
+    if params:
+        raise ValueError(f"a segmenter job takes no parameters, got {sorted(params)}")
+
+
 SEGMENTER = JobKind(
     name="segmenter",
     function=run_segmenter,
     description="train the robot segmenter m_phi (or load the saved one)",
+    check_params=check_segmenter_params,
 )

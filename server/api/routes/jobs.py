@@ -11,9 +11,9 @@ from fastapi.responses import StreamingResponse
 
 from server.api.params import MAX_ID, PathId, QueryId
 from server.deps import LabDep, OperatorDep, ReadSessionDep
-from server.errors import Conflict, NotFound
+from server.errors import Conflict, NotFound, Unprocessable
 from server.events import Event
-from server.jobs import TERMINAL
+from server.jobs import JOB_KINDS, TERMINAL
 from server.schemas import JobCreate, JobPublic, StatusName
 from storage import crud
 from storage.models import Job, Status
@@ -43,7 +43,14 @@ def list_jobs(
 
 @router.post("", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)
 def start_job(body: JobCreate, lab: LabDep, operator: OperatorDep) -> JobPublic:
-    """A job that belongs to no run (segmenter training); runs and goal reaching have their own routes."""
+    """A job that belongs to no run (segmenter training, a reproduction); runs and goal reaching have
+    their own routes. 422 for parameters the job kind refuses."""
+    check = JOB_KINDS[body.kind].check_params
+    if check is not None:
+        try:
+            check(body.params)
+        except ValueError as error:
+            raise Unprocessable(str(error)) from error
     job_id = lab.jobs.submit(body.kind, body.params)
     with lab.read_sessions() as session:
         return JobPublic.model_validate(_get_job(session, job_id))

@@ -26,6 +26,12 @@ def test_job_errors(client, auth):
     assert client.post("/api/jobs/999/cancel", headers=auth).status_code == 404
     assert client.post("/api/jobs", json={"kind": "segmenter"}).status_code == 401
     assert client.post("/api/jobs", json={"kind": "explore"}, headers=auth).status_code == 422
+    refused = client.post("/api/jobs", json={"kind": "segmenter", "params": {"epochs": 3}}, headers=auth)
+    assert refused.status_code == 422 and "no parameters" in refused.json()["detail"]
+    bad_reproduction = {"kind": "reproduce", "params": {"preset": "smoke", "name": "../../etc"}}
+    assert client.post("/api/jobs", json=bad_reproduction, headers=auth).status_code == 422
+    assert client.post("/api/jobs", json={"kind": "reproduce", "params": {"colour": 1}}, headers=auth).status_code == 422
+    assert client.get("/api/jobs").json() == []
     assert client.get("/api/jobs/events").status_code == 401
     assert client.get("/api/jobs/events", params={"job_id": 999}, headers=auth).status_code == 404
 
