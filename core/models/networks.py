@@ -99,20 +99,26 @@ class EnsembleLinear(nn.Module):
 
 
 class EnsembleMLP(nn.Module):
-    """K MLPs with separate weights evaluated together; input (N, in) shared or (K, N, in) per member."""
+    """K MLPs with separate weights evaluated together on one shared input (..., in)."""
 
     def __init__(self, members: int, in_dim: int, hidden_dim: int, out_dim: int, layers: int = 2):
         super().__init__()
+        assert layers >= 1, layers
         dims = [in_dim] + [hidden_dim] * layers
         self.hidden = nn.ModuleList(EnsembleLinear(members, a, b) for a, b in zip(dims[:-1], dims[1:], strict=True))
         self.out = EnsembleLinear(members, dims[-1], out_dim)
         self.members = members
 
     def forward(self, inputs: torch.Tensor) -> torch.Tensor:
-        """inputs (..., in) -> outputs (K, ..., out)."""
+        """inputs (..., in), shared by every member -> outputs (K, ..., out)."""
         lead = inputs.shape[:-1]
-        x = inputs.reshape(1, -1, inputs.shape[-1]).expand(self.members, -1, -1)
-        for layer in self.hidden:
+        first = self.hidden[0]
+        members, in_dim, out_dim = first.weight.shape
+        # The shared input meets all members' first layers in one GEMM instead of K copies of it.
+        weight = first.weight.permute(1, 0, 2).reshape(in_dim, members * out_dim)
+        x = inputs.reshape(-1, in_dim) @ weight
+        x = F.silu(x.view(-1, members, out_dim).transpose(0, 1) + first.bias)
+        for layer in self.hidden[1:]:
             x = F.silu(layer(x))
         out = self.out(x)
         return out.reshape(self.members, *lead, out.shape[-1])
