@@ -20,6 +20,8 @@ from server.web import mount_dashboard
 
 log = logging.getLogger("alan.server")
 
+MULTIPART_OVERHEAD = 64 * 1024
+
 
 def create_app(settings: Settings | None = None) -> FastAPI:
     """A configured app; nothing is opened until the lifespan runs (``uvicorn`` or ``TestClient``)."""
@@ -52,6 +54,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         description="Autonomous exploration lab over simulated MuJoCo play kitchens: runs, trajectories, "
         "labels, goals, goal reaching, metrics and jobs. Mutating endpoints need `Authorization: Bearer <token>`.",
         lifespan=lifespan,
+        # Any request body over the upload cap (plus room for the multipart framing) is refused with 413
+        # while it arrives, before it is buffered; the goal upload then applies the exact cap to the file.
+        max_body_size=settings.max_upload_bytes + MULTIPART_OVERHEAD,
     )
     if settings.cors_origins:
         app.add_middleware(

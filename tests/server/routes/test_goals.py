@@ -78,6 +78,10 @@ def test_an_upload_over_the_byte_cap_is_413(settings, auth):
         noise = np.random.default_rng(0).integers(0, 256, (64, 64, 3), dtype=np.uint8)
         response = upload(client, {"Authorization": f"Bearer {token}"}, encoded(noise))
         assert response.status_code == 413 and "1000 bytes" in response.json()["detail"]
+        # A body far over the cap is cut off while it streams in, before the form is parsed.
+        huge = upload(client, {"Authorization": f"Bearer {token}"}, b"\0" * (2 * 1024 * 1024))
+        assert huge.status_code == 413
+        assert client.get("/api/goals").json() == []
 
 
 def test_list_get_and_404(client, auth):
