@@ -36,7 +36,7 @@ def run_env_checker(env: AlanKitchenEnv) -> tuple[bool, list[str]]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            check_env(env, skip_render_check=True)
+            check_env(env)
         except Exception as error:  # noqa: BLE001 - the checker raises many kinds; the report keeps the message
             return False, [f"{type(error).__name__}: {error}"]
     messages = [str(warning.message) for warning in caught]

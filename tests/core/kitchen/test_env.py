@@ -20,6 +20,18 @@ def test_registered_with_the_kitchen_and_target_kwargs():
         gym.make(ENV_ID, kitchen="kitchen1", target="pot")
 
 
+def test_gym_make_gives_a_working_wrapped_env():
+    env = gym.make(ENV_ID, kitchen="kitchen2", target="pot", image_size=32, episode_length=3)
+    try:
+        observation, _ = env.reset(seed=0)
+        assert observation.shape == (32, 32, 3)
+        for _ in range(3):
+            observation, _, _, truncated, info = env.step(env.action_space.sample())
+        assert truncated and info["t"] == 3 and env.observation_space.contains(observation)
+    finally:
+        env.close()
+
+
 @pytest.mark.parametrize("kitchen, target, state_size", [("kitchen1", "knife", 15), ("kitchen2", "pot", 9)])
 def test_reset_and_step_contract(kitchen_envs, kitchen, target, state_size):
     env = kitchen_envs(kitchen, target)
