@@ -24,7 +24,6 @@ class ViewRates:
     """How often the view does each thing; a slow 2-core machine runs the sampler beside it."""
 
     pose_hz: float = 5.0
-    camera_seconds: float = 2.0
     poll_seconds: float = 1.0
 
 
@@ -133,7 +132,7 @@ class ViserView:
     def _follow(self) -> None:
         """The view's one background loop: poll the store and jobs, advance the live playback."""
         period = 1.0 / self.rates.pose_hz
-        last_poll = last_camera = 0.0
+        last_poll = 0.0
         while not self._stop.wait(period):
             now = time.monotonic()
             try:
@@ -142,10 +141,9 @@ class ViserView:
                     self._poll_store()
                     if self.panels is not None:
                         self.panels.refresh_jobs()
-                if self._advance_playback() and now - last_camera >= self.rates.camera_seconds:
-                    last_camera = now
-                    if self.panels is not None:
-                        self.panels.refresh_camera()
+                # The camera image costs two renders: refresh it once a replayed trajectory ends.
+                if self._advance_playback() == "ended" and self.panels is not None:
+                    self.panels.refresh_camera()
             except Exception:  # noqa: BLE001 - one bad poll must not end the view
                 log.exception("the Viser view's update failed")
 
@@ -162,15 +160,16 @@ class ViserView:
             if self.panels is not None:
                 self.panels.on_new_trajectory(run_id, count)
 
-    def _advance_playback(self) -> bool:
+    def _advance_playback(self) -> str | None:
+        """Show the next step of the live playback: "step", "ended" at its last step, None when idle."""
         with self._lock:
             if self._playback is None or self.scene is None:
-                return False
+                return None
             trajectory, t = self._playback
             self.scene.show_record(trajectory.proprio[t], trajectory.object_state[t])
             self.updates += 1
             self._playback = (trajectory, t + 1) if t < trajectory.length else None
-            return True
+            return "step" if self._playback is not None else "ended"
 
     def stop(self) -> None:
         self._stop.set()

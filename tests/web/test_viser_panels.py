@@ -59,7 +59,7 @@ def view(tmp_path_factory):
 
     settings = Settings(data_dir=tmp_path_factory.mktemp("data"), viser_port=free_port(), max_upload_bytes=200_000)
     lab = Lab.open(settings)
-    view = ViserView(settings, lab, rates=ViewRates(pose_hz=20.0, camera_seconds=5.0, poll_seconds=0.2))
+    view = ViserView(settings, lab, rates=ViewRates(pose_hz=20.0, poll_seconds=0.2))
     view.start()
     _wait(lambda: view.status != "starting", 180, "the view to be built")
     assert view.status == "ready", view.status
