@@ -26,7 +26,10 @@ class ReachConfig:
 
     ``cem``: None plans with the run's own CEM budget (``config.planner.cem`` of the run);
     ``candidates`` / ``iterations``: when set, override that budget's sizes (elites scale along);
-    ``init_std``: the spread of CEM's first sampling distribution around the retrieved actions.
+    ``init_std``: the spread of CEM's first sampling distribution around the retrieved actions. Kept
+    tight: with a world model trained on a few dozen trajectories, wide refinement drifts away from
+    sequences that worked (knife positive control, 5 executions of a retrieved expert lift from new
+    resets: 1/5 at 0.3, 3/5 at 0.1, 2/5 at 0.05).
     """
 
     top_trajectories: int = 2
@@ -35,7 +38,7 @@ class ReachConfig:
     cem: Any = None
     candidates: int | None = None
     iterations: int | None = None
-    init_std: float = 0.3
+    init_std: float = 0.1
     seed: int = 0
 
     def planner(self, run_cem: Any) -> Any:
