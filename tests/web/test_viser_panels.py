@@ -131,15 +131,17 @@ def test_goal_uploads_are_checked_like_the_api(view):
 
 
 def test_job_progress_bars_follow_the_job_table(view):
+    from storage import crud
     from storage.models import Status
 
-    ledger, panels = view.lab.ledger, view.panels
-    job_id = ledger.create("segmenter", {}, None, run_state=None)
-    ledger.mark_running(job_id, None)
-    ledger.progress(job_id, 0.4, {"kind": "train"})
+    panels = view.panels
+    with view.lab.sessions() as session:
+        job_id = crud.create_job(session, "segmenter").id
+        crud.update_job(session, job_id, status=Status.RUNNING, progress=0.4)
     panels.refresh_jobs()
     bar = panels._job_bars[job_id]
     assert bar.value == pytest.approx(40.0) and f"job {job_id}" in bar.label
-    ledger.finish(job_id, Status.FINISHED, {}, None, None)
+    with view.lab.sessions() as session:
+        crud.update_job(session, job_id, status=Status.FINISHED, progress=1.0)
     panels.refresh_jobs()
     assert job_id not in panels._job_bars and panels.no_jobs.visible
