@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+
 import pytest
 
 from server.jobs import JOB_KINDS, JobContext, JobKind, register_job_kind
@@ -106,3 +108,41 @@ def test_shutdown_interrupts_running_jobs(settings, run_gate):
         assert ended.status == Status.INTERRUPTED and ended.finished_at is not None
         with lab.read_sessions() as session:
             assert crud.get_run(session, run.id).status == Status.INTERRUPTED
+
+
+def test_running_jobs_keep_a_heartbeat(lab, gate):
+    job_id = lab.jobs.submit(gate.name, {})
+    assert gate.started.acquire(timeout=WAIT)
+    first = job(lab, job_id).heartbeat_at
+    beats = threading.Event()
+    # The gate job reports nothing while it waits, so only the manager's heartbeat can move the stamp.
+    for _ in range(WAIT * 20):
+        if job(lab, job_id).heartbeat_at > first:
+            beats.set()
+            break
+        beats.wait(0.05)
+    assert beats.is_set(), "the heartbeat never moved"
+    gate.release.set()
+    lab.jobs.wait(job_id, timeout=WAIT)
+
+
+def test_start_marks_jobs_a_dead_server_left_live_as_interrupted(settings):
+    from fastapi.testclient import TestClient
+
+    from server.app import create_app
+
+    with TestClient(create_app(settings)) as client:
+        lab = client.app.state.lab
+        run, _ = add_run(lab, status="running")
+        with lab.sessions() as session:
+            # What a killed process leaves behind: rows that say live, with no thread behind them.
+            running = crud.create_job(session, "explore", {}, run_id=run.id)
+            crud.update_job(session, running.id, status=Status.RUNNING)
+            queued = crud.create_job(session, "segmenter", {})
+    with TestClient(create_app(settings)) as client:
+        lab = client.app.state.lab
+        assert job(lab, running.id).status == Status.INTERRUPTED
+        assert job(lab, queued.id).status == Status.INTERRUPTED
+        with lab.read_sessions() as session:
+            assert crud.get_run(session, run.id).status == Status.INTERRUPTED
+        assert client.get("/api/health").json()["live_jobs"] == 0
