@@ -103,6 +103,13 @@ def measure_choices(repeats: int = 3, batch: int = 16, length: int = 20) -> dict
         config = dataclasses.replace(WorldModelConfig(), **overrides)
         figures[f"wm_update_cpu_ms_{name}"] = measure_world_model(config, batch, length, repeats)["wm_update_cpu_ms"]
 
+    # Batch shape at the defaults: the same frames as fewer, longer sequences or more, shorter ones.
+    for shape_batch, shape_length in ((batch, length), (2 * batch, length // 2), (batch // 2, length)):
+        result = measure_world_model(WorldModelConfig(), shape_batch, shape_length, repeats)
+        frames_per_update = shape_batch * (shape_length + 1)
+        figures[f"wm_frames_per_cpu_s_{shape_batch}x{shape_length}"] = frames_per_update / (
+            result["wm_update_cpu_ms"] / 1000.0)
+
     # CEM at 512 x 10 x 4 with 5 members: float32 vs bfloat16 scoring, ALAN and LEXA objectives.
     for objective in ("alan", "lexa"):
         for precision, cem in (("fp32", CEMConfig()), ("bf16", CEMConfig(bfloat16=True))):
