@@ -39,6 +39,7 @@ class Health(BaseModel):
     workers: int
     live_jobs: int
     viser: str
+    viser_port: int
 
 
 class OperatorPublic(_Public):

@@ -34,6 +34,8 @@ def test_operator_flow_through_the_dashboard(explorable_data):
         page.reload()
         page.wait_for_selector("#operator:has-text('operator:')")
         assert not page.is_visible("#token-dialog")
+        # The header links to the Viser view on the port the lab was started with.
+        page.wait_for_function(f"document.getElementById('viser-link').href === '{lab.viser_url}/'", polling=200)
 
         # A smoke run of the random method, created and started from the form.
         page.select_option("#run-kitchen", "kitchen1")

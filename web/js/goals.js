@@ -118,16 +118,30 @@ export class GoalsPage {
     document.querySelector("#reach-table tbody").replaceChildren(...rows);
   }
 
+  /** One thumbnail per trial (its last frame); clicking one shows all of that trial's frames. */
   async loadTrials() {
-    const trials = await get(`/reach${query({ goal_id: this.selectedGoal })}`);
-    const figures = trials.map((trial) =>
-      element(
+    const trials = (await get(`/reach${query({ goal_id: this.selectedGoal })}`)).filter((t) => t.trajectory_id);
+    const details = await Promise.all(trials.map((trial) => get(`/trajectories/${trial.trajectory_id}`)));
+    const figures = trials.map((trial, position) => {
+      const trajectory = details[position];
+      const verdict = trial.oracle_success ? "✓" : "✗";
+      return element(
         "figure",
-        { title: `trial ${trial.trial}` },
-        element("img", { src: frameUrl(trial.trajectory_id, trial.length), alt: `trial ${trial.trial} final frame` }),
-        element("figcaption", {}, `run #${trial.run_id} · trial ${trial.trial} · ${trial.oracle_success ? "✓" : "✗"}`),
-      ),
-    );
+        { title: `trial ${trial.trial}`, "data-trial": trial.id, onclick: () => this.showFrames(trajectory) },
+        element("img", { src: frameUrl(trajectory.id, trajectory.length), alt: `trial ${trial.trial} last frame` }),
+        element("figcaption", {}, `run #${trial.run_id} · trial ${trial.trial} · ${verdict}`),
+      );
+    });
     document.getElementById("reach-trials").replaceChildren(...figures);
+    document.getElementById("reach-frames").replaceChildren();
+  }
+
+  showFrames(trajectory) {
+    const frames = [];
+    for (let t = 0; t <= trajectory.length; t += 1) {
+      frames.push(element("figure", {}, element("img", { src: frameUrl(trajectory.id, t), alt: `step ${t}` }),
+        element("figcaption", {}, `t = ${t}`)));
+    }
+    document.getElementById("reach-frames").replaceChildren(...frames);
   }
 }

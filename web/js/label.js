@@ -24,6 +24,10 @@ export class LabelPage {
     for (const control of [this.runSelect, this.unlabelled]) control.addEventListener("change", () => this.loadQueue());
     this.blind.addEventListener("change", () => {
       localStorage.setItem("alan.blind", this.blind.checked ? "1" : "0");
+      for (const option of this.runSelect.options) {
+        const run = this.runs.get(Number(option.value));
+        if (run) option.textContent = runLabel(run, this.blind.checked);
+      }
       this.renderQueue();
       this.renderTitle();
     });

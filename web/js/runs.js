@@ -119,7 +119,7 @@ export class RunsPage {
       if (canStart) actions.append(element("button", { class: "small", onclick: () => this.act(run, "start") }, "start"));
       if (run.status === "running") actions.append(element("button", { class: "small", onclick: () => this.act(run, "stop") }, "stop"));
       if (canResume) actions.append(element("button", { class: "small", onclick: () => this.act(run, "resume") }, "resume"));
-      const total = run.planned_trajectories || "";
+      const total = run.total_trajectories || "";
       const row = element(
         "tr",
         { "data-run": run.id, class: box.checked ? "selected" : "" },
@@ -132,8 +132,8 @@ export class RunsPage {
         element("td", {}, run.preset),
         element("td", { class: `status-${run.status}`, title: run.error || "" }, run.status),
         element("td", {}, bar),
-        element("td", { class: "trajectories" }, `${run.trajectories}${total ? ` / ${total}` : ""}`),
-        element("td", { class: "successes" }, String(run.successes)),
+        element("td", { class: "trajectories" }, `${run.trajectory_count}${total ? ` / ${total}` : ""}`),
+        element("td", { class: "successes" }, String(run.success_count)),
         actions,
       );
       return row;

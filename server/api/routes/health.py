@@ -22,4 +22,5 @@ def health(lab: LabDep, request: Request) -> Health:
         workers=lab.settings.workers,
         live_jobs=lab.jobs.live_count(),
         viser=request.app.state.viser.status,
+        viser_port=lab.settings.viser_port,
     )
