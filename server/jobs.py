@@ -171,10 +171,6 @@ class JobManager:
         context.request_stop("cancel")
         return True
 
-    def is_live(self, job_id: int) -> bool:
-        with self._lock:
-            return job_id in self._contexts
-
     def live_job_of_run(self, run_id: int) -> int | None:
         """The live job that owns the run, if any."""
         with self._lock:

@@ -99,3 +99,17 @@ def test_the_bus_hands_events_to_subscribers_in_order():
         return [event.data["n"] for event in backlog] + [live.data["n"]]
 
     assert asyncio.run(scenario()) == [2, 3, 4, 5]
+
+
+def test_a_slow_subscriber_loses_events_instead_of_memory():
+    import asyncio
+
+    async def scenario() -> tuple[int, int]:
+        bus = EventBus(capacity=2)
+        subscription, _ = bus.subscribe()
+        for number in range(5):
+            bus.publish("progress", {"n": number})
+        await asyncio.sleep(0)  # let the loop deliver what the publishers scheduled
+        return subscription.queue.qsize(), subscription.dropped
+
+    assert asyncio.run(scenario()) == (2, 3)

@@ -66,7 +66,8 @@ async def events(
     ),
     last_event_id: Annotated[int | None, Header(alias="Last-Event-ID", ge=0, le=MAX_ID)] = None,
 ) -> StreamingResponse:
-    """Progress and job state changes as Server-Sent Events (``event: progress`` / ``event: job``).
+    """Progress and job state changes as Server-Sent Events (``event: progress`` / ``event: job``;
+    ``event: dropped`` tells a client that fell too far behind how many events it lost).
 
     Reconnecting with ``Last-Event-ID`` replays what the server still remembers after that id.
     With ``job_id`` the stream closes after that job's final state.
@@ -103,8 +104,13 @@ async def events(
                 # Ended before the bus remembers (an earlier server process, or history rolled over).
                 yield f"event: job\ndata: {json.dumps(final)}\n\n"
                 return
+            reported = 0
             while not await request.is_disconnected():
                 event = await subscription.get(timeout=lab.settings.keepalive_seconds)
+                if subscription.dropped > reported:
+                    # This client fell behind and lost events; it should re-read the state it shows.
+                    yield f"event: dropped\ndata: {json.dumps({'count': subscription.dropped - reported})}\n\n"
+                    reported = subscription.dropped
                 if event is None:
                     yield ": keep-alive\n\n"
                     continue
