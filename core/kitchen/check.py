@@ -59,7 +59,12 @@ def run_expert(env: AlanKitchenEnv, seed: int) -> int | None:
 def check_setting(kitchen: str, target: str, seeds: int = 10, image_size: int = 64,
                   progress=None) -> SettingReport:
     """Check one setting; ``progress`` (optional) is called with a short string after each part."""
-    env = AlanKitchenEnv(kitchen=kitchen, target=target, image_size=image_size)
+    import gymnasium as gym
+
+    from core.kitchen import ENV_ID
+
+    # Made through the registry so the env carries its spec: the checker re-makes it in each render mode.
+    env: AlanKitchenEnv = gym.make(ENV_ID, kitchen=kitchen, target=target, image_size=image_size).unwrapped
     passed, messages = run_env_checker(env)
     if progress:
         progress(f"{kitchen}/{target}: check_env {'passed' if passed else 'FAILED'}")

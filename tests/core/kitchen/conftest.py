@@ -18,14 +18,17 @@ IMAGE_SIZE = 48
 
 @pytest.fixture(scope="session")
 def kitchen_envs():
-    """A cache of AlanKitchenEnv per (kitchen, target), small images; closed at the end of the session."""
-    from core.kitchen import AlanKitchenEnv
+    """A cache of AlanKitchenEnv per (kitchen, target), small images, made through gymnasium.make (so
+    they carry their spec) and unwrapped; closed at the end of the session."""
+    import gymnasium as gym
 
-    envs: dict[tuple[str, str], AlanKitchenEnv] = {}
+    from core.kitchen import ENV_ID
+
+    envs = {}
 
     def get(kitchen: str, target: str):
         if (kitchen, target) not in envs:
-            envs[kitchen, target] = AlanKitchenEnv(kitchen=kitchen, target=target, image_size=IMAGE_SIZE)
+            envs[kitchen, target] = gym.make(ENV_ID, kitchen=kitchen, target=target, image_size=IMAGE_SIZE).unwrapped
         return envs[kitchen, target]
 
     yield get
