@@ -60,3 +60,23 @@ def test_agreement_with_the_oracle_and_between_labellers(client, lab, auth, seco
     assert (pair["first"], pair["second"], pair["common"], pair["agreement"]) == ("bob", "operator", 2, 0.5)
     empty = client.get("/api/labels/agreement", params={"run_id": 999}).json()
     assert empty == {"labellers": [], "pairs": []}
+
+
+def test_concurrent_labelling_loses_nothing(client, lab, auth, second):
+    from concurrent.futures import ThreadPoolExecutor
+
+    _, ids = add_run(lab, successes=(False,) * 10)
+    requests = [(trajectory_id, headers, round_) for trajectory_id in ids for headers in (auth, second)
+                for round_ in range(3)]
+
+    def put(request) -> int:
+        trajectory_id, headers, round_ = request
+        body = {"success": round_ % 2 == 0, "note": f"round {round_}"}
+        return client.put(f"/api/trajectories/{trajectory_id}/label", json=body, headers=headers).status_code
+
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        statuses = list(pool.map(put, requests))
+    assert statuses == [200] * len(requests)
+    for trajectory_id in ids:
+        assert len(client.get(f"/api/trajectories/{trajectory_id}/labels/history").json()) == 6
+        assert len(client.get(f"/api/trajectories/{trajectory_id}/labels").json()) == 2
