@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import logging
+import os
 from dataclasses import dataclass, field
 
 import sqlalchemy as sa
@@ -14,8 +14,6 @@ from server.ledger import JobLedger
 from server.settings import Settings
 from storage.db import make_engine, session_factory, upgrade
 from storage.store import TrajectoryStore
-
-log = logging.getLogger("alan.lab")
 
 
 @dataclass
@@ -41,6 +39,9 @@ class Lab:
     @classmethod
     def open(cls, settings: Settings) -> Lab:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
+        # core finds run folders, checkpoints and the segmenter through ALAN_DATA (core.runtime.data_dir);
+        # the jobs this lab runs must use the lab's own data directory.
+        os.environ["ALAN_DATA"] = str(settings.data_dir)
         url = settings.db_url or f"sqlite:///{settings.data_dir / 'alan.db'}"
         engine = make_engine(url)
         upgrade(engine)

@@ -113,3 +113,11 @@ def test_a_slow_subscriber_loses_events_instead_of_memory():
         return subscription.queue.qsize(), subscription.dropped
 
     assert asyncio.run(scenario()) == (2, 3)
+
+
+def test_core_uses_the_labs_data_directory(settings, monkeypatch, tmp_path_factory):
+    from core.runtime import data_dir
+
+    monkeypatch.setenv("ALAN_DATA", str(tmp_path_factory.mktemp("elsewhere")))
+    with TestClient(create_app(settings)):
+        assert data_dir() == settings.data_dir
