@@ -120,6 +120,11 @@ class ViserView:
         self.show_kitchen(kitchen)
         self._seen = max(0, self.lab.store.count(run_id) - 1)
 
+    @property
+    def playing(self) -> bool:
+        """True while a newly stored trajectory is being replayed in the mirror."""
+        return self._playback is not None
+
     def replay_step(self, trajectory: Trajectory, t: int) -> None:
         """Pose the mirror at step ``t`` of a stored trajectory (the replay slider), stopping live playback."""
         assert 0 <= t <= trajectory.length, (t, trajectory.length)

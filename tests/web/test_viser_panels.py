@@ -84,10 +84,11 @@ def test_watching_a_run_replays_its_trajectories_and_labels_go_to_the_store(view
     option = next(option for option in panels.watch.options if option.startswith(f"#{run_id} "))
     panels.watch.value = option
     assert view.watched_run == run_id
-    # A trajectory stored after the watch began is replayed in the mirror up to its last step.
+    # Watching replays the newest stored trajectory, then each one stored later, up to its last step.
+    _wait(lambda: view.updates >= first.length + 1 and not view.playing, 60, "the first playback")
     updates = view.updates
     lab.store.append(run_id, 1, second)
-    _wait(lambda: view.updates >= updates + second.length + 1, 60, "the live playback")
+    _wait(lambda: view.updates >= updates + second.length + 1 and not view.playing, 60, "the live playback")
     arm = env.ik.qpos_index
     np.testing.assert_allclose(view.scene.mirror.qpos[arm], second.proprio[-1][-7:], atol=1e-6)
     assert panels.replay.which.max == 1
@@ -145,3 +146,17 @@ def test_job_progress_bars_follow_the_job_table(view):
         crud.update_job(session, job_id, status=Status.FINISHED, progress=1.0)
     panels.refresh_jobs()
     assert job_id not in panels._job_bars and panels.no_jobs.visible
+
+
+def test_capturing_a_goal_goes_through_the_api_handler(view):
+    from storage import crud
+
+    panels = view.panels
+    view.scene.pick("cabinet")
+    goal_id = panels.capture_goal()
+    assert goal_id is not None, panels.status.content
+    with view.lab.read_sessions() as session:
+        goal = crud.get_goal(session, goal_id)
+        assert (goal.kitchen, goal.target, goal.source) == ("kitchen1", "cabinet", "captured")
+        assert goal.object_state
+    assert panels.goal_image.image.shape == (128, 128, 3)

@@ -36,7 +36,7 @@ async function checkToken() {
 }
 
 function route(pages) {
-  const name = (location.hash || "#runs").slice(1);
+  const name = (location.hash || "#runs").slice(1).split("?")[0];
   for (const [key, page] of Object.entries(pages)) {
     const active = key === name;
     document.getElementById(`page-${key}`).classList.toggle("active", active);
