@@ -36,6 +36,12 @@ class AlanKitchenEnv(gym.Env):
     visual prior of ``target`` ("prior") or anywhere in the workspace ("workspace"); objects stay as
     left, unless unrecoverable (counted in ``info["interventions"]``). "all_objects" also restores every
     object each episode. ``reset(seed=...)`` starts a fresh kitchen.
+
+    The policy camera is the one farther from the end effector's home pose; its frames skip shadows,
+    reflections and multisampling and draw the arm's coarse collision meshes (``pretty=True`` renders
+    are for people). ``info``: proprio (15,), object_state (K,), the oracle's events for ``target``
+    judged against the episode's start (latched at the first success, with its step), interventions,
+    reset_target and t. ``advance(action)`` is ``step`` without the render.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
