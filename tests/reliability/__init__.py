@@ -1,0 +1,1 @@
+"""Reliability and security tests: crashes, bad input, fuzzing, load, auth."""
