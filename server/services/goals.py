@@ -35,8 +35,10 @@ def decode_goal_upload(data: bytes, content_type: str | None, max_pixels: int, s
     """Validate and decode an uploaded goal image into (size, size, 3) uint8 RGB.
 
     415 for a type the lab does not read, 413 over ``max_pixels`` (checked from the header, before any
-    pixel is decoded, so a decompression bomb costs nothing), 422 when the bytes are not that image.
-    The image is centre-cropped square and resized to the policy camera's size.
+    pixel is decoded, so a decompression bomb costs nothing), 422 when the bytes are not that image or
+    carry bytes after its end (a polyglot). Accepted after conversion: CMYK, palette, 16-bit samples
+    (scaled to 8 bits) and alpha (composited over black). The image is centre-cropped square and
+    resized to the policy camera's size.
     """
     kind = (content_type or "").split(";")[0].strip().lower()
     if kind not in ACCEPTED_TYPES:
@@ -51,10 +53,16 @@ def decode_goal_upload(data: bytes, content_type: str | None, max_pixels: int, s
             if width * height > max_pixels:
                 raise TooLarge(f"the image is {width}x{height} pixels; the limit is {max_pixels} pixels")
             image.load()
-            rgb = image.convert("RGB")
-    except (UnidentifiedImageError, OSError, SyntaxError, ValueError, Image.DecompressionBombError,
-            Image.DecompressionBombWarning) as error:
+            rgb = to_rgb(image)
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as error:
+        # Pillow's own guard fires inside ``open`` for images far over its limit: the same 413.
+        raise TooLarge(f"the image has too many pixels to decode; the limit is {max_pixels} pixels ({error})") from error
+    except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as error:
         raise Unprocessable(f"the upload is not a readable {ACCEPTED_TYPES[kind]} image: {error}") from error
+    trailing = trailing_bytes(data, ACCEPTED_TYPES[kind])
+    if trailing:
+        raise Unprocessable(f"{trailing} bytes follow the end of the {ACCEPTED_TYPES[kind]} image (a polyglot file?); "
+                            "save it again as a plain image")
     if min(width, height) < 8:
         raise Unprocessable(f"the image is {width}x{height}; it needs at least 8 pixels a side")
     side = min(width, height)
@@ -63,6 +71,37 @@ def decode_goal_upload(data: bytes, content_type: str | None, max_pixels: int, s
     array = np.asarray(square, dtype=np.uint8)
     assert array.shape == (size, size, 3), array.shape
     return array
+
+
+def to_rgb(image: Image.Image) -> Image.Image:
+    """An RGB copy of a decoded image of any mode. Pillow's own conversion clips 16-bit samples to
+    255 (a 16-bit photo turns white), so those are scaled to 8 bits; alpha is composited over black."""
+    if image.mode.startswith("I"):
+        wide = np.asarray(image).astype(np.int64)
+        image = Image.fromarray((np.clip(wide, 0, 65535) >> 8).astype(np.uint8), mode="L")
+    if image.mode in ("RGBA", "LA", "PA") or (image.mode == "P" and "transparency" in image.info):
+        rgba = image.convert("RGBA")
+        return Image.alpha_composite(Image.new("RGBA", rgba.size, (0, 0, 0, 255)), rgba).convert("RGB")
+    return image.convert("RGB")
+
+
+def trailing_bytes(data: bytes, image_format: str) -> int:
+    """How many bytes follow the image's end: after PNG's IEND chunk, JPEG's last EOI marker, or the
+    RIFF size of a WebP; 0 for BMP (whose size field writers often leave wrong)."""
+    if image_format == "PNG":
+        offset = 8
+        while offset + 8 <= len(data):
+            length, chunk = int.from_bytes(data[offset : offset + 4], "big"), data[offset + 4 : offset + 8]
+            offset += 12 + length
+            if chunk == b"IEND":
+                return max(0, len(data) - offset)
+        return 0
+    if image_format == "JPEG":
+        end = data.rfind(b"\xff\xd9")
+        return len(data) - (end + 2) if end >= 0 else 0
+    if image_format == "WEBP":
+        return max(0, len(data) - 8 - int.from_bytes(data[4:8], "little"))
+    return 0
 
 
 def encode_png(image: np.ndarray) -> bytes:
