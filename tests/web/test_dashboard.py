@@ -91,8 +91,12 @@ def test_operator_flow_through_the_dashboard(explorable_data):
         page.keyboard.press("s")
         page.wait_for_selector("#toast.show:has-text('trajectory')")
 
-        # The human-label curve counts the success just given.
-        page.click("nav a[data-page=explore]")
+        # The human-label curve counts the success just given; the runs table's compare opens it.
+        page.click("nav a[data-page=runs]")
+        page.check(f"#runs-table tr[data-run='{run_id}'] input[type=checkbox]")
+        page.click("#compare")
+        page.wait_for_selector("#page-explore.active")
+        assert page.eval_on_selector_all("#explore-runs option:checked", "options => options.map((o) => o.value)") == [str(run_id)]
         page.select_option("#explore-source", "human")
         page.wait_for_function(
             "(() => { const d = document.getElementById('chart-successes').data;"
