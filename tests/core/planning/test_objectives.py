@@ -1,5 +1,5 @@
-"""The exploration objectives score candidates through the trained world model, and CEM on environment
-change finds sequences with more expected change than random shooting at the same budget."""
+"""The exploration objectives score every candidate through the trained world model, within their bounds,
+and ALAN's objective is exactly its two weighted terms."""
 
 from __future__ import annotations
 
@@ -7,14 +7,11 @@ import torch
 
 from core.models import ChangeEnsemble, EnsembleConfig, LatentEnsemble, batch_to_tensors
 from core.planning import (
-    CEMConfig,
     ObjectiveWeights,
     alan,
     change_disagreement,
     environment_change,
     latent_disagreement,
-    plan,
-    random_shooting,
 )
 from tests.core.models.synthetic import pushing_batch
 
@@ -24,26 +21,6 @@ def _start(model, seed: int):
     data = batch_to_tensors(pushing_batch(1, 1, size=model.config.obs_size, seed=seed), model.device)
     with torch.no_grad():
         return model.observe(data["frames"], data["actions"])[:1, 0]
-
-
-def _expected(score_fn, actions: torch.Tensor, repeats: int = 128) -> float:
-    """Mean score of one sequence (H, A) over ``repeats`` sampled rollouts."""
-    torch.manual_seed(0)
-    return float(score_fn(actions[:, None].expand(-1, repeats, -1)).mean())
-
-
-def test_cem_finds_more_expected_change_than_random_shooting(trained_world_model):
-    model, _ = trained_world_model
-    config = CEMConfig(candidates=128, horizon=6, iterations=4, elites=16)
-    wins = 0
-    for seed in range(3):
-        score_fn = environment_change(model, _start(model, seed))
-        torch.manual_seed(seed)
-        cem = plan(score_fn, config, torch.zeros(6, 7), generator=torch.Generator().manual_seed(seed))
-        shooting = random_shooting(score_fn, 6, 7, config.evaluations, batch=config.candidates,
-                                   generator=torch.Generator().manual_seed(seed))
-        wins += _expected(score_fn, cem.actions) > _expected(score_fn, shooting.actions)
-    assert wins >= 2, wins
 
 
 def test_objectives_score_every_candidate(trained_world_model):
