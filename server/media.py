@@ -20,9 +20,10 @@ def change_png(change: np.ndarray, size: int) -> bytes:
 
 
 def gif_bytes(frames: np.ndarray, fps: float) -> bytes:
-    """(T+1, H, W, 3) uint8 frames as a looping GIF."""
+    """(T+1, H, W, 3) uint8 frames as a looping GIF (fast-octree palettes: Pillow's default median cut
+    takes seconds on busy 128x128 frames, octree tens of milliseconds)."""
     assert frames.ndim == 4 and frames.shape[-1] == 3 and frames.dtype == np.uint8, (frames.shape, frames.dtype)
-    images = [Image.fromarray(frame) for frame in frames]
+    images = [Image.fromarray(frame).quantize(colors=256, method=Image.Quantize.FASTOCTREE) for frame in frames]
     buffer = io.BytesIO()
     images[0].save(
         buffer, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0, optimize=False
