@@ -12,6 +12,7 @@ from fastapi.responses import JSONResponse
 
 from server.api.router import api_router
 from server.auth import announce_first_token, ensure_first_operator
+from server.errors import document_error_bodies
 from server.job_kinds import register_builtin_kinds
 from server.lab import Lab
 from server.settings import Settings
@@ -44,8 +45,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         try:
             yield
         finally:
-            view.stop()
+            # Jobs first: they stop at a safe point and checkpoint while the view still reads the store.
             lab.jobs.shutdown(settings.shutdown_timeout_seconds)
+            view.stop()
             lab.close()
 
     app = FastAPI(
@@ -72,5 +74,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return JSONResponse(status_code=500, content={"detail": f"internal error: {type(error).__name__}"})
 
     app.include_router(api_router, prefix="/api")
+    document_error_bodies(app)
     mount_dashboard(app)
     return app
