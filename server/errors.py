@@ -2,7 +2,16 @@
 
 from __future__ import annotations
 
-from fastapi import HTTPException
+from typing import Any
+
+from fastapi import FastAPI, HTTPException
+
+ERROR_MESSAGE = {
+    "title": "ErrorMessage",
+    "type": "object",
+    "properties": {"detail": {"type": "string", "title": "Detail"}},
+    "required": ["detail"],
+}
 
 
 class NotFound(HTTPException):
@@ -38,3 +47,25 @@ class UnsupportedMedia(HTTPException):
 
     def __init__(self, detail: str) -> None:
         super().__init__(415, detail)
+
+
+def document_error_bodies(app: FastAPI) -> None:
+    """Make ``/openapi.json`` tell the truth about 422: besides FastAPI's list of validation errors, the
+    API answers ``{"detail": "message"}`` when a well-formed request's content is refused (``Unprocessable``)."""
+    generate = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        schema = generate()
+        components = schema.setdefault("components", {}).setdefault("schemas", {})
+        if "ErrorMessage" not in components:
+            components["ErrorMessage"] = ERROR_MESSAGE
+            either = {"anyOf": [{"$ref": "#/components/schemas/HTTPValidationError"},
+                                {"$ref": "#/components/schemas/ErrorMessage"}]}
+            for path in schema.get("paths", {}).values():
+                for operation in path.values():
+                    refused = operation.get("responses", {}).get("422", {}).get("content", {}).get("application/json")
+                    if refused is not None:
+                        refused["schema"] = either
+        return schema
+
+    app.openapi = openapi
