@@ -79,6 +79,7 @@ def sampler_rate(data_dir: Path, with_view: bool, trajectories: int = 4, image_s
         sampler.start()
         sampler.join()
         result["view_updates"] = view.updates
+        result["view_loop_cpu_fraction"] = view.busy_seconds / result["wall_seconds"]
     finally:
         view.stop()
         lab.close()

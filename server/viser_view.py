@@ -54,6 +54,8 @@ class ViserView:
         self._builder: threading.Thread | None = None
         self._follower: threading.Thread | None = None
         self.updates = 0
+        # CPU seconds of the update loop (the scene's render thread not included), for server.viser_rate.
+        self.busy_seconds = 0.0
 
     def start(self) -> None:
         if not self.settings.viser_enabled:
@@ -140,6 +142,7 @@ class ViserView:
         last_poll = 0.0
         while not self._stop.wait(period):
             now = time.monotonic()
+            cpu = time.thread_time()
             try:
                 if now - last_poll >= self.rates.poll_seconds:
                     last_poll = now
@@ -151,6 +154,7 @@ class ViserView:
                     self.panels.refresh_camera()
             except Exception:  # noqa: BLE001 - one bad poll must not end the view
                 log.exception("the Viser view's update failed")
+            self.busy_seconds += time.thread_time() - cpu
 
     def _poll_store(self) -> None:
         run_id = self.watched_run
