@@ -1,19 +1,24 @@
-"""The exploration objectives score every candidate through the trained world model, within their bounds,
-and ALAN's objective is exactly its two weighted terms."""
+"""The exploration objectives score every candidate through a trained world model, within their bounds;
+ALAN's objective is exactly its two weighted terms; and CEM on environment change finds sequences with
+more expected change than random shooting at the same budget, once imagination depends on the actions."""
 
 from __future__ import annotations
 
+import pytest
 import torch
 
 from core.models import ChangeEnsemble, EnsembleConfig, LatentEnsemble, batch_to_tensors
 from core.planning import (
+    CEMConfig,
     ObjectiveWeights,
     alan,
     change_disagreement,
     environment_change,
     latent_disagreement,
+    plan,
+    random_shooting,
 )
-from tests.core.models.synthetic import pushing_batch
+from tests.core.models.synthetic import drawer_batch, pushing_batch, trained_drawer_world_model
 
 
 def _start(model, seed: int):
@@ -57,3 +62,31 @@ def test_alan_adds_its_two_terms(trained_world_model):
         torch.manual_seed(4)
         scores.append(score_fn(actions))
     torch.testing.assert_close(scores[0], 2.0 * scores[1] + 5.0 * scores[2])
+
+
+@pytest.mark.slow
+def test_cem_finds_more_expected_change_than_random_shooting_at_equal_budget():
+    model, _ = trained_drawer_world_model()
+    config = CEMConfig(candidates=128, horizon=6, iterations=4, elites=16)
+    wins, margins = 0, []
+    for seed in range(4):
+        data = batch_to_tensors(drawer_batch(1, 1, seed=1000 + seed), model.device)
+        with torch.no_grad():
+            start = model.observe(data["frames"], data["actions"])[:1, 0]
+        score_fn = environment_change(model, start)
+        torch.manual_seed(seed)
+        cem = plan(score_fn, config, torch.zeros(6, 7), generator=torch.Generator().manual_seed(seed))
+        shooting = random_shooting(score_fn, 6, 7, config.evaluations, batch=config.candidates,
+                                   generator=torch.Generator().manual_seed(seed))
+        planned, shot = _expected(score_fn, cem.actions), _expected(score_fn, shooting.actions)
+        idle = _expected(score_fn, torch.zeros(6, 7))
+        assert planned > 3 * idle, (planned, idle)
+        wins += planned > shot
+        margins.append(planned - shot)
+    assert wins >= 3 and sum(margins) > 0, margins
+
+
+def _expected(score_fn, actions: torch.Tensor, repeats: int = 128) -> float:
+    """Mean score of one sequence (H, A) over ``repeats`` sampled rollouts (the objective is stochastic)."""
+    torch.manual_seed(0)
+    return float(score_fn(actions[:, None].expand(-1, repeats, -1)).mean())
