@@ -5,10 +5,12 @@ from __future__ import annotations
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from urllib.parse import unquote
 
 from fastapi import FastAPI, Request
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import JSONResponse
+from starlette.types import ASGIApp, Receive, Scope, Send
 
 from server.api.router import api_router
 from server.auth import announce_first_token, ensure_first_operator
@@ -22,6 +24,22 @@ from server.web import mount_dashboard
 log = logging.getLogger("alan.server")
 
 MULTIPART_OVERHEAD = 64 * 1024
+
+
+class RefuseDotSegments:
+    """404 for a request path with a ``..`` segment (percent-encoded, doubly encoded or with backslashes
+    included) before any route sees it, so that no endpoint has to defend against path traversal."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http":
+            path = unquote(scope["path"]).replace("\\", "/")
+            if ".." in path.split("/"):
+                await JSONResponse(status_code=404, content={"detail": "Not Found"})(scope, receive, send)
+                return
+        await self.app(scope, receive, send)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -60,6 +78,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         # while it arrives, before it is buffered; the goal upload then applies the exact cap to the file.
         max_body_size=settings.max_upload_bytes + MULTIPART_OVERHEAD,
     )
+    app.add_middleware(RefuseDotSegments)
     if settings.cors_origins:
         app.add_middleware(
             CORSMiddleware,
