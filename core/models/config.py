@@ -53,9 +53,10 @@ class WorldModelConfig:
 
     @classmethod
     def tiny(cls, **overrides) -> WorldModelConfig:
-        """CI-sized: learns something in seconds; for tests and the smoke preset."""
+        """CI-sized: learns something in seconds; for tests and the smoke preset. The raised learning rate
+        makes imagined change depend on actions after ~150 updates on a toy world (~250 at 6e-4)."""
         values = dict(obs_size=32, decode_size=32, conv_depth=8, embed_dim=64, deter_dim=64, stoch_groups=8,
-                      stoch_classes=8, hidden_dim=64, change_hidden=64)
+                      stoch_classes=8, hidden_dim=64, change_hidden=64, learning_rate=2e-3)
         return cls(**{**values, **overrides})
 
     @classmethod

@@ -110,9 +110,8 @@ def trained_tiny_world_model():
 
 @cache
 def trained_drawer_world_model():
-    """A tiny world model trained on the drawer world long enough (150 updates at a raised learning
-    rate) that its imagined change depends on the actions; once per session."""
+    """A tiny world model trained on the drawer world long enough (150 updates) that its imagined change
+    depends on the actions; once per session."""
     from core.models import WorldModelConfig
 
-    config = WorldModelConfig.tiny(learning_rate=2e-3)
-    return train_world_model(config, updates=150, batch=16, length=10, seed=0, world=drawer_batch)
+    return train_world_model(WorldModelConfig.tiny(), updates=150, batch=16, length=10, seed=0, world=drawer_batch)
