@@ -59,7 +59,8 @@ def test_sigkill_loses_nothing_committed_and_the_run_resumes(tmp_path):
     server = LiveServer(tmp_path / "lab").start()
     try:
         run = start_run(server, TRAJECTORIES)
-        server.wait_for(lambda: len(stored(server, run["id"])) >= 2, WAIT, "two stored trajectories")
+        seen = server.wait_for(lambda: rows if len(rows := stored(server, run["id"])) >= 2 else None, WAIT,
+                               "two stored trajectories")
         server.signal(signal.SIGKILL)
         assert integrity(server.data_dir) == "ok"
 
@@ -68,10 +69,11 @@ def test_sigkill_loses_nothing_committed_and_the_run_resumes(tmp_path):
         assert after["status"] == "interrupted", after
         job = server.client.get(f"/jobs/{run['job_id']}").json()
         assert job["status"] == "interrupted", job
-        # Committed rows are every row the restarted server can see (a kill loses at most the open
-        # transaction); the run's indices are a gap-free prefix and each row decodes whole.
+        # Every row served before the kill was committed and is still there (a kill loses at most the
+        # open transaction); the run's indices are a gap-free prefix and each row decodes whole.
         rows = stored(server, run["id"])
         assert [row["index"] for row in rows] == list(range(len(rows))) and 2 <= len(rows) < TRAJECTORIES
+        assert {row["id"] for row in seen} <= {row["id"] for row in rows}, "a trajectory served before the kill is gone"
         assert_decodable(server.data_dir, rows)
         for t in (0, rows[-1]["length"]):
             assert server.client.get(f"/trajectories/{rows[-1]['id']}/frames/{t}.png").status_code == 200
