@@ -228,7 +228,8 @@ class OperatorPanels:
             return None
         with self.lab.sessions() as session:
             goal = crud.create_goal(
-                session, kitchen=self.view.kitchen, target=target, source="uploaded", image_png=goals.encode_png(image), name=name
+                session, kitchen=self.view.kitchen, target=target, source="uploaded", image_png=goals.encode_png(image),
+                name=name[:128],  # the column (and the API's form field) hold 128 characters
             )
             goal_id = goal.id
         self.goal_image.image = image

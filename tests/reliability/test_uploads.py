@@ -128,3 +128,8 @@ def test_the_viser_upload_path_refuses_the_same_uploads(viser_panels):
         assert image.mode == "RGB", image.mode
         check_converted(case.name, np.asarray(image))
         assert viser_panels.goal_image.image.shape == (128, 128, 3)
+    # A browser's file name is the operator's to choose; the stored name fits the column (128).
+    long_name = "g" * 300 + ".png"
+    goal_id = viser_panels.add_goal_upload(long_name, converted_uploads()[1].content)
+    (goal,) = [goal for goal in stored_goals(viser_panels.lab) if goal.id == goal_id]
+    assert goal.name == long_name[:128]
