@@ -33,7 +33,7 @@ def test_settings_from_the_environment(monkeypatch, tmp_path):
 
 
 def test_defaults_bind_localhost_without_cors(monkeypatch):
-    for name in ("ALAN_HOST", "ALAN_PORT", "ALAN_CORS_ORIGINS", "ALAN_WORKERS", "ALAN_DB_URL"):
+    for name in ("ALAN_DATA", "ALAN_HOST", "ALAN_PORT", "ALAN_CORS_ORIGINS", "ALAN_WORKERS", "ALAN_DB_URL"):
         monkeypatch.delenv(name, raising=False)
     settings = Settings.from_env()
     assert (settings.host, settings.port, settings.viser_port, settings.workers) == ("127.0.0.1", 8000, 8080, 2)
