@@ -33,3 +33,50 @@ def restore_environment():
     for name, value in saved.items():
         if os.environ.get(name) != value:
             os.environ[name] = value
+
+
+@pytest.fixture(scope="session")
+def segmenter_checkpoint(tmp_path_factory):
+    """A robot segmenter m_phi trained once per session, briefly, on kitchen1's ground-truth robot masks at
+    the smoke preset's image size: enough for f_c to run as it does in the lab. Suites that check the loop,
+    the server or the UI (not the segmenter's accuracy) copy it into their data directory with
+    ``install_segmenter`` so nothing trains the full one."""
+    import numpy as np
+    import torch
+
+    from core.change.segmenter import SegmenterConfig, save_segmenter
+    from core.change.training import TrainConfig, train_segmenter
+    from core.explore import resolve
+    from core.kitchen import AlanKitchenEnv
+
+    torch.set_num_threads(1)
+    env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=resolve("smoke").env.image_size)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    frames, masks = [], []
+    for index in range(12):
+        env.randomize_arm(rng, near_objects=index % 2 == 0)
+        frames.append(env.render_camera(env.policy_camera)["rgb"])
+        masks.append(env.robot_mask())
+    env.close()
+    config = TrainConfig(epochs=4, batch_size=4, network=SegmenterConfig(resolution=32, channels=(8, 16, 16)))
+    model, _ = train_segmenter(np.stack(frames), np.stack(masks), config)
+    path = tmp_path_factory.mktemp("segmenter") / "segmenter.pt"
+    save_segmenter(model, path, {"purpose": "tests (a tiny m_phi so runs start at once)"})
+    return path
+
+
+@pytest.fixture(scope="session")
+def install_segmenter(segmenter_checkpoint):
+    """``install_segmenter(data_dir)`` puts the session's tiny segmenter where the lab looks for one."""
+    import shutil
+
+    from core.change.checkpoints import model_path
+
+    def install(data_dir):
+        target = model_path(data_dir)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(segmenter_checkpoint, target)
+        return target
+
+    return install

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import threading
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -33,42 +31,10 @@ def settings(tmp_path, monkeypatch) -> Settings:
     return Settings(data_dir=tmp_path, viser_enabled=False, workers=2, heartbeat_seconds=0.2, keepalive_seconds=0.5)
 
 
-@pytest.fixture(scope="session")
-def segmenter_checkpoint(tmp_path_factory) -> Path:
-    """A robot segmenter m_phi trained briefly on ground-truth masks of kitchen1 at the smoke preset's
-    image size: enough for f_c to run as it does in the lab (these tests check the server, not its accuracy)."""
-    import torch
-
-    from core.change.segmenter import SegmenterConfig, save_segmenter
-    from core.change.training import TrainConfig, train_segmenter
-    from core.explore import resolve
-    from core.kitchen import AlanKitchenEnv
-
-    torch.set_num_threads(1)
-    env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=resolve("smoke").env.image_size)
-    env.reset(seed=0)
-    rng = np.random.default_rng(0)
-    frames, masks = [], []
-    for index in range(12):
-        env.randomize_arm(rng, near_objects=index % 2 == 0)
-        frames.append(env.render_camera(env.policy_camera)["rgb"])
-        masks.append(env.robot_mask())
-    env.close()
-    config = TrainConfig(epochs=4, batch_size=4, network=SegmenterConfig(resolution=32, channels=(8, 16, 16)))
-    model, _ = train_segmenter(np.stack(frames), np.stack(masks), config)
-    path = tmp_path_factory.mktemp("segmenter") / "segmenter.pt"
-    save_segmenter(model, path, {"purpose": "tests/server"})
-    return path
-
-
 @pytest.fixture
-def explorable(settings, segmenter_checkpoint) -> Settings:
+def explorable(settings, install_segmenter) -> Settings:
     """Settings whose data directory already holds a robot segmenter, so exploration starts at once."""
-    from core.change.checkpoints import model_path
-
-    target = model_path(settings.data_dir)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copy(segmenter_checkpoint, target)
+    install_segmenter(settings.data_dir)
     return settings
 
 
