@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 from typing import Any
 
 import gymnasium as gym
@@ -24,6 +25,8 @@ RESET_MODES = ("prior", "workspace", "all_objects")
 WORKSPACE_RESET_LOW = np.array([-0.4, 0.2, 1.8])
 WORKSPACE_RESET_HIGH = np.array([0.35, 0.6, 2.25])
 GRIPPER_OPEN = 0.04
+STANDOFF_SCALES = (1.0, 1.5, 2.0, 3.0)  # prior resets back off along the stand-off while the arm would push an object
+PLACEMENT_TOLERANCE = 0.005  # how much (m or rad) placing the arm may move an object's state
 
 
 class AlanKitchenEnv(gym.Env):
@@ -77,6 +80,9 @@ class AlanKitchenEnv(gym.Env):
         self.policy_camera = self.cameras[int(np.argmax(distances))]
         self.prior_target: priors.PriorTarget | None = None
         self._prior_arm: np.ndarray | None = None  # reset joints for the un-jittered prior target
+        self._detected: priors.PriorTarget | None = None  # the latest detection (its layout stand-off)
+        self._located_state: np.ndarray | None = None  # the objects' state when the prior was last detected
+        self._standoff_scale: float | None = None  # how far the stand-off had to grow for the last reset
         self.interventions = 0
         self.divergences = 0  # physics blow-ups caught and repaired (should stay 0)
         self._fresh = True
@@ -140,6 +146,52 @@ class AlanKitchenEnv(gym.Env):
                 best, best_error = qpos[self._arm_qpos].copy(), error
         return best
 
+    def _moved_since_located(self, tolerance: float = 0.005) -> bool:
+        """True when any object moved since the prior was last detected (an opened door's handle, a pushed
+        pot): the detector then runs again, as the robot's would on each episode's first frame. Unmoved
+        objects give the same masks, so the detection is reused."""
+        now = self.objects.object_state(self.data)
+        return bool(np.max(np.abs(now - self._located_state)) > tolerance)
+
+    def _detect_prior(self) -> None:
+        """Run the detector with the arm posed at home, out of the view. The pose is kinematic only (no
+        physics step), so nothing in the scene is pushed; the arm goes back where it was. When the part
+        is hidden from both cameras, the last detection stands."""
+        arm = self.data.qpos[self._arm_qpos].copy()
+        self.data.qpos[self._arm_qpos] = layout.HOME_QPOS
+        mujoco.mj_forward(self.model, self.data)
+        detected = priors.locate(self, self.target, self.prior_config, required=self._detected is None)
+        self.data.qpos[self._arm_qpos] = arm
+        mujoco.mj_forward(self.model, self.data)
+        self._located_state = self.objects.object_state(self.data)
+        if detected is not None:
+            self._detected, self._standoff_scale = detected, None
+
+    def _prior_start(self, orientation: str) -> tuple[np.ndarray, np.ndarray]:
+        """(reset target, arm joints) near the detected part: the layout's stand-off, lengthened (see
+        ``STANDOFF_SCALES``) while placing the arm there would push an object (a door opened towards the
+        robot leaves less room in front of its handle); the objects are put back after each such try."""
+        qpos = self.data.qpos.copy()
+        before = self.objects.object_state(self.data)
+        scales = STANDOFF_SCALES[STANDOFF_SCALES.index(self._standoff_scale or 1.0):]
+        for scale in scales:
+            if scale != self._standoff_scale:
+                self.prior_target = dataclasses.replace(self._detected, standoff=self._detected.standoff * scale)
+                nominal = np.clip(self.prior_target.centre + self.prior_target.standoff,
+                                  layout.WORKSPACE_LOW, layout.WORKSPACE_HIGH)
+                self._prior_arm = self.solve_reset(nominal, orientation)
+                self._standoff_scale = scale
+            target = self.prior_target.reset_target(self.np_random, self.prior_config.jitter)
+            target = np.clip(target, layout.WORKSPACE_LOW, layout.WORKSPACE_HIGH)
+            arm = self._refine(self._prior_arm, target)  # a small step from the nominal pose
+            self._place_arm(arm)
+            if np.max(np.abs(self.objects.object_state(self.data) - before)) <= PLACEMENT_TOLERANCE:
+                break
+            if scale != scales[-1]:
+                self.data.qpos[:], self.data.qvel[:] = qpos, 0.0
+                mujoco.mj_forward(self.model, self.data)
+        return target, arm
+
     def _sample_workspace_start(self, attempts: int = 10) -> tuple[np.ndarray, np.ndarray]:
         """A uniformly drawn gripper-down start the arm actually reaches: redrawn when IK falls short
         or the arm, once placed, is pushed away by furniture it would pass through."""
@@ -176,16 +228,9 @@ class AlanKitchenEnv(gym.Env):
         if self.reset_mode == "workspace":
             self._reset_target, arm = self._sample_workspace_start()
         else:
-            if self.prior_target is None:
-                self._place_arm(layout.HOME_QPOS)
-                self.prior_target = priors.locate(self, self.target, self.prior_config)
-                nominal = np.clip(self.prior_target.centre + self.prior_target.standoff,
-                                  layout.WORKSPACE_LOW, layout.WORKSPACE_HIGH)
-                self._prior_arm = self.solve_reset(nominal, orientation)
-            self._reset_target = self.prior_target.reset_target(self.np_random, self.prior_config.jitter)
-            self._reset_target = np.clip(self._reset_target, layout.WORKSPACE_LOW, layout.WORKSPACE_HIGH)
-            arm = self._refine(self._prior_arm, self._reset_target)  # a small step from the nominal pose
-            self._place_arm(arm)
+            if self.prior_target is None or self._moved_since_located():
+                self._detect_prior()
+            self._reset_target, arm = self._prior_start(orientation)
         self.ik.posture = arm
         self._t = 0
         self._start_state = self.objects.object_state(self.data)

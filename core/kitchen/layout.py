@@ -50,13 +50,13 @@ class ObjectLayout:
 
 OBJECTS: dict[str, ObjectLayout] = {
     "cabinet": ObjectLayout(
-        "cabinet", "hinge", "hingerightdoor", "right_hinge_cabinet", ("cabinet_handle",), (0.0, -0.09, 0.0), "forward"
+        "cabinet", "hinge", "hingerightdoor", "right_hinge_cabinet", ("cabinet_handle",), (0.0, -0.045, 0.0), "forward"
     ),
-    "knife": ObjectLayout("knife", "free", "knife", "knife", ("knife_handle",), (0.0, 0.0, 0.09), "down"),
-    "pan": ObjectLayout("pan", "free", "pan", "pan", ("pan_handle",), (0.0, -0.10, 0.0), "forward"),
-    "shelf": ObjectLayout("shelf", "slide", "slidelink", "slide_cabinet", ("shelf_handle",), (-0.07, -0.06, 0.0), "forward"),
-    "pot": ObjectLayout("pot", "free", "pot", "pot", ("pot_lid", "pot_knob"), (0.0, -0.15, -0.06), "down"),
-    "fridge": ObjectLayout("fridge", "hinge", "fridge_door", "fridge_door", ("fridge_handle",), (0.0, -0.09, 0.0), "forward"),
+    "knife": ObjectLayout("knife", "free", "knife", "knife", ("knife_handle",), (0.0, 0.0, 0.05), "down"),
+    "pan": ObjectLayout("pan", "free", "pan", "pan", ("pan_handle",), (0.0, -0.045, 0.0), "forward"),
+    "shelf": ObjectLayout("shelf", "slide", "slidelink", "slide_cabinet", ("shelf_handle",), (-0.06, -0.045, 0.0), "forward"),
+    "pot": ObjectLayout("pot", "free", "pot", "pot", ("pot_lid", "pot_knob"), (0.0, -0.11, -0.06), "down"),
+    "fridge": ObjectLayout("fridge", "hinge", "fridge_door", "fridge_door", ("fridge_handle",), (0.0, -0.06, 0.0), "forward"),
 }
 
 # Authored fixtures (world frame).

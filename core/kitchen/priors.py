@@ -83,12 +83,15 @@ def detect_points(env: AlanKitchenEnv, detector: ObjectDetector, camera: str, la
 
 
 def locate(env: AlanKitchenEnv, label: str, config: PriorConfig = PriorConfig(),
-           detectors: dict[str, ObjectDetector] | None = None) -> PriorTarget:
+           detectors: dict[str, ObjectDetector] | None = None, required: bool = True) -> PriorTarget | None:
     """Detect ``label`` (policy camera, and the other camera when configured), back-project the masks
-    into one world point cloud, and take its centre."""
+    into one world point cloud, and take its centre. None when no camera sees it and not ``required``
+    (a fully opened door can hide its handle from both cameras)."""
     cameras = env.cameras if config.both_cameras else (env.policy_camera,)
     detectors = detectors or {camera: SimObjectDetector(env, camera) for camera in cameras}
     points = np.concatenate([detect_points(env, detectors[camera], camera, label, config.size) for camera in cameras])
+    if not required and len(points) == 0:
+        return None
     assert len(points) > 0, f"no camera's detector found {label!r}"
     standoff = np.array(layout.OBJECTS[label].standoff)
     return PriorTarget(label, point_cloud_centre(points), standoff, len(points))

@@ -59,3 +59,26 @@ def test_reset_lands_at_the_chosen_mask(kitchen_envs, kitchen, target):
     assert abs(np.linalg.norm(env.ee_position() - truth) - standoff) < 0.04
     _, again = env.reset()
     assert 0 < np.abs(again["reset_target"] - info["reset_target"]).max() <= 2 * env.prior_config.jitter
+
+
+def test_reset_follows_an_object_that_moved(kitchen_envs):
+    env = kitchen_envs("kitchen2", "pot")
+    _, first = env.reset(seed=0)
+    pot = env.objects.qpos_slices[env.objects.labels.index("pot")]
+    env.data.qpos[pot.start:pot.start + 2] += [-0.12, 0.05]  # pushed aside during the last trajectory
+    _, moved = env.reset()
+    shift = np.asarray(moved["reset_target"]) - np.asarray(first["reset_target"])
+    assert np.allclose(shift[:2], [-0.12, 0.05], atol=3 * env.prior_config.jitter + 0.01), shift
+    assert np.linalg.norm(env.ee_position() - moved["reset_target"]) < 0.02
+
+
+def test_reset_near_an_opened_door_leaves_it_where_it_was(kitchen_envs):
+    env = kitchen_envs("kitchen1", "cabinet")
+    env.reset(seed=0)
+    door = env.objects.qpos_slices[0]
+    env.data.qpos[door] = 0.9
+    env.reset()
+    assert env.data.qpos[door][0] == pytest.approx(0.9, abs=0.005)
+    # the handle moved ~0.3 m with the door; the re-detected centre follows it (seen partly, from the side)
+    assert np.linalg.norm(env.prior_target.centre - env.part_position("cabinet")) < 0.08
+    assert np.linalg.norm(env.ee_position() - env.part_position("cabinet")) < 0.15
