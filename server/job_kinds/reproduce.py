@@ -34,27 +34,31 @@ def reproduce_config(params: dict[str, Any]) -> Any:
         raise ValueError(f"invalid reproduce parameters: {error}") from error
 
 
-def run_reproduce_job(context: JobContext) -> dict[str, Any]:
-    """Explore, reach and report (``server.cli.reproduce.run_reproduction``); the folder is
-    ``$ALAN_DATA/reproductions/<name>`` (``name`` defaults to the preset), so a job started again with
-    the same name continues the earlier one."""
-    from server.cli.reproduce import run_reproduction
-
-    config = reproduce_config(context.params)
-    name = str(context.params.get("name", config.preset))
+def reproduction_plan(params: dict[str, Any]) -> tuple[Any, str]:
+    """(``ReproduceConfig``, folder name) from job parameters; ValueError when either is not valid.
+    ``name`` defaults to the preset."""
+    config = reproduce_config(params)
+    name = str(params.get("name", config.preset))
     if not NAME_PATTERN.match(name):
         raise ValueError(f"reproduction name {name!r} must match {NAME_PATTERN.pattern}")
+    return config, name
+
+
+def check_reproduce_params(params: dict[str, Any]) -> None:
+    """The API's check before queueing, so bad parameters get a 422 rather than a failed job."""
+    reproduction_plan(params)
+
+
+def run_reproduce_job(context: JobContext) -> dict[str, Any]:
+    """Explore, reach and report (``server.cli.reproduce.run_reproduction``); the folder is
+    ``$ALAN_DATA/reproductions/<name>``, so a job started again with the same name continues the earlier one."""
+    from server.cli.reproduce import run_reproduction
+
+    config, name = reproduction_plan(context.params)
     out_dir = context.lab.settings.data_dir / "reproductions" / name
     summary = run_reproduction(context.lab.engine, config, out_dir, progress=context.progress,
                                should_stop=context.should_stop)
     return jsonable(summary)
-
-
-def check_reproduce_params(params: dict[str, Any]) -> None:
-    reproduce_config(params)
-    name = str(params.get("name", "reproduction"))
-    if not NAME_PATTERN.match(name):
-        raise ValueError(f"reproduction name {name!r} must match {NAME_PATTERN.pattern}")
 
 
 REPRODUCE = JobKind(

@@ -1,4 +1,4 @@
-"""A reproduction can be started from the dashboard's API: POST /api/jobs {"kind": "reproduce", "params": ...}."""
+"""A reproduction is started from the dashboard's API (POST /api/jobs {"kind": "reproduce", ...}); bad parameters get a 422."""
 
 from __future__ import annotations
 
@@ -20,14 +20,11 @@ def client(tmp_path, monkeypatch):
         yield client
 
 
-def test_reproduce_job_is_accepted_and_fails_with_the_reason_on_bad_parameters(client):
+def test_reproduce_job_parameters_are_checked_before_a_job_is_queued(client):
     response = client.post("/api/jobs", json={"kind": "reproduce", "params": {"preset": "smoke", "targets": ["sink"]}})
-    assert response.status_code == 202, response.text
-    job_id = response.json()["id"]
-    assert response.json()["kind"] == "reproduce"
-    client.app.state.lab.jobs.wait(job_id, timeout=60)
-    job = client.get(f"/api/jobs/{job_id}").json()
-    assert job["status"] == "failed" and "unknown target 'sink'" in job["error"], job
-    bad_name = client.post("/api/jobs", json={"kind": "reproduce", "params": {"name": "../../etc"}}).json()["id"]
-    client.app.state.lab.jobs.wait(bad_name, timeout=60)
-    assert "must match" in client.get(f"/api/jobs/{bad_name}").json()["error"]
+    assert response.status_code == 422 and "unknown target 'sink'" in response.json()["detail"], response.text
+    response = client.post("/api/jobs", json={"kind": "reproduce", "params": {"name": "../../etc"}})
+    assert response.status_code == 422 and "must match" in response.json()["detail"], response.text
+    response = client.post("/api/jobs", json={"kind": "reproduce", "params": {"out": "/etc"}})
+    assert response.status_code == 422 and "unknown reproduce parameters ['out']" in response.json()["detail"]
+    assert client.get("/api/jobs").json() == [], "nothing was queued"
