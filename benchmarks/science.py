@@ -1,0 +1,115 @@
+"""Random-action statistics per kitchen setting: oracle successes, arm-object contact, reach and object motion.
+
+Run: ``MUJOCO_GL=egl .venv/bin/python -m benchmarks.science --trajectories 30 --json``. Trajectories
+follow the exploration loop's protocol (reset to the visual prior between trajectories, objects stay as
+the last trajectory left them, automatic interventions) with uniform random actions in [-1, 1], stepped
+with ``AlanKitchenEnv.advance`` (no rendering).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from core.kitchen import KITCHENS, AlanKitchenEnv
+from core.kitchen.objects import subtree_bodies
+
+
+@dataclass(frozen=True)
+class SettingStats:
+    """What uniform random actions achieved in one setting over ``trajectories`` trajectories."""
+
+    kitchen: str
+    target: str
+    trajectories: int
+    successes: int
+    events: dict[str, int]
+    contact_trajectories: int  # trajectories in which the arm touched the target object after some step
+    median_closest: float  # median over trajectories of the closest end-effector approach to the prior part (m)
+    median_motion: float  # median over trajectories of the target's largest state change from its start
+    start_distance: float  # mean distance from the reset end effector to the prior part (m)
+    interventions: int
+
+
+def _touches(env: AlanKitchenEnv, target_geoms: set[int], robot_geoms: set[int]) -> bool:
+    contacts = env.data.contact[:env.data.ncon]
+    return any((int(a) in robot_geoms and int(b) in target_geoms) or (int(b) in robot_geoms and int(a) in target_geoms)
+               for a, b in zip(contacts.geom1, contacts.geom2, strict=True))
+
+
+def _motion(kind: str, start: np.ndarray, now: np.ndarray) -> float:
+    """A door's angle or panel's travel, or a free body's displacement in metres."""
+    if kind in ("hinge", "slide"):
+        return float(abs(now[0] - start[0]))
+    return float(np.linalg.norm(now[:3] - start[:3]))
+
+
+def measure(kitchen: str, target: str, trajectories: int, seed: int = 0, episode_length: int = 20,
+            gripper_bias: float = 0.0) -> SettingStats:
+    """Roll ``trajectories`` random trajectories in one setting and summarise them."""
+    env = AlanKitchenEnv(kitchen, target, image_size=64, episode_length=episode_length)
+    rng = np.random.default_rng(seed)
+    index = env.objects.labels.index(target)
+    kind = env.objects.layouts[index].kind
+    # Every geom of the object's bodies, collision-only ones included (the stock doors collide through group 4).
+    bodies = subtree_bodies(env.model, env.model.body(env.objects.layouts[index].body).id)
+    target_geoms = {g for g in range(env.model.ngeom) if env.model.geom_bodyid[g] in bodies}
+    robot_geoms = set(env.objects.robot_geoms.tolist())
+    successes, contacts, closest, motions, starts = 0, 0, [], [], []
+    events: dict[str, int] = {}
+    env.reset(seed=seed)
+    for episode in range(trajectories):
+        if episode:
+            env.reset()
+        start = env.objects.split(env.objects.object_state(env.data))[target].copy()
+        starts.append(float(np.linalg.norm(env.ee_position() - env.part_position(target))))
+        touched, near, moved = False, np.inf, 0.0
+        info = {}
+        for _ in range(episode_length):
+            action = rng.uniform(-1.0, 1.0, size=7)
+            action[6] = np.clip(action[6] + gripper_bias, -1.0, 1.0)
+            info = env.advance(action)
+            touched = touched or _touches(env, target_geoms, robot_geoms)
+            near = min(near, float(np.linalg.norm(env.ee_position() - env.part_position(target))))
+            moved = max(moved, _motion(kind, start, env.objects.split(info["object_state"])[target]))
+        if info["events"]["success"]:
+            successes += 1
+            events[info["events"]["event"]] = events.get(info["events"]["event"], 0) + 1
+        contacts += int(touched)
+        closest.append(near)
+        motions.append(moved)
+    return SettingStats(kitchen, target, trajectories, successes, events, contacts, float(np.median(closest)),
+                        float(np.median(motions)), float(np.mean(starts)), int(env.interventions))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trajectories", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--setting", action="append", help="kitchen/target (repeatable; default: all six)")
+    parser.add_argument("--gripper-bias", type=float, default=0.0, help="added to the random gripper command")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    settings = [tuple(s.split("/")) for s in args.setting] if args.setting else [
+        (kitchen, target) for kitchen, targets in KITCHENS.items() for target in targets]
+    rows = []
+    for kitchen, target in settings:
+        stats = measure(kitchen, target, args.trajectories, args.seed, gripper_bias=args.gripper_bias)
+        rows.append(asdict(stats))
+        if not args.json:
+            print(f"{kitchen}/{target}: {stats.successes}/{stats.trajectories} successes {stats.events}, "
+                  f"contact {stats.contact_trajectories}, start {stats.start_distance:.3f} m, "
+                  f"closest {stats.median_closest:.3f} m, motion {stats.median_motion:.3f}, "
+                  f"interventions {stats.interventions}", flush=True)
+    if args.json:
+        json.dump(rows, sys.stdout, indent=2)
+        print()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
