@@ -35,7 +35,15 @@ class SettingStats:
     interventions: int
 
 
-def _touches(env: AlanKitchenEnv, target_geoms: set[int], robot_geoms: set[int]) -> bool:
+def target_geoms(env: AlanKitchenEnv, target: str) -> set[int]:
+    """Every geom of the target's bodies, collision-only ones included (the stock doors collide through group 4)."""
+    index = env.objects.labels.index(target)
+    bodies = subtree_bodies(env.model, env.model.body(env.objects.layouts[index].body).id)
+    return {g for g in range(env.model.ngeom) if env.model.geom_bodyid[g] in bodies}
+
+
+def touches(env: AlanKitchenEnv, target_geoms: set[int], robot_geoms: set[int]) -> bool:
+    """True when a robot geom is in contact with one of ``target_geoms`` now."""
     contacts = env.data.contact[:env.data.ncon]
     return any((int(a) in robot_geoms and int(b) in target_geoms) or (int(b) in robot_geoms and int(a) in target_geoms)
                for a, b in zip(contacts.geom1, contacts.geom2, strict=True))
@@ -55,10 +63,7 @@ def measure(kitchen: str, target: str, trajectories: int, seed: int = 0, episode
     rng = np.random.default_rng(seed)
     index = env.objects.labels.index(target)
     kind = env.objects.layouts[index].kind
-    # Every geom of the object's bodies, collision-only ones included (the stock doors collide through group 4).
-    bodies = subtree_bodies(env.model, env.model.body(env.objects.layouts[index].body).id)
-    target_geoms = {g for g in range(env.model.ngeom) if env.model.geom_bodyid[g] in bodies}
-    robot_geoms = set(env.objects.robot_geoms.tolist())
+    geoms, robot_geoms = target_geoms(env, target), set(env.objects.robot_geoms.tolist())
     successes, contacts, closest, motions, starts = 0, 0, [], [], []
     events: dict[str, int] = {}
     env.reset(seed=seed)
@@ -67,13 +72,13 @@ def measure(kitchen: str, target: str, trajectories: int, seed: int = 0, episode
             env.reset()
         start = env.objects.split(env.objects.object_state(env.data))[target].copy()
         starts.append(float(np.linalg.norm(env.ee_position() - env.part_position(target))))
-        touched, near, moved = False, np.inf, 0.0
+        touched, near, moved = False, starts[-1], 0.0
         info = {}
         for _ in range(episode_length):
             action = rng.uniform(-1.0, 1.0, size=7)
             action[6] = np.clip(action[6] + gripper_bias, -1.0, 1.0)
             info = env.advance(action)
-            touched = touched or _touches(env, target_geoms, robot_geoms)
+            touched = touched or touches(env, geoms, robot_geoms)
             near = min(near, float(np.linalg.norm(env.ee_position() - env.part_position(target))))
             moved = max(moved, _motion(kind, start, env.objects.split(info["object_state"])[target]))
         if info["events"]["success"]:
