@@ -36,7 +36,8 @@ class AlanKitchenEnv(gym.Env):
     translation (up to 5 cm), rotation as axis-angle (up to 0.25 rad), gripper (> 0 closes), run by
     differential IK over 50 physics substeps (0.1 s). Rewards are 0 (exploration is reward-free);
     episodes truncate after ``episode_length`` steps. Between episodes only the arm is reset, to the
-    visual prior of ``target`` ("prior") or anywhere in the workspace ("workspace"); objects stay as
+    visual prior of ``target`` ("prior": detected again whenever an object moved, the end effector a
+    few centimetres from the part) or anywhere in the workspace ("workspace"); objects stay as
     left, unless unrecoverable (counted in ``info["interventions"]``). "all_objects" also restores every
     object each episode. ``reset(seed=...)`` starts a fresh kitchen.
 
