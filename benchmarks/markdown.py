@@ -37,7 +37,7 @@ def results_markdown(figures: dict[str, Any]) -> str:
     load_end = machine.get("load_average_end", ["?"])[0]
     lines = [
         f"{'Quick' if figures.get('quick') else 'Full'} run on {machine['cores']} cores ({machine['cpu']}), device "
-        f"{machine['device']}, {machine['torch_threads']} torch threads, torch {machine['torch']}, MuJoCo "
+        f"{machine['device']}, torch threads {machine['torch_threads']}, torch {machine['torch']}, MuJoCo "
         f"{machine['mujoco']}, Python {machine['python']}; load average {load} at the start, {load_end} at the end; "
         f"{figures['seconds']:.0f} s in all.",
         "",
