@@ -67,7 +67,8 @@ class SceneObjects:
 
     def needs_intervention(self, data: mujoco.MjData, label: str) -> bool:
         """True when the object is where the arm cannot bring it back from (the paper's human resets):
-        a free body on the floor, off its stove or counter, out of reach, or the pan off its peg."""
+        a free body on the floor, off its stove or counter, out of reach, the pot pushed past the
+        workspace's edge, or the pan off its peg."""
         index = self.labels.index(label)
         values = data.qpos[self.qpos_slices[index]]
         if not np.all(np.isfinite(values)):
@@ -80,6 +81,11 @@ class SceneObjects:
         reach_high = layout.WORKSPACE_HIGH + np.array([0.1, 0.1, 0.2])
         if position[2] < layout.STOVE_TOP_Z - 0.08 or np.any(position[:2] < reach_low[:2]) or np.any(
                 position[:2] > reach_high[:2]) or position[2] > reach_high[2]:
+            return True
+        if label == "pot" and (np.any(position[:2] < layout.WORKSPACE_LOW[:2])
+                               or np.any(position[:2] > layout.WORKSPACE_HIGH[:2])):
+            # Too wide for the gripper (15 cm across, 8 cm opening), so only pushes move it, and pushing
+            # it back needs the hand beyond it: past the workspace's edge, the arm can only push it further.
             return True
         if label == "pan":
             return not pan_hooked(values)

@@ -181,3 +181,17 @@ def test_randomize_objects_and_arm_give_valid_scenes(kitchen_envs):
             env.randomize_arm(rng, near_objects=False)
             assert np.all(env.ee_position() > layout.WORKSPACE_LOW - 0.15)
         assert not np.allclose(states[0], states[1])
+
+
+def test_a_pot_pushed_past_the_workspace_edge_is_restored(kitchen_envs):
+    env = kitchen_envs("kitchen2", "pot")
+    env.reset(seed=0)
+    slot = env.objects.qpos_slices[env.objects.labels.index("pot")]
+    initial = env.data.qpos[slot].copy()
+    env.data.qpos[slot.start + 1] = layout.WORKSPACE_HIGH[1] + 0.03  # against the back, beyond the hand's reach
+    assert env.objects.needs_intervention(env.data, "pot")
+    _, info = env.reset()
+    assert info["interventions"] == 1
+    assert np.allclose(env.data.qpos[slot][:3], initial[:3], atol=0.02)
+    env.data.qpos[slot.start + 1] = layout.WORKSPACE_HIGH[1] - 0.05  # pushed back, still reachable
+    assert not env.objects.needs_intervention(env.data, "pot")
