@@ -25,8 +25,13 @@ def seed_everything(seed: int) -> np.random.Generator:
 
 
 def configure_threads(threads: int | None = None) -> int:
-    """Set torch's intra-op threads (``ALAN_TORCH_THREADS`` or all cores); returns the count in use."""
-    count = threads or int(os.environ.get("ALAN_TORCH_THREADS", "0")) or os.cpu_count() or 1
+    """Set torch's intra-op threads: ``threads``, else ``ALAN_TORCH_THREADS``, else half the cores (at least 1).
+
+    Half, because the sampler and the trainer run torch at the same time in one process: on the 2-core
+    machines two intra-op threads each oversubscribe the cores, and the paper-sized world-model update and
+    CEM were measured about 25x slower than with one (docs/benchmarks.md). Returns the count in use.
+    """
+    count = threads or int(os.environ.get("ALAN_TORCH_THREADS", "0")) or max(1, (os.cpu_count() or 2) // 2)
     torch.set_num_threads(count)
     return count
 

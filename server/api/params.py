@@ -19,3 +19,6 @@ QueryIds = Annotated[list[Annotated[int, Field(ge=0, le=MAX_ID)]], Query()]
 """A repeatable row id filter (``?run_id=1&run_id=2``)."""
 
 Step = Annotated[int, Path(ge=0, le=MAX_ID, description="step t of the trajectory, 0..T")]
+
+Fps = Annotated[float, Query(ge=0.5, le=60, description="frames per second of an animation (0.5 to 60)")]
+"""An animation's frame rate: bounded so that the GIF's frame duration and the MP4 writer stay valid."""

@@ -24,7 +24,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     evaluate.add_argument("--iou-configurations", type=int, default=10,
                           help="fresh random configurations per kitchen for the segmenter's IoU")
     evaluate.add_argument("--iou-seed", type=int, default=7000, help="seed of those fresh renders")
-    evaluate.add_argument("--threads", type=int, help="torch threads (default ALAN_TORCH_THREADS or all cores)")
+    evaluate.add_argument("--threads", type=int, help="torch threads (default ALAN_TORCH_THREADS or half the cores)")
     evaluate.set_defaults(handler=_evaluate)
 
 

@@ -18,7 +18,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--test", type=int, help="random configurations per kitchen for the test split")
     train.add_argument("--epochs", type=int, help="training epochs")
     train.add_argument("--seed", type=int, default=0, help="training seed (the data splits have their own)")
-    train.add_argument("--threads", type=int, help="torch threads (default ALAN_TORCH_THREADS or all cores)")
+    train.add_argument("--threads", type=int, help="torch threads (default ALAN_TORCH_THREADS or half the cores)")
     train.add_argument("--json", action="store_true", help="print the checkpoint's metadata as one JSON object")
     train.set_defaults(handler=_train)
 

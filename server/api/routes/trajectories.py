@@ -7,7 +7,7 @@ from typing import Literal
 from fastapi import APIRouter, Query, Response
 
 from server import media
-from server.api.params import MAX_ID, PathId, QueryId, Step
+from server.api.params import MAX_ID, Fps, PathId, QueryId, Step
 from server.deps import OptionalOperatorDep, ReadSessionDep, StoreDep
 from server.errors import NotFound
 from server.schemas import LabelPublic, Method, TrajectoryDetail, TrajectoryPage, TrajectoryPublic
@@ -112,7 +112,7 @@ def overlay_png(trajectory_id: PathId, t: Step, session: ReadSessionDep, store: 
     "/{trajectory_id}/animation.gif", response_class=Response, responses={200: {"content": {"image/gif": {}}}}
 )
 def animation_gif(
-    trajectory_id: PathId, session: ReadSessionDep, store: StoreDep, fps: float = Query(default=5.0, gt=0, le=60)
+    trajectory_id: PathId, session: ReadSessionDep, store: StoreDep, fps: Fps = 5.0
 ) -> Response:
     service.get_trajectory(session, trajectory_id)
     return Response(media.gif_bytes(store.frames(trajectory_id), fps), media_type="image/gif")
@@ -122,7 +122,7 @@ def animation_gif(
     "/{trajectory_id}/animation.mp4", response_class=Response, responses={200: {"content": {"video/mp4": {}}}}
 )
 def animation_mp4(
-    trajectory_id: PathId, session: ReadSessionDep, store: StoreDep, fps: float = Query(default=5.0, gt=0, le=60)
+    trajectory_id: PathId, session: ReadSessionDep, store: StoreDep, fps: Fps = 5.0
 ) -> Response:
     service.get_trajectory(session, trajectory_id)
     return Response(media.mp4_bytes(store.frames(trajectory_id), fps), media_type="video/mp4")

@@ -79,4 +79,10 @@ def test_animations(client, lab):
     assert mp4.status_code == 200 and mp4.headers["content-type"] == "video/mp4"
     assert mp4.content[4:8] == b"ftyp"
     assert client.get(f"/api/trajectories/{ids[0]}/animation.gif", params={"fps": 0}).status_code == 422
+    # A rate the writers cannot honour (found by the fuzz test: OpenCV refused fps=3e-61 with a 500).
+    for kind in ("gif", "mp4"):
+        url = f"/api/trajectories/{ids[0]}/animation.{kind}"
+        assert client.get(url, params={"fps": 3e-61}).status_code == 422
+        assert client.get(url, params={"fps": 61}).status_code == 422
+        assert client.get(url, params={"fps": 0.5}).status_code == 200
     assert client.get("/api/trajectories/999/animation.mp4").status_code == 404
