@@ -5,9 +5,7 @@ from __future__ import annotations
 import csv
 import json
 
-import numpy as np
 import pytest
-import torch
 
 from core.reproduce import ReproduceConfig
 from core.types import Cancelled
@@ -16,30 +14,12 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture
-def lab_data(tmp_path, monkeypatch):
-    """A fresh ALAN_DATA holding a tiny robot segmenter (trained on ground-truth masks) so nothing trains m_phi."""
-    from core.change.checkpoints import model_path
-    from core.change.segmenter import SegmenterConfig, save_segmenter
-    from core.change.training import TrainConfig, train_segmenter
-    from core.explore import resolve
-    from core.kitchen import AlanKitchenEnv
-
+def lab_data(tmp_path, monkeypatch, install_segmenter):
+    """A fresh ALAN_DATA holding the tests' tiny robot segmenter, so nothing trains m_phi."""
     monkeypatch.setenv("ALAN_DATA", str(tmp_path / "data"))
     monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
     monkeypatch.delenv("ALAN_DB_URL", raising=False)
-    torch.set_num_threads(1)
-    env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=resolve("smoke").env.image_size)
-    env.reset(seed=0)
-    rng = np.random.default_rng(0)
-    frames, masks = [], []
-    for index in range(8):
-        env.randomize_arm(rng, near_objects=index % 2 == 0)
-        frames.append(env.render_camera(env.policy_camera)["rgb"])
-        masks.append(env.robot_mask())
-    env.close()
-    config = TrainConfig(network=SegmenterConfig(resolution=32, channels=(8, 16, 16)), epochs=2, batch_size=4)
-    model, _ = train_segmenter(np.stack(frames), np.stack(masks), config)
-    save_segmenter(model, model_path(tmp_path / "data"), {"command": "tests/core/reproduce"})
+    install_segmenter(tmp_path / "data")
     return tmp_path
 
 
