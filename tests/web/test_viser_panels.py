@@ -12,13 +12,17 @@ from PIL import Image
 from tests.web.live import free_port
 
 
-def _wait(predicate, timeout: float, what: str):
+def _wait(predicate, timeout: float, what: str, state=lambda: ""):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if predicate():
             return
         time.sleep(0.1)
-    raise AssertionError(f"timed out waiting for {what}")
+    raise AssertionError(f"timed out waiting for {what} {state()}")
+
+
+def _view_state(view) -> str:
+    return f"(updates {view.updates}, playing {view.playing}, status {view.status}, busy {view.busy_seconds:.1f} s)"
 
 
 def _png(width: int, height: int) -> bytes:
@@ -85,10 +89,14 @@ def test_watching_a_run_replays_its_trajectories_and_labels_go_to_the_store(view
     panels.watch.value = option
     assert view.watched_run == run_id
     # Watching replays the newest stored trajectory, then each one stored later, up to its last step.
-    _wait(lambda: view.updates >= first.length + 1 and not view.playing, 60, "the first playback")
+    # Generous timeouts: once in a full-suite run on a loaded 2-core machine the first playback took
+    # over 60 s (not reproduced alone); the message carries the view's state for the next look.
+    _wait(lambda: view.updates >= first.length + 1 and not view.playing, 180, "the first playback",
+          lambda: _view_state(view))
     updates = view.updates
     lab.store.append(run_id, 1, second)
-    _wait(lambda: view.updates >= updates + second.length + 1 and not view.playing, 60, "the live playback")
+    _wait(lambda: view.updates >= updates + second.length + 1 and not view.playing, 180, "the live playback",
+          lambda: _view_state(view))
     arm = env.ik.qpos_index
     np.testing.assert_allclose(view.scene.mirror.qpos[arm], second.proprio[-1][-7:], atol=1e-6)
     assert panels.replay.which.max == 1
