@@ -16,6 +16,8 @@ ROWS = (
     ("wm_samples_per_s", "`wm_samples_per_s`", "{:.0f} frames/s", None, ""),
     ("cem_ms_per_action", "`cem_ms_per_action` (512 x 10 x 4, 5 members)", "{:.0f} ms", "cem_cpu_ms_per_action",
      "{:.0f} ms"),
+    ("cem_ms_per_action_all_cores", "`cem_ms_per_action_all_cores`", "{:.0f} ms", None, ""),
+    ("cem_bfloat16", "`cem_bfloat16` (packed rollouts in bfloat16)", "{:.0f}", None, ""),
     ("trajectory_s", "`trajectory_s` (small, alan)", "{:.1f} s", None, ""),
     ("trajectory_plan_ms_per_action", "of which CEM a step", "{:.0f} ms", None, ""),
     ("store_append_ms", "`store_append_ms`", "{:.1f} ms", "store_append_cpu_ms", "{:.1f} ms"),

@@ -8,7 +8,7 @@ import time
 import torch
 
 from core.models import ChangeEnsemble, EnsembleConfig, LatentEnsemble, WorldModel, WorldModelConfig
-from core.planning import CEMConfig, alan, latent_disagreement, plan
+from core.planning import CEMConfig, Precision, alan, latent_disagreement, plan
 
 
 def _median_ms(function, repeats: int, warmup: int = 1) -> tuple[float, float]:
@@ -55,15 +55,22 @@ def measure_cem(config: WorldModelConfig, cem: CEMConfig = CEMConfig(), ensemble
     512 candidates x horizon 10 x 4 iterations with 5 ensemble members."""
     model = WorldModel(config, device).eval()
     start = model.initial(1)
+    precision = Precision.of(cem)
     if objective == "alan":
-        score_fn = alan(model, ChangeEnsemble(ensemble, config, device).eval(), start)
+        score_fn = alan(model, ChangeEnsemble(ensemble, config, device).eval(), start, precision=precision)
     else:
-        score_fn = latent_disagreement(model, LatentEnsemble(ensemble, config, device).eval(), start)
+        score_fn = latent_disagreement(model, LatentEnsemble(ensemble, config, device).eval(), start,
+                                       precision=precision)
     mean = torch.zeros(cem.horizon, config.action_dim, device=device)
     generator = torch.Generator(device=device).manual_seed(0)
     with torch.inference_mode():
+        started = time.perf_counter()
+        plan(score_fn, cem, mean, generator=generator)  # warm-up, and the compile when compiling
+        first_s = time.perf_counter() - started
         ms, cpu_ms = _median_ms(lambda: plan(score_fn, cem, mean, generator=generator), repeats)
-    return {"cem_ms_per_action": ms, "cem_cpu_ms_per_action": cpu_ms, "cem_evaluations": float(cem.evaluations)}
+    return {"cem_ms_per_action": ms, "cem_cpu_ms_per_action": cpu_ms, "cem_evaluations": float(cem.evaluations),
+            "cem_bfloat16": float(precision.bfloat16), "cem_compiled": float(precision.compile),
+            "cem_first_plan_s": first_s}
 
 
 def measure_choices(repeats: int = 3, batch: int = 16, length: int = 20) -> dict[str, float]:
@@ -110,10 +117,14 @@ def measure_choices(repeats: int = 3, batch: int = 16, length: int = 20) -> dict
         figures[f"wm_frames_per_cpu_s_{shape_batch}x{shape_length}"] = frames_per_update / (
             result["wm_update_cpu_ms"] / 1000.0)
 
-    # CEM at 512 x 10 x 4 with 5 members: float32 vs bfloat16 scoring, ALAN and LEXA objectives.
+    # CEM at 512 x 10 x 4 with 5 members: float32 vs bfloat16 packed rollouts, eager and compiled, ALAN and LEXA.
+    variants = {"fp32": CEMConfig(bfloat16=False), "bf16": CEMConfig(bfloat16=True),
+                "bf16_compiled": CEMConfig(bfloat16=True, compile=True)}
     for objective in ("alan", "lexa"):
-        for precision, cem in (("fp32", CEMConfig()), ("bf16", CEMConfig(bfloat16=True))):
+        for name, cem in variants.items():
             result = measure_cem(WorldModelConfig(), cem=cem, objective=objective, repeats=repeats)
-            figures[f"cem_cpu_ms_{objective}_{precision}"] = result["cem_cpu_ms_per_action"]
-            figures[f"cem_ms_{objective}_{precision}"] = result["cem_ms_per_action"]
+            figures[f"cem_cpu_ms_{objective}_{name}"] = result["cem_cpu_ms_per_action"]
+            figures[f"cem_ms_{objective}_{name}"] = result["cem_ms_per_action"]
+    figures["cem_compile_s"] = measure_cem(WorldModelConfig(), cem=variants["bf16_compiled"], repeats=1)[
+        "cem_first_plan_s"]
     return figures

@@ -103,6 +103,8 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
     directory by default, removed afterwards). A measurement that raises is recorded in ``errors`` (step
     name -> the exception) and the bench goes on with the next one.
     """
+    import torch
+
     from benchmarks.api import measure_api_labels
     from benchmarks.change import measure_change
     from benchmarks.exploration import measure_trajectory
@@ -155,6 +157,17 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
                                          image_size=sizes.image_size)
             planning = measure_cem(config, cem=sizes.cem, ensemble=sizes.ensemble, repeats=sizes.cem_repeats,
                                    device=device)
+            # The planner's target is stated for the whole machine (two cores here): also measure CEM with
+            # one torch thread per core, then go back to the configured count.
+            threads, cores = torch.get_num_threads(), os.cpu_count() or 1
+            if device == "cpu" and cores > threads:
+                torch.set_num_threads(cores)
+                try:
+                    all_cores = measure_cem(config, cem=sizes.cem, ensemble=sizes.ensemble, repeats=sizes.cem_repeats)
+                finally:
+                    torch.set_num_threads(threads)
+                planning["cem_ms_per_action_all_cores"] = all_cores["cem_ms_per_action"]
+            planning["cem_threads"] = float(threads)
             return {**update, "wm_batch": float(batch), "wm_length": float(length), "wm_config": asdict(config),
                     **planning}
 

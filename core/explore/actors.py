@@ -116,12 +116,13 @@ class PlanningActor(_FilteredActor):
 
         method, networks = self.agent.method, self.agent.networks
         weights = self.agent.config.planner.weights
+        precision = objectives.Precision.of(self.cem)
         if method.objective == "change":
-            return objectives.environment_change(self.world_model, state)
+            return objectives.environment_change(self.world_model, state, precision)
         if method.objective == "change+disagreement":
-            return objectives.alan(self.world_model, networks["change_ensemble"], state, weights)
+            return objectives.alan(self.world_model, networks["change_ensemble"], state, weights, precision)
         assert method.objective == "latent_disagreement", method.objective
-        return objectives.latent_disagreement(self.world_model, networks["latent_ensemble"], state, weights)
+        return objectives.latent_disagreement(self.world_model, networks["latent_ensemble"], state, weights, precision)
 
     def metrics(self) -> dict[str, float]:
         if not self.seconds:

@@ -192,10 +192,14 @@ def explore_config(
     seed: int = 0,
     trajectories: int | None = None,
     device: str | None = None,
+    compile_planner: bool = False,
 ) -> ExploreConfig:
     """The resolved config of one run, as ``alan explore`` builds it: ``trajectories`` is the total,
-    the preset's random phase included (a total below it shortens the random phase)."""
+    the preset's random phase included (a total below it shortens the random phase); ``compile_planner``
+    compiles the planner's imagined rollouts (``CEMConfig.compile``)."""
     overrides: dict[str, Any] = {"kitchen": kitchen, "target": target, "method": method, "seed": seed, "device": device}
+    if compile_planner:
+        overrides["planner"] = {"cem": {"compile": True}}
     if trajectories is not None:
         base = resolve(preset)
         random_count = min(base.schedule.random_trajectories, trajectories)

@@ -89,30 +89,32 @@ class RSSM(nn.Module):
                          torch.zeros(batch, config.stoch_dim, device=device),
                          torch.zeros(batch, config.stoch_groups, config.stoch_classes, device=device))
 
-    def _stochastic(self, raw: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def _stochastic(self, raw: torch.Tensor, uniform: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Raw head output (..., G*K) -> (log-probabilities (..., G, K), one-hot sample (..., G*K)).
 
         Probabilities are mixed with ``unimix`` uniform (every class stays reachable, the KL finite).
         The sample inverts each group's CDF with one uniform number (K times fewer random draws than
         Gumbel-max; CEM samples 512 candidates x 10 steps x 4 iterations), with straight-through
-        gradients when training.
+        gradients when training. ``uniform`` (..., G) in [0, 1) fixes the draw (tests); else it is drawn.
         """
         config = self.config
         probs = short_softmax(raw.unflatten(-1, (config.stoch_groups, config.stoch_classes)))
         if config.unimix > 0.0:
             probs = (1.0 - config.unimix) * probs + config.unimix / config.stoch_classes
-        uniform = torch.rand(probs.shape[:-1], device=probs.device, dtype=probs.dtype).unsqueeze(-1)
-        index = (probs.cumsum(-1) < uniform).sum(-1).clamp_(max=config.stoch_classes - 1)
+        if uniform is None:
+            uniform = torch.rand(probs.shape[:-1], device=probs.device, dtype=probs.dtype)
+        assert uniform.shape == probs.shape[:-1], (uniform.shape, probs.shape)
+        index = (probs.cumsum(-1) < uniform.unsqueeze(-1)).sum(-1).clamp_(max=config.stoch_classes - 1)
         one_hot = F.one_hot(index, config.stoch_classes).to(probs.dtype)
         if torch.is_grad_enabled():
             one_hot = one_hot + probs - probs.detach()
         return probs.log(), one_hot.flatten(-2)
 
-    def img_step(self, state: RSSMState, action: torch.Tensor) -> RSSMState:
-        """Prior step: s_t, a_t -> s_{t+1} ~ p(s_{t+1} | s_t, a_t)."""
+    def img_step(self, state: RSSMState, action: torch.Tensor, uniform: torch.Tensor | None = None) -> RSSMState:
+        """Prior step: s_t, a_t -> s_{t+1} ~ p(s_{t+1} | s_t, a_t) (``uniform`` as in ``_stochastic``)."""
         assert action.shape == (*state.shape, self.config.action_dim), (action.shape, state.shape)
         deter = self.cell(self.input_layer(torch.cat([state.stoch, action], -1)), state.deter)
-        logits, stoch = self._stochastic(self.prior_head(deter))
+        logits, stoch = self._stochastic(self.prior_head(deter), uniform)
         return RSSMState(deter, stoch, logits)
 
     def posterior(self, prior: RSSMState, embed: torch.Tensor) -> RSSMState:
@@ -134,12 +136,12 @@ class RSSM(nn.Module):
             priors.append(prior)
         return RSSMState.stack(posteriors), RSSMState.stack(priors)
 
-    def rollout(self, start: RSSMState, actions: torch.Tensor) -> RSSMState:
-        """Prior rollout under actions (H, B, A) -> states s_1..s_H, fields (H, B, ...)."""
+    def rollout(self, start: RSSMState, actions: torch.Tensor, uniform: torch.Tensor | None = None) -> RSSMState:
+        """Prior rollout under actions (H, B, A) -> states s_1..s_H, fields (H, B, ...); ``uniform`` (H, B, G)."""
         states = []
         state = start
         for t in range(actions.shape[0]):
-            state = self.img_step(state, actions[t])
+            state = self.img_step(state, actions[t], None if uniform is None else uniform[t])
             states.append(state)
         return RSSMState.stack(states)
 

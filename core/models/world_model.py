@@ -70,11 +70,12 @@ class WorldModel(nn.Module):
         """One prior step: s_t (B,), a_t (B, A) -> s_{t+1} (B,)."""
         return self.rssm.img_step(state, action)
 
-    def imagine(self, start: RSSMState, actions: torch.Tensor) -> RSSMState:
-        """Prior rollout from start (B,) under actions (H, B, A) -> s_1..s_H, fields (H, B, ...)."""
+    def imagine(self, start: RSSMState, actions: torch.Tensor, uniform: torch.Tensor | None = None) -> RSSMState:
+        """Prior rollout from start (B,) under actions (H, B, A) -> s_1..s_H, fields (H, B, ...).
+        ``uniform`` (H, B, groups) fixes the latent samples (see ``RSSM._stochastic``)."""
         assert actions.ndim == 3 and actions.shape[1:] == (*start.shape, self.config.action_dim), (
             actions.shape, start.shape)
-        return self.rssm.rollout(start, actions)
+        return self.rssm.rollout(start, actions, uniform)
 
     def features(self, state: RSSMState) -> torch.Tensor:
         """The policy and ensemble input [deter, stoch], (..., F)."""

@@ -15,8 +15,11 @@ ScoreFn = Callable[[torch.Tensor], torch.Tensor]
 class CEMConfig:
     """Planner budget and sampling distribution; actions live in [action_low, action_high].
 
-    ``bfloat16`` scores candidates under bfloat16 autocast: about 1.6x faster on CPUs with AMX or
-    AVX512-BF16 (and on GPUs), much slower on CPUs without them; the CEM statistics stay float32.
+    ``bfloat16`` and ``compile`` say how the exploration objectives roll candidates out
+    (``core.planning.imagination``): bfloat16 GEMMs are several times faster on CPUs with AMX or
+    AVX512-BF16 and on GPUs and slower elsewhere, so ``None`` picks them where they are fast;
+    ``compile`` fuses the rollout's elementwise work with ``torch.compile`` (a C++ compiler on CPU,
+    up to a minute on first use). The CEM statistics are float32 either way.
     """
 
     candidates: int = 512
@@ -29,7 +32,8 @@ class CEMConfig:
     momentum: float = 0.1
     action_low: float = -1.0
     action_high: float = 1.0
-    bfloat16: bool = False
+    bfloat16: bool | None = None
+    compile: bool = False
 
     def __post_init__(self) -> None:
         assert 1 <= self.elites <= self.candidates, (self.elites, self.candidates)
@@ -82,8 +86,7 @@ def plan(score_fn: ScoreFn, config: CEMConfig, mean: torch.Tensor, std: torch.Te
             candidates[:, 0] = mean
 
         # Score
-        with torch.autocast(mean.device.type, dtype=torch.bfloat16, enabled=config.bfloat16):
-            scores = score_fn(candidates)
+        scores = score_fn(candidates)
         assert scores.shape == (config.candidates,), (scores.shape, config.candidates)
         scores = torch.nan_to_num(scores.float(), nan=-float("inf"))
 

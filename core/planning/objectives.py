@@ -9,7 +9,8 @@ import torch
 from core.models.ensembles import ChangeEnsemble, LatentEnsemble
 from core.models.rssm import RSSMState
 from core.models.world_model import WorldModel
-from core.planning.cem import ScoreFn
+from core.planning.cem import CEMConfig, ScoreFn
+from core.planning.imagination import Imagination, fast_bfloat16
 
 
 @dataclass(frozen=True)
@@ -22,82 +23,63 @@ class ObjectiveWeights:
     latent_disagreement: float = 1.0
 
 
-def _start(world_model: WorldModel, start: RSSMState, count: int) -> RSSMState:
-    assert start.shape == (1,), f"plan from one state, got {tuple(start.shape)}"
-    return start.to(world_model.device).expand(count)
+@dataclass(frozen=True)
+class Precision:
+    """How the planner's imagined rollouts run (``core.planning.imagination``): bfloat16 GEMMs (fast on
+    CPUs with AMX or AVX512-BF16 and on GPUs, slower elsewhere) and ``torch.compile`` (fuses the
+    elementwise work; needs a C++ compiler on CPU, and compiles for up to a minute on first use)."""
+
+    bfloat16: bool = False
+    compile: bool = False
+
+    @classmethod
+    def of(cls, config: CEMConfig) -> Precision:
+        """A planner config's choice; its ``bfloat16=None`` means wherever bfloat16 GEMMs are fast."""
+        return cls(bfloat16=fast_bfloat16() if config.bfloat16 is None else config.bfloat16, compile=config.compile)
 
 
-def _rollout(world_model: WorldModel, start: RSSMState, actions: torch.Tensor) -> tuple[RSSMState, RSSMState]:
-    """(start repeated to N, imagined s_1..s_H) for candidates actions (H, N, A)."""
-    assert actions.ndim == 3 and actions.shape[-1] == world_model.config.action_dim, actions.shape
-    first = _start(world_model, start, actions.shape[1])
-    return first, world_model.imagine(first, actions)
+def _imagination(world_model: WorldModel, change_ensemble: ChangeEnsemble | None = None,
+                 latent_ensemble: LatentEnsemble | None = None, precision: Precision | None = None) -> Imagination:
+    precision = precision or Precision()
+    return Imagination(world_model, change_ensemble, latent_ensemble, bfloat16=precision.bfloat16,
+                       compile=precision.compile)
 
 
-def _taken_stoch(first: RSSMState, states: RSSMState) -> torch.Tensor:
-    """The latents s_0..s_{H-1} the actions are taken in, from s_0 (N,) and s_1..s_H (H, N) -> (H, N, S)."""
-    assert states.shape[1:] == first.shape, (states.shape, first.shape)
-    return torch.cat([first.stoch[None], states.stoch[:-1]])
-
-
-def _per_step(function, states: RSSMState) -> torch.Tensor:
-    """``function`` of each step's states (N,), stacked to (H, N, ...). One step at a time keeps the
-    512 x 1024 change images in cache: about 40% cheaper than evaluating all H steps at once."""
-    return torch.stack([function(states[step]) for step in range(states.shape[0])])
-
-
-def _change_terms(world_model: WorldModel, ensemble: ChangeEnsemble, first: RSSMState, states: RSSMState,
-                  actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """(environment change, change disagreement), each summed over the horizon -> (N,), (N,).
-
-    Each change image is pooled once: the mean of the pooled cells is the changed fraction
-    (Eq. max_ec), and the pooled cells are the ensemble's c_t input (Eq. disag_rew).
-    """
-    pooled = _per_step(lambda state: ensemble.pool(world_model.change(state)), states)
-    environment = pooled.mean(-1).sum(0)
-    first_pooled = ensemble.pool(world_model.change(first[:1])).expand(first.shape[0], -1)
-    change_taken = torch.cat([first_pooled[None], pooled[:-1]])
-    disagreement = ensemble.pooled_disagreement(change_taken, _taken_stoch(first, states), actions).sum(0)
-    return environment, disagreement
-
-
-def environment_change(world_model: WorldModel, start: RSSMState) -> ScoreFn:
+def environment_change(world_model: WorldModel, start: RSSMState, precision: Precision | None = None) -> ScoreFn:
     """Eq. (max_ec): the sum over the imagined rollout of predicted change r_theta(c_{t+1} | s_{t+1})."""
+    imagination = _imagination(world_model, precision=precision)
 
-    @torch.no_grad()
     def score(actions: torch.Tensor) -> torch.Tensor:
-        _, states = _rollout(world_model, start, actions)
-        return _per_step(lambda state: world_model.change(state).mean((-1, -2)), states).sum(0)
+        return imagination.terms(start, actions, ("change",))["change"]
 
     return score
 
 
-def change_disagreement(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState) -> ScoreFn:
+def change_disagreement(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState,
+                        precision: Precision | None = None) -> ScoreFn:
     """Eq. (disag_rew) alone: change-space ensemble variance along the imagined rollout."""
+    imagination = _imagination(world_model, ensemble, precision=precision)
 
-    @torch.no_grad()
     def score(actions: torch.Tensor) -> torch.Tensor:
-        first, states = _rollout(world_model, start, actions)
-        return _change_terms(world_model, ensemble, first, states, actions)[1]
+        return imagination.terms(start, actions, ("change_disagreement",))["change_disagreement"]
 
     return score
 
 
 def alan(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState,
-         weights: ObjectiveWeights = ObjectiveWeights()) -> ScoreFn:
+         weights: ObjectiveWeights = ObjectiveWeights(), precision: Precision | None = None) -> ScoreFn:
     """ALAN: environment change plus change-space disagreement, from one shared rollout."""
+    imagination = _imagination(world_model, ensemble, precision=precision)
 
-    @torch.no_grad()
     def score(actions: torch.Tensor) -> torch.Tensor:
-        first, states = _rollout(world_model, start, actions)
-        environment, disagreement = _change_terms(world_model, ensemble, first, states, actions)
-        return weights.change * environment + weights.change_disagreement * disagreement
+        terms = imagination.terms(start, actions, ("change", "change_disagreement"))
+        return weights.change * terms["change"] + weights.change_disagreement * terms["change_disagreement"]
 
     return score
 
 
 def latent_disagreement(world_model: WorldModel, ensemble: LatentEnsemble, start: RSSMState,
-                        weights: ObjectiveWeights = ObjectiveWeights()) -> ScoreFn:
+                        weights: ObjectiveWeights = ObjectiveWeights(), precision: Precision | None = None) -> ScoreFn:
     """LEXA's explorer objective (Plan2Explore): latent ensemble variance along the imagined rollout.
 
     LEXA itself trains an explorer actor-critic in imagination on this reward; here the same reward is
@@ -105,11 +87,10 @@ def latent_disagreement(world_model: WorldModel, ensemble: LatentEnsemble, start
     the objective (latent vs change-space disagreement) rather than the optimiser.
     """
 
-    @torch.no_grad()
+    imagination = _imagination(world_model, latent_ensemble=ensemble, precision=precision)
+
     def score(actions: torch.Tensor) -> torch.Tensor:
-        first, states = _rollout(world_model, start, actions)
-        taken = RSSMState(torch.cat([first.deter[None], states.deter[:-1]]), _taken_stoch(first, states),
-                          torch.cat([first.logits[None], states.logits[:-1]]))
-        return weights.latent_disagreement * ensemble.disagreement(world_model.features(taken), actions).sum(0)
+        terms = imagination.terms(start, actions, ("latent_disagreement",))
+        return weights.latent_disagreement * terms["latent_disagreement"]
 
     return score

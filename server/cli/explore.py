@@ -28,6 +28,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--device", default=None, help="torch device (CUDA when present, CPU otherwise)")
+    parser.add_argument("--compile", action="store_true",
+                        help="compile the planner's imagined rollouts with torch.compile (about 1.2x faster CEM on "
+                        "CPU; needs a C++ compiler; up to a minute on the first plan)")
     parser.add_argument("--name", default="", help="a name for the run")
     parser.add_argument("--resume", type=int, default=None, metavar="RUN", help="resume run RUN from its checkpoint")
     parser.add_argument("--json", action="store_true", help="print the run's summary as one JSON object")
@@ -54,7 +57,7 @@ def _handle(args: argparse.Namespace) -> int:
     else:
         config = explore_config(
             args.preset, args.kitchen, args.target, args.method, seed=args.seed,
-            trajectories=args.trajectories, device=args.device,
+            trajectories=args.trajectories, device=args.device, compile_planner=args.compile,
         )
         with sessions() as session:
             run = crud.create_run(session, kitchen=config.kitchen, target=config.target, method=config.method,

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from core.explore.methods import METHODS, get_method
-from core.explore.presets import PRESETS, ExploreConfig, resolve
+from core.explore.presets import PRESETS, ExploreConfig, explore_config, resolve
 
 
 def test_paper_preset_is_the_papers_schedule():
@@ -56,3 +56,13 @@ def test_method_registry_says_what_each_method_plans_on():
     assert get_method("awr").actor == "policy" and not get_method("awr").trains_change_ensemble
     assert get_method("lexa").trains_latent_ensemble and not get_method("lexa").trains_policy
     assert get_method("random").actor == "random"
+
+
+def test_planner_precision_defaults_and_the_compile_switch():
+    config = explore_config("small", "kitchen1", "knife", "alan", seed=3)
+    # bfloat16=None: the rollouts use bfloat16 wherever its GEMMs are fast; compiling is opt-in.
+    assert config.planner.cem.bfloat16 is None and config.planner.cem.compile is False
+    compiled = explore_config("small", "kitchen1", "knife", "alan", seed=3, compile_planner=True)
+    assert compiled.planner.cem.compile is True
+    assert compiled.planner.cem.candidates == config.planner.cem.candidates == 256  # the rest of the preset stays
+    assert ExploreConfig.from_dict(json.loads(compiled.to_json())) == compiled
