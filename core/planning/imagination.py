@@ -187,8 +187,13 @@ class Imagination:
         probs = exponentials / exponentials.sum(-1, keepdim=True)
         if self.unimix > 0.0:
             probs = (1.0 - self.unimix) * probs + self.unimix / self.classes
-        index = (probs.cumsum(-1) < uniform.unsqueeze(-1)).sum(-1).clamp_(max=self.classes - 1)
-        return F.one_hot(index, self.classes).to(self.dtype).flatten(-2)
+        # RSSM._stochastic's index, (cdf < u).sum() clamped to the last class, written as a one-hot step:
+        # the CDF is monotone, so [cdf_k >= u] turns on at the sampled class and stays on (forcing
+        # cdf_K = 1 does the clamp). Elementwise, so a compiled rollout vectorises it.
+        cdf = probs.cumsum(-1)
+        cdf[..., -1] = 1.0
+        reached = (cdf >= uniform.unsqueeze(-1)).to(self.dtype)
+        return (reached - F.pad(reached[..., :-1], (1, 0))).flatten(-2)
 
     def _step(self, deter: torch.Tensor, stoch: torch.Tensor, action: torch.Tensor,
               uniform: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
