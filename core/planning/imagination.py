@@ -6,8 +6,8 @@ written out here against packed copies of the networks' weights instead of going
 - every linear layer is one GEMM on contiguous (N, in) rows, the change image is pooled by a GEMM
   with a block-averaging matrix (the pooled cells feed both objectives), and the ensemble members'
   first layers share one GEMM;
-- the weights can be packed in bfloat16, whose GEMMs are 4-7x faster on CPUs with AMX and on GPUs
-  (elementwise work stays in float32 where bfloat16 would lose the sampling's resolution);
+- the weights can be packed in bfloat16, whose GEMMs are 4-7x faster on CPUs with AMX and on GPUs;
+  the categorical sample, the ensemble variance and the sums over the horizon stay in float32;
 - the rollout can be compiled with ``torch.compile``, which fuses the elementwise chains (GRU gates,
   layer norms, the categorical sample) that dominate once the GEMMs are cheap.
 
@@ -18,7 +18,6 @@ packing to them. The packing is a snapshot: ``refresh`` re-packs after the netwo
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
 
 import torch
@@ -28,8 +27,6 @@ from core.models.ensembles import ChangeEnsemble, LatentEnsemble
 from core.models.networks import EnsembleMLP
 from core.models.rssm import RSSMState
 from core.models.world_model import WorldModel
-
-log = logging.getLogger(__name__)
 
 # The rollout's terms, each summed over the horizon: environment change (Eq. max_ec), change-space
 # disagreement (Eq. disag_rew) and latent disagreement (Plan2Explore, for LEXA).
