@@ -17,6 +17,8 @@ ROWS = (
     ("cem_ms_per_action", "`cem_ms_per_action` (512 x 10 x 4, 5 members)", "{:.0f} ms", "cem_cpu_ms_per_action",
      "{:.0f} ms"),
     ("cem_ms_per_action_all_cores", "`cem_ms_per_action_all_cores`", "{:.0f} ms", None, ""),
+    ("cem_compiled_ms_per_action_all_cores", "`cem_compiled_ms_per_action_all_cores`", "{:.0f} ms", "cem_compile_s",
+     "first plan (compiling) {:.0f} s"),
     ("cem_bfloat16", "`cem_bfloat16` (packed rollouts in bfloat16)", "{:.0f}", None, ""),
     ("trajectory_s", "`trajectory_s` (small, alan)", "{:.1f} s", None, ""),
     ("trajectory_plan_ms_per_action", "of which CEM a step", "{:.0f} ms", None, ""),

@@ -160,13 +160,19 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
             # The planner's target is stated for the whole machine (two cores here): also measure CEM with
             # one torch thread per core, then go back to the configured count.
             threads, cores = torch.get_num_threads(), os.cpu_count() or 1
+            # CEMConfig.compile's figure too (torch.compile fuses the rollout's elementwise work; the first plan
+            # compiles, and is reported apart).
             if device == "cpu" and cores > threads:
                 torch.set_num_threads(cores)
                 try:
                     all_cores = measure_cem(config, cem=sizes.cem, ensemble=sizes.ensemble, repeats=sizes.cem_repeats)
+                    compiled = measure_cem(config, cem=replace(sizes.cem, compile=True), ensemble=sizes.ensemble,
+                                           repeats=sizes.cem_repeats)
                 finally:
                     torch.set_num_threads(threads)
                 planning["cem_ms_per_action_all_cores"] = all_cores["cem_ms_per_action"]
+                planning["cem_compiled_ms_per_action_all_cores"] = compiled["cem_ms_per_action"]
+                planning["cem_compile_s"] = compiled["cem_first_plan_s"]
             planning["cem_threads"] = float(threads)
             return {**update, "wm_batch": float(batch), "wm_length": float(length), "wm_config": asdict(config),
                     **planning}

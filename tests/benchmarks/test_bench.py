@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 
 import pytest
 import torch
@@ -67,6 +68,9 @@ def test_bench_quick_json_has_every_named_figure(tmp_path, monkeypatch, capsys):
     assert figures["api_requests"] == 3 * 2 and figures["api_clients"] == 3
     assert figures["wm_samples_per_s"] == pytest.approx(2 * 4 / (figures["wm_update_ms"] / 1000))
     assert figures["cem_evaluations"] == 8
+    if (os.cpu_count() or 1) > 1:  # CEM again on every core, eager and compiled
+        for name in ("cem_ms_per_action_all_cores", "cem_compiled_ms_per_action_all_cores", "cem_compile_s"):
+            assert math.isfinite(figures[name]) and figures[name] > 0, (name, figures.get(name))
     assert figures["trajectory_preset"] == "smoke/alan"
     assert figures["trajectory_steps"] == resolve("smoke").env.episode_length
     assert figures["quick"] is True and figures["sizes"]["api"]["clients"] == 3
