@@ -111,6 +111,7 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
     from benchmarks.kitchen import measure_env_rates
     from benchmarks.models import measure_cem, measure_world_model
     from benchmarks.storage import kitchen_frames, measure_storage
+    from core.planning import can_compile
     from core.runtime import configure_threads, select_device
 
     say = progress or (lambda message: None)
@@ -166,13 +167,14 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
                 torch.set_num_threads(cores)
                 try:
                     all_cores = measure_cem(config, cem=sizes.cem, ensemble=sizes.ensemble, repeats=sizes.cem_repeats)
-                    compiled = measure_cem(config, cem=replace(sizes.cem, compile=True), ensemble=sizes.ensemble,
-                                           repeats=sizes.cem_repeats)
+                    compiled = (measure_cem(config, cem=replace(sizes.cem, compile=True), ensemble=sizes.ensemble,
+                                            repeats=sizes.cem_repeats) if can_compile() else None)
                 finally:
                     torch.set_num_threads(threads)
                 planning["cem_ms_per_action_all_cores"] = all_cores["cem_ms_per_action"]
-                planning["cem_compiled_ms_per_action_all_cores"] = compiled["cem_ms_per_action"]
-                planning["cem_compile_s"] = compiled["cem_first_plan_s"]
+                if compiled is not None:  # else no C++ compiler here: the figures are absent
+                    planning["cem_compiled_ms_per_action_all_cores"] = compiled["cem_ms_per_action"]
+                    planning["cem_compile_s"] = compiled["cem_first_plan_s"]
             planning["cem_threads"] = float(threads)
             return {**update, "wm_batch": float(batch), "wm_length": float(length), "wm_config": asdict(config),
                     **planning}

@@ -33,6 +33,18 @@ from core.models.world_model import WorldModel
 TERMS = ("change", "change_disagreement", "latent_disagreement")
 
 
+def can_compile(device: torch.device | str = "cpu") -> bool:
+    """Whether ``torch.compile`` can build the rollout here: on CPU, inductor needs a C++ compiler."""
+    if torch.device(device).type != "cpu":
+        return True
+    import shutil
+
+    import torch._inductor.config as inductor
+
+    compilers = [name for name in inductor.cpp.cxx if name] or ["g++"]
+    return any(shutil.which(name) for name in compilers)
+
+
 def fast_bfloat16() -> bool:
     """Whether bfloat16 GEMMs are fast here: CUDA, or a CPU with AMX or AVX512-BF16."""
     if torch.cuda.is_available():
@@ -110,6 +122,9 @@ class Imagination:
         self.latent_ensemble = latent_ensemble
         self.dtype = torch.bfloat16 if bfloat16 else torch.float32
         self.device = world_model.device
+        if compile and not can_compile(self.device):
+            raise RuntimeError("CEMConfig.compile needs a C++ compiler for torch.compile on CPU (g++ was not found); "
+                               "install one or plan without compiling")
         self.compiled = compile
         self.refresh()
 

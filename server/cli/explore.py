@@ -47,6 +47,13 @@ def _handle(args: argparse.Namespace) -> int:
     from storage.db import make_engine, session_factory, upgrade
     from storage.store import TrajectoryStore
 
+    if args.compile:
+        from core.planning import can_compile
+
+        if not can_compile(args.device or "cpu"):
+            print("alan explore: --compile needs a C++ compiler for torch.compile on CPU (g++ was not found)",
+                  file=sys.stderr)
+            return 2
     engine = make_engine()
     upgrade(engine)
     sessions = session_factory(engine)

@@ -14,6 +14,7 @@ from benchmarks.api import ApiBench
 from benchmarks.exploration import TrajectoryBench
 from core.explore import resolve
 from core.models.config import EnsembleConfig, WorldModelConfig
+from core.planning import can_compile
 from core.planning.cem import CEMConfig
 
 pytestmark = pytest.mark.slow
@@ -68,8 +69,10 @@ def test_bench_quick_json_has_every_named_figure(tmp_path, monkeypatch, capsys):
     assert figures["api_requests"] == 3 * 2 and figures["api_clients"] == 3
     assert figures["wm_samples_per_s"] == pytest.approx(2 * 4 / (figures["wm_update_ms"] / 1000))
     assert figures["cem_evaluations"] == 8
-    if (os.cpu_count() or 1) > 1:  # CEM again on every core, eager and compiled
-        for name in ("cem_ms_per_action_all_cores", "cem_compiled_ms_per_action_all_cores", "cem_compile_s"):
+    if (os.cpu_count() or 1) > 1:  # CEM again on every core, eager and compiled (where a C++ compiler is)
+        names = ["cem_ms_per_action_all_cores"] + (["cem_compiled_ms_per_action_all_cores", "cem_compile_s"]
+                                                   if can_compile() else [])
+        for name in names:
             assert math.isfinite(figures[name]) and figures[name] > 0, (name, figures.get(name))
     assert figures["trajectory_preset"] == "smoke/alan"
     assert figures["trajectory_steps"] == resolve("smoke").env.episode_length

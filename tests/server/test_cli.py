@@ -74,3 +74,13 @@ def test_serve_brings_the_lab_up_and_down(tmp_path):
         output, _ = process.communicate(timeout=120)
     assert process.returncode == 0, output
     assert token not in output.split("first operator token", 1)[-1].split("\n", 2)[-1], "the token is printed once"
+
+
+def test_explore_compile_without_a_compiler_fails_before_making_a_run(settings, capsys, monkeypatch):
+    import shutil
+
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    assert main(["explore", "--preset", "smoke", "--compile"]) == 2
+    assert "C++ compiler" in capsys.readouterr().err
+    data = Path(os.environ["ALAN_DATA"])
+    assert not (data / "runs").exists() and not (data / "alan.db").exists()

@@ -9,7 +9,7 @@ import torch
 
 from core.models import ChangeEnsemble, EnsembleConfig, LatentEnsemble, WorldModel, WorldModelConfig
 from core.models.rssm import RSSMState
-from core.planning import Imagination, Precision, alan
+from core.planning import Imagination, Precision, alan, can_compile
 from core.planning.cem import CEMConfig
 
 
@@ -116,6 +116,7 @@ def test_precision_follows_the_planner_config():
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(not can_compile(), reason="torch.compile on CPU needs a C++ compiler")
 def test_compiled_rollout_matches_eager():
     """``CEMConfig.compile`` runs the same arithmetic through torch.compile (needs a C++ compiler)."""
     model, change_ensemble, latent_ensemble = _networks(5)
@@ -127,3 +128,12 @@ def test_compiled_rollout_matches_eager():
     compiled = Imagination(model, change_ensemble, latent_ensemble, compile=True).terms(start, actions, terms, uniform)
     for name in terms:
         torch.testing.assert_close(compiled[name], eager[name], rtol=1e-4, atol=1e-6, msg=name)
+
+
+def test_compiling_without_a_compiler_is_a_clear_error(monkeypatch):
+    import shutil
+
+    model, change_ensemble, _ = _networks(6)
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    with pytest.raises(RuntimeError, match="C\\+\\+ compiler"):
+        Imagination(model, change_ensemble, compile=True)
