@@ -67,7 +67,7 @@ def measure_cem(config: WorldModelConfig, cem: CEMConfig = CEMConfig(), ensemble
         started = time.perf_counter()
         plan(score_fn, cem, mean, generator=generator)  # warm-up, and the compile when compiling
         first_s = time.perf_counter() - started
-        ms, cpu_ms = _median_ms(lambda: plan(score_fn, cem, mean, generator=generator), repeats)
+        ms, cpu_ms = _median_ms(lambda: plan(score_fn, cem, mean, generator=generator), repeats, warmup=0)
     return {"cem_ms_per_action": ms, "cem_cpu_ms_per_action": cpu_ms, "cem_evaluations": float(cem.evaluations),
             "cem_bfloat16": float(precision.bfloat16), "cem_compiled": float(precision.compile),
             "cem_first_plan_s": first_s}
@@ -125,6 +125,6 @@ def measure_choices(repeats: int = 3, batch: int = 16, length: int = 20) -> dict
             result = measure_cem(WorldModelConfig(), cem=cem, objective=objective, repeats=repeats)
             figures[f"cem_cpu_ms_{objective}_{name}"] = result["cem_cpu_ms_per_action"]
             figures[f"cem_ms_{objective}_{name}"] = result["cem_ms_per_action"]
-    figures["cem_compile_s"] = measure_cem(WorldModelConfig(), cem=variants["bf16_compiled"], repeats=1)[
-        "cem_first_plan_s"]
+            if cem.compile:  # each objective's first compiled plan is its compile (or an inductor-cache load)
+                figures[f"cem_compile_s_{objective}"] = result["cem_first_plan_s"]
     return figures
