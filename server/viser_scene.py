@@ -16,7 +16,7 @@ from mjviser import ViserMujocoScene
 from core.kitchen import KITCHENS, AlanKitchenEnv
 from core.kitchen.layout import CAMERAS
 from core.kitchen.objects import SceneObjects
-from core.kitchen.priors import PriorConfig, SimObjectDetector, detect_points, locate
+from core.kitchen.priors import PriorConfig, detect_points, locate
 from core.kitchen.scene import ARM_JOINTS, FINGER_JOINTS
 
 log = logging.getLogger("alan.viser")
@@ -78,7 +78,6 @@ class KitchenScene:
         self.env = self.call(self._make_env, kitchen, image_size)
         self.model: mujoco.MjModel = self.env.model
         self.data: mujoco.MjData = self.env.data
-        self.detector = SimObjectDetector(self.env)
         # The mirror has its own MjData: posing it from records never disturbs the env used for renders.
         self.mirror = mujoco.MjData(self.model)
         self.mirror.qpos[:] = self.data.qpos
@@ -158,19 +157,16 @@ class KitchenScene:
     def _prior(self, label: str) -> tuple[np.ndarray, np.ndarray]:
         """(points (N, 3), reset target (3,)) of ``label`` at the mirror's pose; on the render thread."""
         self._sync_env()
-        config = PriorConfig()
-        cameras = self.env.cameras if config.both_cameras else (self.env.policy_camera,)
-        detectors = {camera: SimObjectDetector(self.env, camera) for camera in cameras}
-        clouds = [detect_points(self.env, detectors[camera], camera, label, config.size) for camera in cameras]
-        points = np.concatenate(clouds).astype(np.float32)
+        frames = self.env.prior_frames(PriorConfig())
+        points = np.concatenate([detect_points(frame, self.env.detector, label) for frame in frames]).astype(np.float32)
         assert len(points) > 0, f"no camera's detector sees {label!r}"
-        prior = locate(self.env, label, config, detectors)
+        prior = locate(frames, label, self.env.detector)
         return points, (prior.centre + prior.standoff).astype(np.float32)
 
     def _camera(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         self._sync_env()
-        rgb = self.env.render_camera(self.env.policy_camera)["rgb"]
-        return rgb, dict(self.detector.detect(rgb))
+        frame = self.env.camera_frame(self.env.policy_camera)
+        return frame.rgb, dict(self.env.detector.detect(frame))
 
     def camera_image(self) -> np.ndarray:
         """The policy camera's view of the mirror with the detector's masks overlaid (the picked one stronger)."""

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import torch
 
+from core.explore.agent import ExplorationAgent
 from core.models.rssm import RSSMState
+from core.planning import objectives
 from core.planning.cem import ScoreFn, plan, shift
-
-if TYPE_CHECKING:
-    from core.explore.agent import ExplorationAgent
 
 
 class _FilteredActor:
@@ -112,8 +111,6 @@ class PlanningActor(_FilteredActor):
         return torch.zeros(shape, device=self.agent.device)
 
     def _score_fn(self, state: RSSMState) -> ScoreFn:
-        from core.planning import objectives
-
         method, networks = self.agent.method, self.agent.networks
         weights = self.agent.config.planner.weights
         precision = objectives.Precision.of(self.cem)
@@ -133,3 +130,11 @@ class PlanningActor(_FilteredActor):
             "time/plan_ms_per_action": 1000.0 * float(np.mean(self.seconds)),
             "time/plan_cpu_ms_per_action": 1000.0 * float(np.mean(self.cpu_seconds)),
         }
+
+
+def method_actor(agent: ExplorationAgent, generator: torch.Generator,
+                 check_stop: Callable[[], None]) -> PlanningActor | PolicyActor:
+    """The actor of ``agent``'s method (``random`` has none: the loop's ``RandomActor`` acts for it)."""
+    if agent.method.actor == "policy":
+        return PolicyActor(agent, generator, check_stop)
+    return PlanningActor(agent, generator, check_stop)

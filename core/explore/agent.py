@@ -1,8 +1,8 @@
-"""The networks of one run (world model, ensembles, AWR policy), their training step and their actors."""
+"""The networks of one run (world model, ensembles, AWR policy) and their training step."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -20,7 +20,8 @@ class ExplorationAgent:
     """Everything a method learns: the world model always, plus the networks its method needs.
 
     Two copies exist during a run: the trainer's (``train_step``, ``update_policy``) and the
-    sampler's (``actor``), which loads the trainer's published ``weights()`` between trajectories.
+    sampler's (acting through ``core.explore.actors.method_actor``), which loads the trainer's
+    published ``weights()`` between trajectories.
     """
 
     def __init__(self, config: ExploreConfig, device: torch.device) -> None:
@@ -88,12 +89,3 @@ class ExplorationAgent:
         assert set(state) == set(self.networks), (sorted(state), sorted(self.networks))
         for name, network in self.networks.items():
             network.load_training_state(state[name])
-
-    # Acting (the sampler's copy).
-
-    def actor(self, generator: torch.Generator, check_stop: Callable[[], None]) -> Any:
-        from core.explore.actors import PlanningActor, PolicyActor
-
-        if self.method.actor == "policy":
-            return PolicyActor(self, generator, check_stop)
-        return PlanningActor(self, generator, check_stop)

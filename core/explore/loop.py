@@ -10,6 +10,7 @@ from typing import Any, Protocol
 import numpy as np
 import torch
 
+from core.explore.actors import method_actor
 from core.explore.agent import ExplorationAgent
 from core.explore.checkpoint import load_checkpoint, run_dir, save_checkpoint, save_config
 from core.explore.presets import ExploreConfig
@@ -225,4 +226,4 @@ def _actor(
     if phase == "random" or agent.method.actor == "random":
         return RandomActor(action_dim, np.random.default_rng(sequence), check_stop)
     generator = torch.Generator(device=agent.device).manual_seed(int(sequence.generate_state(1)[0]))
-    return agent.actor(generator, check_stop)
+    return method_actor(agent, generator, check_stop)

@@ -22,9 +22,8 @@ turns a stored Goal into a GoalSpec. Goals: ``decode_goal_image`` validates uplo
 """
 
 from core.goals.capture import Capture, capture_goal
+from core.goals.extractor import ExtractorContext, FeatureExtractor
 from core.goals.features import (
-    ExtractorContext,
-    FeatureExtractor,
     PixelFeatures,
     WorldModelEmbedding,
     extractor_names,

@@ -13,7 +13,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from core.goals.features import ExtractorContext, frames_to_tensor
+from core.goals.extractor import ExtractorContext, frames_to_tensor
 from core.types import Cancelled, ProgressCallback
 
 

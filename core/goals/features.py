@@ -1,4 +1,4 @@
-"""Goal features phi: the FeatureExtractor protocol, the extractor registry and the simple extractors.
+"""Goal features phi: the extractor registry and the built-in extractors (tcn, world_model, pixels).
 
 phi maps frames to vectors in which Eq. (gc-policy)'s nearest neighbour is taken (``knn.py``).
 Three extractors ship with the lab:
@@ -11,7 +11,7 @@ Three extractors ship with the lab:
 
 Plugging in another extractor (for example R3M with weights you have on disk)::
 
-    from core.goals.features import ExtractorContext, register_extractor
+    from core.goals import ExtractorContext, register_extractor
 
     class R3MFeatures:
         name = "r3m"
@@ -28,50 +28,21 @@ Plugging in another extractor (for example R3M with weights you have on disk)::
 
     register_extractor("r3m", lambda context: R3MFeatures("/models/r3m.pt", context.device))
 
-Import the module that registers it before the lab starts (for example from a ``sitecustomize``
-or your own entry point); then ``alan reach --features r3m`` and the server's reach job use it.
+An extractor speaks ``FeatureExtractor`` and its factory takes an ``ExtractorContext`` (both in
+``extractor.py``). Import the module that registers it before the lab starts (for example from a
+``sitecustomize`` or your own entry point); then ``alan reach --features r3m`` and the server's reach job use it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
-
-@runtime_checkable
-class FeatureExtractor(Protocol):
-    """Maps frames to goal features; ``fit`` may train on exploration data (a no-op when pretrained)."""
-
-    name: str
-
-    def fit(self, trajectories: Sequence[np.ndarray]) -> None:
-        """Adapt to the exploration data: one (T+1, H, W, 3) uint8 array per trajectory."""
-        ...
-
-    def embed(self, frames: np.ndarray) -> np.ndarray:
-        """(N, H, W, 3) uint8 frames -> (N, D) float32 features."""
-        ...
-
-
-@dataclass(frozen=True)
-class ExtractorContext:
-    """What a factory may use to build an extractor: the kitchen (for per-kitchen caches), the data
-    directory, the device, the run's world model (None when the run has none), a progress callback
-    and a ``should_stop`` poll for long fits (raise ``core.types.Cancelled`` when it turns true)."""
-
-    kitchen: str
-    data_dir: Path
-    device: torch.device
-    world_model: Any = None
-    progress: Callable[[dict[str, Any]], None] | None = None
-    should_stop: Callable[[], bool] | None = None
-
+from core.goals.contrastive import CachedTimeContrastive
+from core.goals.extractor import ExtractorContext, FeatureExtractor, frames_to_tensor
 
 ExtractorFactory = Callable[[ExtractorContext], FeatureExtractor]
 _REGISTRY: dict[str, ExtractorFactory] = {}
@@ -92,16 +63,6 @@ def make_extractor(name: str, context: ExtractorContext) -> FeatureExtractor:
     if name not in _REGISTRY:
         raise KeyError(f"unknown feature extractor {name!r}; registered: {', '.join(extractor_names())}")
     return _REGISTRY[name](context)
-
-
-def frames_to_tensor(frames: np.ndarray, size: int, device: torch.device) -> torch.Tensor:
-    """(N, H, W, 3) uint8 -> (N, 3, size, size) float32 in [0, 1], area-resized."""
-    assert frames.ndim == 4 and frames.shape[-1] == 3, frames.shape
-    assert frames.dtype == np.uint8, frames.dtype
-    images = torch.tensor(frames, device=device).permute(0, 3, 1, 2).float() / 255.0
-    if images.shape[-2:] != (size, size):
-        images = F.interpolate(images, size=(size, size), mode="area")
-    return images
 
 
 class PixelFeatures:
@@ -148,8 +109,6 @@ class WorldModelEmbedding:
 
 
 def _tcn_factory(context: ExtractorContext) -> FeatureExtractor:
-    from core.goals.contrastive import CachedTimeContrastive
-
     return CachedTimeContrastive(context)
 
 

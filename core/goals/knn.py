@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.goals.features import FeatureExtractor
+from core.goals.extractor import FeatureExtractor
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,8 @@ from typing import Any, Protocol
 import numpy as np
 import torch
 
-from core.goals.features import ExtractorContext, make_extractor
+from core.goals.extractor import ExtractorContext
+from core.goals.features import make_extractor
 from core.goals.goal import GoalSpec
 from core.goals.knn import Match, rank_trajectories
 from core.types import Cancelled, ProgressCallback, Trajectory

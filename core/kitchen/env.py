@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from core.kitchen import layout, oracle, priors, scene
+from core.kitchen.camera import CameraFrame
 from core.kitchen.controller import (
     ControllerConfig,
     DifferentialIK,
@@ -65,6 +66,7 @@ class AlanKitchenEnv(gym.Env):
         self.model = copy.deepcopy(scene.build_model(kitchen))
         self.data = mujoco.MjData(self.model)
         self.objects = SceneObjects(self.model, kitchen)
+        self.detector: priors.ObjectDetector = priors.SimObjectDetector(self.objects)
         self.ik = DifferentialIK(self.model, controller)
         self.renderer = KitchenRenderer(self.model)
         self.cameras = tuple(camera.name for camera in layout.CAMERAS[kitchen])
@@ -161,7 +163,7 @@ class AlanKitchenEnv(gym.Env):
         arm = self.data.qpos[self._arm_qpos].copy()
         self.data.qpos[self._arm_qpos] = layout.HOME_QPOS
         mujoco.mj_forward(self.model, self.data)
-        detected = priors.locate(self, self.target, self.prior_config, required=self._detected is None)
+        detected = priors.locate(self.prior_frames(), self.target, self.detector, required=self._detected is None)
         self.data.qpos[self._arm_qpos] = arm
         mujoco.mj_forward(self.model, self.data)
         self._located_state = self.objects.object_state(self.data)
@@ -326,6 +328,19 @@ class AlanKitchenEnv(gym.Env):
     def camera_intrinsics(self, name: str, size: int | tuple[int, int] | None = None) -> CameraIntrinsics:
         height, width = self._size(size)
         return self.renderer.intrinsics(self.data, name, height, width)
+
+    def camera_frame(self, name: str, size: int | tuple[int, int] | None = None) -> CameraFrame:
+        """One camera's RGB-D frame with its intrinsics and the segmentation render (for the priors)."""
+        rendered = self.render_camera(name, size, depth=True, segmentation=True)
+        return CameraFrame(name, rendered["rgb"], rendered["depth"], self.camera_intrinsics(name, size),
+                           rendered["segmentation"])
+
+    def prior_frames(self, config: priors.PriorConfig | None = None) -> list[CameraFrame]:
+        """The frames the visual prior detects in: the policy camera's, and the other camera's when
+        ``config`` (default: this kitchen's ``prior_config``) fuses both."""
+        config = config or self.prior_config
+        cameras = self.cameras if config.both_cameras else (self.policy_camera,)
+        return [self.camera_frame(camera, config.size) for camera in cameras]
 
     def robot_mask(self, camera: str | None = None, size: int | tuple[int, int] | None = None) -> np.ndarray:
         """Ground truth bool (H, W): pixels showing the robot."""

@@ -2,38 +2,37 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 import numpy as np
 
 from core.kitchen import layout
+from core.kitchen.camera import CameraFrame
+from core.kitchen.objects import SceneObjects
 from core.kitchen.render import CameraIntrinsics
-
-if TYPE_CHECKING:
-    from core.kitchen.env import AlanKitchenEnv
 
 
 class ObjectDetector(Protocol):
-    """Anything that finds labelled instance masks in an RGB(-D) frame (Detic on the real robot)."""
+    """Anything that finds labelled instance masks in a camera's RGB(-D) frame (Detic on the real robot)."""
 
-    def detect(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> list[tuple[str, np.ndarray]]:
-        """(label, bool (H, W) mask) pairs for the objects found in ``rgb`` (H, W, 3) uint8."""
+    def detect(self, frame: CameraFrame) -> list[tuple[str, np.ndarray]]:
+        """(label, bool (H, W) mask) pairs for the objects found in ``frame.rgb`` (H, W, 3) uint8."""
         ...
 
 
 class SimObjectDetector:
-    """The simulation's stand-in for Detic: masks come from MuJoCo's segmentation render of the same
-    camera and size as the frame, one per object, covering its graspable part (a door's or the pan's
-    handle, the knife's handle, the pot's body)."""
+    """The simulation's stand-in for Detic: masks come from the frame's MuJoCo segmentation render, one
+    per object, covering its graspable part (a door's or the pan's handle, the knife's handle, the
+    pot's body)."""
 
-    def __init__(self, env: AlanKitchenEnv, camera: str | None = None):
-        self.env = env
-        self.camera = camera or env.policy_camera
+    def __init__(self, objects: SceneObjects):
+        self.objects = objects
 
-    def detect(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> list[tuple[str, np.ndarray]]:
-        assert rgb.ndim == 3 and rgb.shape[2] == 3, rgb.shape
-        masks = self.env.object_masks(self.camera, size=rgb.shape[:2], part="prior")
+    def detect(self, frame: CameraFrame) -> list[tuple[str, np.ndarray]]:
+        assert frame.segmentation is not None, "the simulation's detector reads the segmentation render"
+        masks = {label: np.isin(frame.segmentation, self.objects.prior_geoms[label]) for label in self.objects.labels}
         return [(label, mask) for label, mask in masks.items() if mask.any()]
 
 
@@ -51,7 +50,8 @@ def mask_to_point_cloud(mask: np.ndarray, depth: np.ndarray, intrinsics: CameraI
 @dataclass(frozen=True)
 class PriorConfig:
     """How a mask becomes a reset target: the image size to detect in (None: the env's image size),
-    whether to fuse both cameras' point clouds (one view only sees an object's near side), the jitter."""
+    whether to fuse both cameras' point clouds (one view only sees an object's near side), the jitter.
+    The kitchen renders the frames this asks for (``AlanKitchenEnv.prior_frames``)."""
 
     size: int | None = None
     both_cameras: bool = True
@@ -72,24 +72,20 @@ class PriorTarget:
         return self.centre + self.standoff + rng.uniform(-jitter, jitter, size=3)
 
 
-def detect_points(env: AlanKitchenEnv, detector: ObjectDetector, camera: str, label: str,
-                  size: int | None = None) -> np.ndarray:
-    """World points (N, 3) of ``label``'s mask as ``detector`` finds it in ``camera``'s RGB-D frame."""
-    frame = env.render_camera(camera, size=size, depth=True)
-    found = dict(detector.detect(frame["rgb"], frame["depth"]))
+def detect_points(frame: CameraFrame, detector: ObjectDetector, label: str) -> np.ndarray:
+    """World points (N, 3) of ``label``'s mask as ``detector`` finds it in one camera's RGB-D frame."""
+    found = dict(detector.detect(frame))
     if label not in found:
         return np.zeros((0, 3))
-    return mask_to_point_cloud(found[label], frame["depth"], env.camera_intrinsics(camera, size=size))
+    return mask_to_point_cloud(found[label], frame.depth, frame.intrinsics)
 
 
-def locate(env: AlanKitchenEnv, label: str, config: PriorConfig = PriorConfig(),
-           detectors: dict[str, ObjectDetector] | None = None, required: bool = True) -> PriorTarget | None:
-    """Detect ``label`` (policy camera, and the other camera when configured), back-project the masks
-    into one world point cloud, and take its centre. None when no camera sees it and not ``required``
-    (a fully opened door can hide its handle from both cameras)."""
-    cameras = env.cameras if config.both_cameras else (env.policy_camera,)
-    detectors = detectors or {camera: SimObjectDetector(env, camera) for camera in cameras}
-    points = np.concatenate([detect_points(env, detectors[camera], camera, label, config.size) for camera in cameras])
+def locate(frames: Sequence[CameraFrame], label: str, detector: ObjectDetector,
+           required: bool = True) -> PriorTarget | None:
+    """Detect ``label`` in each camera's frame (see ``PriorConfig``), back-project the masks into one
+    world point cloud, and take its centre. None when no camera sees it and not ``required`` (a fully
+    opened door can hide its handle from both cameras)."""
+    points = np.concatenate([detect_points(frame, detector, label) for frame in frames])
     if not required and len(points) == 0:
         return None
     assert len(points) > 0, f"no camera's detector found {label!r}"

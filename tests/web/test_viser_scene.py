@@ -42,6 +42,9 @@ def scene():
 def test_clicking_an_object_mesh_picks_it_and_shows_its_prior(scene):
     from core.kitchen.priors import PriorConfig, locate
 
+    def kitchen_prior(label):
+        return locate(scene.env.prior_frames(PriorConfig()), label, scene.env.detector)
+
     for label in scene.labels:
         handles = scene.pick_handles[label]
         assert handles, label
@@ -55,7 +58,7 @@ def test_clicking_an_object_mesh_picks_it_and_shows_its_prior(scene):
         # The cloud sits on the object's prior part, and the target is the kitchen's own reset target.
         part = scene.env.part_position(label)
         assert np.linalg.norm(points.mean(axis=0) - part) < 0.08, (label, points.mean(axis=0), part)
-        prior = scene.call(locate, scene.env, label, PriorConfig())
+        prior = scene.call(kitchen_prior, label)
         target = np.asarray(scene.prior_nodes[1].position)
         np.testing.assert_allclose(target, prior.centre + prior.standoff, atol=1e-4)
 

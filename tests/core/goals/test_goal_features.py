@@ -15,14 +15,8 @@ from core.goals.contrastive import (
     sample_triplets,
     train_encoder,
 )
-from core.goals.features import (
-    ExtractorContext,
-    FeatureExtractor,
-    PixelFeatures,
-    extractor_names,
-    make_extractor,
-    register_extractor,
-)
+from core.goals.extractor import ExtractorContext, FeatureExtractor
+from core.goals.features import PixelFeatures, extractor_names, make_extractor, register_extractor
 from tests.core.goals.synthetic import synthetic_trajectories
 
 TINY = TimeContrastiveConfig(image_size=32, channels=(8, 16, 16), embed_dim=16, steps=60, batch=8,

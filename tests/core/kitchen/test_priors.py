@@ -41,9 +41,8 @@ def test_back_projected_masks_land_on_the_objects(kitchen_envs):
 def test_sim_detector_speaks_the_detector_protocol(kitchen_envs):
     env = kitchen_envs("kitchen2", "shelf")
     env.reset(seed=0)
-    detector: priors.ObjectDetector = priors.SimObjectDetector(env)
-    rgb = env.render_camera(env.policy_camera, size=80)["rgb"]
-    found = detector.detect(rgb)
+    detector: priors.ObjectDetector = priors.SimObjectDetector(env.objects)
+    found = detector.detect(env.camera_frame(env.policy_camera, size=80))
     assert sorted(label for label, _ in found) == sorted(layout.KITCHENS["kitchen2"])
     assert all(mask.shape == (80, 80) and mask.dtype == bool for _, mask in found)
 

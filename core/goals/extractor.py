@@ -1,0 +1,51 @@
+"""What a goal-feature extractor phi is (``FeatureExtractor``), what its factory is given, and frame conversion."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+
+@runtime_checkable
+class FeatureExtractor(Protocol):
+    """Maps frames to goal features; ``fit`` may train on exploration data (a no-op when pretrained)."""
+
+    name: str
+
+    def fit(self, trajectories: Sequence[np.ndarray]) -> None:
+        """Adapt to the exploration data: one (T+1, H, W, 3) uint8 array per trajectory."""
+        ...
+
+    def embed(self, frames: np.ndarray) -> np.ndarray:
+        """(N, H, W, 3) uint8 frames -> (N, D) float32 features."""
+        ...
+
+
+@dataclass(frozen=True)
+class ExtractorContext:
+    """What a factory may use to build an extractor: the kitchen (for per-kitchen caches), the data
+    directory, the device, the run's world model (None when the run has none), a progress callback
+    and a ``should_stop`` poll for long fits (raise ``core.types.Cancelled`` when it turns true)."""
+
+    kitchen: str
+    data_dir: Path
+    device: torch.device
+    world_model: Any = None
+    progress: Callable[[dict[str, Any]], None] | None = None
+    should_stop: Callable[[], bool] | None = None
+
+
+def frames_to_tensor(frames: np.ndarray, size: int, device: torch.device) -> torch.Tensor:
+    """(N, H, W, 3) uint8 -> (N, 3, size, size) float32 in [0, 1], area-resized."""
+    assert frames.ndim == 4 and frames.shape[-1] == 3, frames.shape
+    assert frames.dtype == np.uint8, frames.dtype
+    images = torch.tensor(frames, device=device).permute(0, 3, 1, 2).float() / 255.0
+    if images.shape[-2:] != (size, size):
+        images = F.interpolate(images, size=(size, size), mode="area")
+    return images
