@@ -5,6 +5,8 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
@@ -14,7 +16,7 @@ from core.explore.actors import method_actor
 from core.explore.agent import ExplorationAgent
 from core.explore.checkpoint import load_checkpoint, run_dir, save_checkpoint, save_config
 from core.explore.presets import ExploreConfig
-from core.explore.rollout import RandomActor, collect_trajectory
+from core.explore.rollout import Labeller, RandomActor, collect_trajectory
 from core.explore.trainer import Schedule, Trainer, restore_rng_state, rng_state
 from core.runtime import configure_threads, data_dir, select_device
 from core.types import Cancelled, ProgressCallback, ReplaySink, ReplaySource
@@ -55,22 +57,103 @@ def run_exploration(
     one (it is reset fresh, and left open); building the kitchen and its renderer costs seconds.
     Returns a summary.
     """
-    emit = progress or (lambda event: None)
-    write_metrics = metrics or (lambda step, values: None)
-    configure_threads()
-    device = select_device(config.device)
-    schedule_config = config.schedule
-    total = schedule_config.total_trajectories
-    directory = run_dir(run_id)
-    save_config(directory, config)
+    run = _set_up(config, store, run_id, env, progress or (lambda event: None),
+                  metrics or (lambda step, values: None), should_stop)
+    schedule, emit = run.schedule, run.emit
+    trainer = Trainer(run.learner, store, run_id, schedule, run.trainer_rng, run.lock, run.weights.publish,
+                      run.record)
+    trainer.start()
+    sampler = Sampler(run)
+    emit({"kind": "start", "done": sampler.start, "total": run.total, "resumed": run.resumed})
+    try:
+        # The sampler (Algorithm 1, first loop); the trainer thread runs the second.
+        for index in range(sampler.start, run.total):
+            sampler.step(index)
+            if (index + 1) % config.schedule.checkpoint_every == 0:
+                run.checkpoint()
+        # Finish the training the last trajectories are owed, so the saved model has seen all the data
+        schedule.wait_for_updates(schedule.allowance(), run.check_stop)
+    except Cancelled:
+        trainer.stop()
+        run.checkpoint()
+        emit({"kind": "cancelled", "done": schedule.stored, "total": run.total})
+        raise
+    finally:
+        trainer.stop()
+        if run.owns_env:
+            run.env.close()
+    run.checkpoint()
+    summary = _summary(run, sampler)
+    emit({"kind": "finished", "done": summary["stored"], "total": run.total, "summary": summary})
+    return summary
 
-    def check_stop() -> None:
-        if should_stop is not None and should_stop():
-            raise Cancelled(f"run {run_id} stopped")
 
-    # Set up the kitchen, f_c and the networks (the learner trains, the acting copy plans)
-    from core.change import change_images
-    from core.change.checkpoints import load_or_train_segmenter
+class _Weights:
+    """The trainer's latest published weights and their version, handed to the sampler's acting copy."""
+
+    def __init__(self) -> None:
+        self.version = 0
+        self.weights: dict[str, Any] | None = None
+
+    def publish(self, weights: dict[str, Any]) -> None:
+        self.weights = weights
+        self.version += 1
+
+
+@dataclass
+class _Run:
+    """One run as the sampler loop sees it, built by ``_set_up``: the kitchen and f_c, the two copies
+    of the networks (the learner trains, the acting copy plans), the shared schedule and the sinks."""
+
+    config: ExploreConfig
+    store: ExplorationStore
+    run_id: int
+    directory: Path
+    emit: Callable[[dict[str, Any]], None]
+    write_metrics: MetricSink
+    should_stop: Callable[[], bool] | None
+    env: Any
+    owns_env: bool
+    labeller: Labeller
+    learner: ExplorationAgent
+    acting: ExplorationAgent
+    trainer_rng: np.random.Generator
+    schedule: Schedule
+    resumed: bool
+    lock: threading.Lock = field(default_factory=threading.Lock)
+    weights: _Weights = field(default_factory=_Weights)
+
+    @property
+    def total(self) -> int:
+        return self.config.schedule.total_trajectories
+
+    def check_stop(self) -> None:
+        if self.should_stop is not None and self.should_stop():
+            raise Cancelled(f"run {self.run_id} stopped")
+
+    def record(self, step: int, values: dict[str, float]) -> None:
+        """The trainer's averaged metrics at an update count."""
+        self.write_metrics(step, values)
+        self.emit({"kind": "train", "updates": step, "metrics": values})
+
+    def checkpoint(self) -> None:
+        """Save the learner, the RNG states and the counters, consistently (the trainer holds the lock)."""
+        with self.lock:
+            payload = {
+                "agent": self.learner.training_state(),
+                "trainer_rng": self.trainer_rng.bit_generator.state,
+                "rng": rng_state(),
+                "updates": self.schedule.updates,
+                "stored": self.schedule.stored,
+                "config": self.config.to_dict(),
+            }
+        path = save_checkpoint(self.directory, payload)
+        self.emit({"kind": "checkpoint", "step": payload["stored"], "path": str(path.relative_to(data_dir())),
+                   "metrics": {"updates": payload["updates"]}})
+
+
+def _open_env(config: ExploreConfig, env: Any | None) -> tuple[Any, bool]:
+    """The given kitchen, checked against the config, or a new one -> (env, whether this run owns it)."""
     from core.kitchen import AlanKitchenEnv
 
     owns_env = env is None
@@ -85,6 +168,21 @@ def run_exploration(
     given = (env.kitchen, env.target, env.image_size, env.episode_length, env.reset_mode)
     wanted = (config.kitchen, config.target, config.env.image_size, config.env.episode_length, config.env.reset_mode)
     assert given == wanted, f"the environment {given} does not match the config {wanted}"
+    return env, owns_env
+
+
+def _set_up(config: ExploreConfig, store: ExplorationStore, run_id: int, env: Any | None,
+            emit: Callable[[dict[str, Any]], None], write_metrics: MetricSink,
+            should_stop: Callable[[], bool] | None) -> _Run:
+    """Set up the kitchen, f_c and the networks, and resume them from the run's checkpoint if it has one."""
+    from core.change import change_images
+    from core.change.checkpoints import load_or_train_segmenter
+
+    configure_threads()
+    device = select_device(config.device)
+    directory = run_dir(run_id)
+    save_config(directory, config)
+    env, owns_env = _open_env(config, env)
     emit({"kind": "status", "message": "loading the robot segmenter"})
     segmenter = load_or_train_segmenter(data_dir(), progress=emit, device=device)
 
@@ -103,113 +201,93 @@ def run_exploration(
         restore_rng_state(checkpoint["rng"])
         updates = checkpoint["updates"]
     acting.load_weights(learner.weights())
+    schedule = Schedule(config.schedule, stored=store.count(run_id), updates=updates)
+    return _Run(config, store, run_id, directory, emit, write_metrics, should_stop, env, owns_env, labeller,
+                learner, acting, trainer_rng, schedule, resumed=checkpoint is not None)
 
-    start = store.count(run_id)
-    schedule = Schedule(schedule_config, stored=start, updates=updates)
-    lock = threading.Lock()
-    published: dict[str, Any] = {"version": 0, "weights": None}
 
-    def publish(weights: dict[str, Any]) -> None:
-        published["weights"] = weights
-        published["version"] += 1
+class Sampler:
+    """Algorithm 1's first loop, one trajectory per ``step``: wait for the trainer where the schedule
+    says so, act with the latest published weights, label, store, and report the trajectory's metrics.
+    Keeps the run's tallies (counting the trajectories stored before a resume)."""
 
-    def record(step: int, values: dict[str, float]) -> None:
-        write_metrics(step, values)
-        emit({"kind": "train", "updates": step, "metrics": values})
+    def __init__(self, run: _Run) -> None:
+        self.run = run
+        self.start = run.schedule.stored
+        earlier = [run.store.load(run.run_id, index) for index in range(self.start)]
+        self.successes = sum(item.success for item in earlier)
+        self.interventions = sum(int(item.info.get("interventions", 0)) for item in earlier)
+        self.seconds: list[float] = []  # per explored trajectory
+        self.acting_version = 0
+        self.interventions_total = 0
 
-    def checkpoint_now() -> None:
-        with lock:
-            payload = {
-                "agent": learner.training_state(),
-                "trainer_rng": trainer_rng.bit_generator.state,
-                "rng": rng_state(),
-                "updates": schedule.updates,
-                "stored": schedule.stored,
-                "config": config.to_dict(),
-            }
-        path = save_checkpoint(directory, payload)
-        emit({"kind": "checkpoint", "step": payload["stored"], "path": str(path.relative_to(data_dir())),
-              "metrics": {"updates": payload["updates"]}})
+    def _wait_for_trainer(self) -> None:
+        """The planner needs a trained model; in synchronous mode keep the exact update ratio."""
+        schedule, settings = self.run.schedule, self.run.config.schedule
+        target = schedule.allowance() if settings.synchronous else settings.pretrain_updates
+        if schedule.updates < target:
+            self.run.emit({"kind": "status", "message": f"waiting for the trainer ({schedule.updates}/{target})"})
+        schedule.wait_for_updates(target, self.run.check_stop)
 
-    trainer = Trainer(learner, store, run_id, schedule, trainer_rng, lock, publish, record)
-    trainer.start()
-    earlier = [store.load(run_id, index) for index in range(start)]
-    successes = sum(item.success for item in earlier)
-    interventions = sum(int(item.info.get("interventions", 0)) for item in earlier)
-    seconds: list[float] = []
-    acting_version = interventions_total = 0
-    emit({"kind": "start", "done": start, "total": total, "resumed": checkpoint is not None})
-    try:
-        # The sampler (Algorithm 1, first loop); the trainer thread runs the second.
-        for index in range(start, total):
-            check_stop()
-            schedule.raise_if_failed()
-            phase = "random" if index < schedule_config.random_trajectories else "explore"
-            reset_seed = trajectory_seed(config.seed, index) if index == start else None
-            if phase == "explore":
-                # The planner needs a trained model; in synchronous mode keep the exact update ratio.
-                target = schedule.allowance() if schedule_config.synchronous else schedule_config.pretrain_updates
-                if schedule.updates < target:
-                    emit({"kind": "status", "message": f"waiting for the trainer ({schedule.updates}/{target})"})
-                schedule.wait_for_updates(target, check_stop)
-            if published["version"] != acting_version:
-                with lock:
-                    acting.load_weights(published["weights"])
-                    acting_version = published["version"]
-            actor = _actor(config, acting, phase, index, env.action_space.shape[0], check_stop)
-            started = time.perf_counter()
-            trajectory, timings = collect_trajectory(env, actor, labeller, phase, reset_seed, interventions_total)
-            interventions_total = trajectory.info["interventions_total"]
-            trajectory.info.update(method=config.method, weights_version=acting_version)
-            store.append(run_id, index, trajectory)
-            elapsed = time.perf_counter() - started
-            schedule.trajectory_stored()
-            successes += int(trajectory.success)
-            interventions += trajectory.info["interventions"]
-            if phase == "explore":
-                seconds.append(elapsed)
-            trajectory_metrics = {
-                "explore/change_sum": float(trajectory.change_sum.sum()),
-                "explore/change_max": float(trajectory.change_sum.max()),
-                "explore/success": float(trajectory.success),
-                "explore/successes": float(successes),
-                "explore/interventions": float(trajectory.info["interventions"]),
-                "time/trajectory_s": elapsed,
-                **timings.as_metrics(trajectory.length),
-                **actor.metrics(),
-            }
-            write_metrics(index + 1, trajectory_metrics)
-            emit({"kind": "trajectory", "done": index + 1, "total": total, "index": index, "phase": phase,
+    def _load_published(self) -> None:
+        weights = self.run.weights
+        if weights.version != self.acting_version:
+            with self.run.lock:
+                self.run.acting.load_weights(weights.weights)
+                self.acting_version = weights.version
+
+    def step(self, index: int) -> None:
+        """Collect, store and report trajectory ``index``."""
+        run, config = self.run, self.run.config
+        run.check_stop()
+        run.schedule.raise_if_failed()
+        phase = "random" if index < config.schedule.random_trajectories else "explore"
+        reset_seed = trajectory_seed(config.seed, index) if index == self.start else None
+        if phase == "explore":
+            self._wait_for_trainer()
+        self._load_published()
+        actor = _actor(config, run.acting, phase, index, run.env.action_space.shape[0], run.check_stop)
+        started = time.perf_counter()
+        trajectory, timings = collect_trajectory(run.env, actor, run.labeller, phase, reset_seed,
+                                                 self.interventions_total)
+        self.interventions_total = trajectory.info["interventions_total"]
+        trajectory.info.update(method=config.method, weights_version=self.acting_version)
+        run.store.append(run.run_id, index, trajectory)
+        elapsed = time.perf_counter() - started
+        run.schedule.trajectory_stored()
+        self.successes += int(trajectory.success)
+        self.interventions += trajectory.info["interventions"]
+        if phase == "explore":
+            self.seconds.append(elapsed)
+        trajectory_metrics = {
+            "explore/change_sum": float(trajectory.change_sum.sum()),
+            "explore/change_max": float(trajectory.change_sum.max()),
+            "explore/success": float(trajectory.success),
+            "explore/successes": float(self.successes),
+            "explore/interventions": float(trajectory.info["interventions"]),
+            "time/trajectory_s": elapsed,
+            **timings.as_metrics(trajectory.length),
+            **actor.metrics(),
+        }
+        run.write_metrics(index + 1, trajectory_metrics)
+        run.emit({"kind": "trajectory", "done": index + 1, "total": run.total, "index": index, "phase": phase,
                   "success": trajectory.success, "event": trajectory.events.get("event"),
                   "metrics": trajectory_metrics})
-            if (index + 1) % schedule_config.checkpoint_every == 0:
-                checkpoint_now()
-        # Finish the training the last trajectories are owed, so the saved model has seen all the data
-        schedule.wait_for_updates(schedule.allowance(), check_stop)
-    except Cancelled:
-        trainer.stop()
-        checkpoint_now()
-        emit({"kind": "cancelled", "done": schedule.stored, "total": total})
-        raise
-    finally:
-        trainer.stop()
-        if owns_env:
-            env.close()
-    checkpoint_now()
-    summary = {
-        "run_id": run_id,
-        "method": config.method,
-        "resumed_from": start,
-        "total": total,
-        "stored": store.count(run_id),
-        "updates": schedule.updates,
-        "successes": successes,
-        "interventions": interventions,
-        "seconds_per_explored_trajectory": float(np.mean(seconds)) if seconds else None,
-        "checkpoint": str(directory / "checkpoint.pt"),
+
+
+def _summary(run: _Run, sampler: Sampler) -> dict[str, Any]:
+    return {
+        "run_id": run.run_id,
+        "method": run.config.method,
+        "resumed_from": sampler.start,
+        "total": run.total,
+        "stored": run.store.count(run.run_id),
+        "updates": run.schedule.updates,
+        "successes": sampler.successes,
+        "interventions": sampler.interventions,
+        "seconds_per_explored_trajectory": float(np.mean(sampler.seconds)) if sampler.seconds else None,
+        "checkpoint": str(run.directory / "checkpoint.pt"),
     }
-    emit({"kind": "finished", "done": summary["stored"], "total": total, "summary": summary})
-    return summary
 
 
 def _actor(

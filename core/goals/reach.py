@@ -243,8 +243,6 @@ def run_reach(
     then {"kind": "trial", "done": n, "total": 10, ...} per trial. Raises ``Cancelled`` between steps
     once ``should_stop()`` is true (finished trials stay stored). Returns the summary.
     """
-    from core.explore.rollout import collect_trajectory
-
     emit = progress or (lambda event: None)
 
     def check_stop() -> None:
@@ -255,50 +253,66 @@ def run_reach(
     emit({"kind": "status", "message": f"ranking {len(run.trajectories)} trajectories by Eq. (gc-policy)"})
     ranked, features = retrieve_for_goal(goal, run, config, emit, should_stop)
     top = ranked[: config.top_trajectories]
-    emit({"kind": "retrieved", "features": features, "matches": [
-        {"index": run.trajectories[m.trajectory][0], "step": m.step, "distance": m.distance} for m in top]})
+    emit({"kind": "retrieved", "features": features, "matches": _match_rows(run, top)})
 
     # Execute each retrieved trajectory `executions` times, refining with CEM
     env = run.make_env()
     cem_config = config.planner(run.cem)
+    total = len(top) * config.executions
     results: list[TrialResult] = []
     try:
-        for trial in range(len(top) * config.executions):
+        for trial in range(total):
             check_stop()
-            rank, match = trial // config.executions, top[trial // config.executions]
-            source_index, source = run.trajectories[match.trajectory]
-            steps = max(match.step, 1)
-            generator = torch.Generator(device=run.world_model.device).manual_seed(trial_seed(config.seed, goal.goal_id,
-                                                                                              trial))
-            actor = GoalActor(run.world_model, goal.image, source.actions[:steps], cem_config, config.init_std,
-                              generator, check_stop)
-            # Every trial starts from a fresh kitchen at the run's visual prior (a seeded reset)
-            trajectory, _ = collect_trajectory(env, actor, run.labeller, phase="goal",
-                                               seed=trial_seed(config.seed, goal.goal_id, trial))
-            oracle_success, oracle_event = judge_trial(goal, trajectory)
-            goal_distance = actor.final_distance(trajectory.frames[-1])
-            trajectory.info.update(method=run.method, goal={
-                "goal_id": goal.goal_id, "trial": trial, "rank": rank, "source_index": source_index,
-                "matched_step": match.step, "knn_distance": match.distance, "features": features,
-                "oracle_success": oracle_success, "oracle_event": oracle_event, "goal_distance": goal_distance,
-                "planned_distances": actor.distances})
-            result = TrialResult(trial, rank, source_index, match, trajectory, oracle_success, oracle_event,
-                                 goal_distance)
+            rank = trial // config.executions
+            result = execute_trial(goal, run, env, config, cem_config, trial, rank, top[rank], features, check_stop)
             trajectory_id = sink.record(goal, run, result)
             results.append(result)
-            emit({"kind": "trial", "done": trial + 1, "total": len(top) * config.executions, "trial": trial,
-                  "trajectory_id": trajectory_id, "success": oracle_success, "event": oracle_event,
-                  "metrics": {"goal/distance": goal_distance, "goal/knn_distance": match.distance}})
+            emit({"kind": "trial", "done": trial + 1, "total": total, "trial": trial,
+                  "trajectory_id": trajectory_id, "success": result.oracle_success, "event": result.oracle_event,
+                  "metrics": {"goal/distance": result.goal_distance, "goal/knn_distance": result.match.distance}})
     finally:
         env.close()
+    summary = _summary(goal, run, features, top, results)
+    emit({"kind": "finished", "done": len(results), "total": len(results), "summary": summary})
+    return summary
+
+
+def execute_trial(goal: GoalSpec, run: RunContext, env: Any, config: ReachConfig, cem_config: Any, trial: int,
+                  rank: int, match: Match, features: str, check_stop: Callable[[], None]) -> TrialResult:
+    """One trial: refine the matched trajectory's actions up to its matched step with a ``GoalActor``
+    from a fresh kitchen at the run's visual prior (a seeded reset), then judge it."""
+    from core.explore.rollout import collect_trajectory
+
+    source_index, source = run.trajectories[match.trajectory]
+    steps = max(match.step, 1)
+    seed = trial_seed(config.seed, goal.goal_id, trial)
+    generator = torch.Generator(device=run.world_model.device).manual_seed(seed)
+    actor = GoalActor(run.world_model, goal.image, source.actions[:steps], cem_config, config.init_std,
+                      generator, check_stop)
+    trajectory, _ = collect_trajectory(env, actor, run.labeller, phase="goal", seed=seed)
+    oracle_success, oracle_event = judge_trial(goal, trajectory)
+    goal_distance = actor.final_distance(trajectory.frames[-1])
+    trajectory.info.update(method=run.method, goal={
+        "goal_id": goal.goal_id, "trial": trial, "rank": rank, "source_index": source_index,
+        "matched_step": match.step, "knn_distance": match.distance, "features": features,
+        "oracle_success": oracle_success, "oracle_event": oracle_event, "goal_distance": goal_distance,
+        "planned_distances": actor.distances})
+    return TrialResult(trial, rank, source_index, match, trajectory, oracle_success, oracle_event, goal_distance)
+
+
+def _match_rows(run: RunContext, matches: Sequence[Match]) -> list[dict[str, Any]]:
+    """The retrieved matches as reported: the stored index of each trajectory, the step and the distance."""
+    return [{"index": run.trajectories[m.trajectory][0], "step": m.step, "distance": m.distance} for m in matches]
+
+
+def _summary(goal: GoalSpec, run: RunContext, features: str, top: Sequence[Match],
+             results: Sequence[TrialResult]) -> dict[str, Any]:
     judged = [r.oracle_success for r in results if r.oracle_success is not None]
-    summary = {
+    return {
         "goal_id": goal.goal_id, "run_id": run.run_id, "method": run.method, "target": goal.target,
         "features": features, "trials": len(results),
-        "matches": [{"index": run.trajectories[m.trajectory][0], "step": m.step, "distance": m.distance} for m in top],
+        "matches": _match_rows(run, top),
         "oracle_successes": sum(judged) if judged else None,
         "success_rate": float(np.mean(judged)) if judged else None,
         "events": [r.oracle_event for r in results],
     }
-    emit({"kind": "finished", "done": len(results), "total": len(results), "summary": summary})
-    return summary
