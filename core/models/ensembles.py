@@ -9,7 +9,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from core.models.config import EnsembleConfig, WorldModelConfig
-from core.models.networks import EnsembleMLP
+from core.models.networks import EnsembleMLP, PackedEnsembleMLP
 
 
 def _member_variance(predictions: torch.Tensor) -> torch.Tensor:
@@ -98,6 +98,10 @@ class ChangeEnsemble(_Ensemble):
         """``disagreement`` on already pooled change (..., P*P): the planner pools once for both terms."""
         return self._variance(self.inputs(pooled, stoch, action))
 
+    def packed(self, dtype: torch.dtype = torch.float32) -> PackedChangeEnsemble:
+        """A snapshot of the members for scoring CEM's candidates (see ``PackedChangeEnsemble``)."""
+        return PackedChangeEnsemble(self.members.packed(dtype))
+
     def loss_inputs(self, change: torch.Tensor, stoch: torch.Tensor, actions: torch.Tensor
                     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Sequences change (L+1, B, C, C), stoch (L+1, B, S), actions (L, B, A) -> (inputs, targets)."""
@@ -132,6 +136,10 @@ class LatentEnsemble(_Ensemble):
         """Var_k of the predicted next latent, averaged over its dimensions -> (...)."""
         return self._variance(torch.cat([features, action], -1))
 
+    def packed(self, dtype: torch.dtype = torch.float32) -> PackedLatentEnsemble:
+        """A snapshot of the members for scoring CEM's candidates (see ``PackedLatentEnsemble``)."""
+        return PackedLatentEnsemble(self.members.packed(dtype))
+
     def loss(self, features: torch.Tensor, stoch: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """features (L+1, B, F), stoch (L+1, B, S), actions (L, B, A): predict stoch[t+1] from features[t], a_t."""
         inputs = torch.cat([features[:-1], actions], -1)
@@ -143,3 +151,33 @@ class LatentEnsemble(_Ensemble):
         assert features.shape[0] == stoch.shape[0] == steps + 1, (features.shape, stoch.shape, actions.shape)
         inputs = torch.cat([features[:-1].detach(), actions], -1)
         return self._regression_step(inputs, stoch[1:].detach(), "latent_ensemble")
+
+
+class _PackedEnsemble:
+    """An ensemble's members on packed weights (``EnsembleMLP.packed``); the variance is float32 whatever
+    the packing dtype."""
+
+    def __init__(self, members: PackedEnsembleMLP) -> None:
+        self.members = members
+
+    def _variance(self, inputs: torch.Tensor) -> torch.Tensor:
+        """Unbiased variance across members, averaged over outputs: (N, in) -> (N,) float32."""
+        predictions = self.members(inputs).float()
+        deviations = predictions - predictions.mean(0, keepdim=True)
+        return deviations.square().sum(0).mean(-1) / (self.members.count - 1)
+
+
+class PackedChangeEnsemble(_PackedEnsemble):
+    """``ChangeEnsemble.pooled_disagreement`` on packed weights, for CEM's candidates."""
+
+    def disagreement(self, pooled: torch.Tensor, stoch: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Eq. (disag_rew) from pooled change (N, P*P), stoch (N, S) and action (N, A) -> (N,)."""
+        return self._variance(torch.cat([pooled, stoch, action], -1))
+
+
+class PackedLatentEnsemble(_PackedEnsemble):
+    """``LatentEnsemble.disagreement`` on packed weights, for CEM's candidates."""
+
+    def disagreement(self, deter: torch.Tensor, stoch: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Latent disagreement from the features [deter (N, D), stoch (N, S)] and action (N, A) -> (N,)."""
+        return self._variance(torch.cat([deter, stoch, action], -1))

@@ -1,8 +1,11 @@
-"""Small network builders: MLPs, the convolutional image encoder and decoder, a vectorised ensemble."""
+"""Small network builders: MLPs, the convolutional image encoder and decoder, a vectorised ensemble, and
+the packed copies of the MLPs and the ensemble that the planner's rollouts run on."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
@@ -109,6 +112,10 @@ class EnsembleMLP(nn.Module):
         self.out = EnsembleLinear(members, dims[-1], out_dim)
         self.members = members
 
+    def packed(self, dtype: torch.dtype = torch.float32) -> PackedEnsembleMLP:
+        """A snapshot of the members' weights for scoring many inputs at once (see ``PackedEnsembleMLP``)."""
+        return PackedEnsembleMLP(self, dtype)
+
     def forward(self, inputs: torch.Tensor) -> torch.Tensor:
         """inputs (..., in), shared by every member -> outputs (K, ..., out)."""
         lead = inputs.shape[:-1]
@@ -122,3 +129,90 @@ class EnsembleMLP(nn.Module):
             x = F.silu(layer(x))
         out = self.out(x)
         return out.reshape(self.members, *lead, out.shape[-1])
+
+
+# Packed copies. CEM scores 512 candidates x 10 steps x 4 iterations per executed action, so its rollouts
+# run on snapshots of the weights, in float32 or bfloat16, with every linear layer one GEMM on contiguous
+# (N, in) rows. Each packed form computes what its module's forward computes (tests hold them together).
+
+def packed_copy(tensor: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
+    """A contiguous copy in ``dtype``, never a view of the live weights: a packing changes only when re-packed."""
+    return tensor.detach().to(dtype, copy=True).contiguous()
+
+
+@dataclass
+class PackedLinear:
+    """``nn.Linear`` as x @ weight (+ bias), weight (in, out) contiguous."""
+
+    weight: torch.Tensor
+    bias: torch.Tensor | None
+
+    @classmethod
+    def of(cls, layer: nn.Linear, dtype: torch.dtype) -> PackedLinear:
+        bias = None if layer.bias is None else packed_copy(layer.bias, dtype)
+        return cls(packed_copy(layer.weight.t(), dtype), bias)
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        return x @ self.weight if self.bias is None else torch.addmm(self.bias, x, self.weight)
+
+
+@dataclass
+class PackedLayerNorm:
+    """``nn.LayerNorm`` (with its affine weights) over the last axis."""
+
+    weight: torch.Tensor
+    bias: torch.Tensor
+    eps: float
+
+    @classmethod
+    def of(cls, layer: nn.LayerNorm, dtype: torch.dtype) -> PackedLayerNorm:
+        assert layer.elementwise_affine and layer.bias is not None, layer
+        return cls(packed_copy(layer.weight, dtype), packed_copy(layer.bias, dtype), layer.eps)
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        return F.layer_norm(x, self.weight.shape, self.weight, self.bias, self.eps)
+
+
+class PackedMLP:
+    """A sequence of Linear, LayerNorm and SiLU layers (``mlp``, the RSSM's input layer and heads) on
+    packed weights. Any other layer is refused: a new layer in ``mlp`` needs its packed form here."""
+
+    def __init__(self, layers: nn.Sequential, dtype: torch.dtype) -> None:
+        self.layers = [_packed_layer(layer, dtype) for layer in layers]
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        for layer in self.layers:
+            x = layer(x)
+        return x
+
+
+def _packed_layer(layer: nn.Module, dtype: torch.dtype) -> Callable[[torch.Tensor], torch.Tensor]:
+    if isinstance(layer, nn.Linear):
+        return PackedLinear.of(layer, dtype)
+    if isinstance(layer, nn.LayerNorm):
+        return PackedLayerNorm.of(layer, dtype)
+    if type(layer) is nn.SiLU:
+        return F.silu
+    raise TypeError(f"no packed form of {type(layer).__name__} (core.models.networks.PackedMLP)")
+
+
+class PackedEnsembleMLP:
+    """An ``EnsembleMLP``'s members on packed weights: the first layers as one (in, K*h) GEMM on the
+    shared input, the rest as batched GEMMs; (N, in) -> (K, N, out) in the packing dtype."""
+
+    def __init__(self, members: EnsembleMLP, dtype: torch.dtype) -> None:
+        first = members.hidden[0]
+        count, in_dim, out_dim = first.weight.shape
+        self.count, self.width = count, out_dim
+        self.first = PackedLinear(packed_copy(first.weight.permute(1, 0, 2).reshape(in_dim, count * out_dim), dtype),
+                                  packed_copy(first.bias.reshape(count * out_dim), dtype))
+        self.layers = [(packed_copy(layer.weight, dtype), packed_copy(layer.bias, dtype))
+                       for layer in [*members.hidden[1:], members.out]]
+
+    def __call__(self, inputs: torch.Tensor) -> torch.Tensor:
+        hidden = F.silu(self.first(inputs)).view(-1, self.count, self.width).transpose(0, 1)
+        for index, (weight, bias) in enumerate(self.layers):
+            hidden = torch.baddbmm(bias, hidden, weight)
+            if index < len(self.layers) - 1:
+                hidden = F.silu(hidden)
+        return hidden

@@ -9,6 +9,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from core.models.config import WorldModelConfig
+from core.models.networks import PackedLayerNorm, PackedLinear, PackedMLP
 
 
 @dataclass
@@ -63,6 +64,23 @@ class LayerNormGRUCell(nn.Module):
         reset, candidate, update = self.norm(self.linear(torch.cat([inputs, state], -1))).chunk(3, -1)
         reset = torch.sigmoid(reset)
         candidate = torch.tanh(reset * candidate)
+        update = torch.sigmoid(update - 1.0)
+        return update * candidate + (1.0 - update) * state
+
+    def packed(self, dtype: torch.dtype = torch.float32) -> PackedGRUCell:
+        return PackedGRUCell(PackedLinear.of(self.linear, dtype), PackedLayerNorm.of(self.norm, dtype))
+
+
+@dataclass
+class PackedGRUCell:
+    """``LayerNormGRUCell.forward`` on packed weights."""
+
+    linear: PackedLinear
+    norm: PackedLayerNorm
+
+    def __call__(self, inputs: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+        reset, candidate, update = self.norm(self.linear(torch.cat([inputs, state], -1))).chunk(3, -1)
+        candidate = torch.tanh(torch.sigmoid(reset) * candidate)
         update = torch.sigmoid(update - 1.0)
         return update * candidate + (1.0 - update) * state
 
@@ -136,6 +154,10 @@ class RSSM(nn.Module):
             priors.append(prior)
         return RSSMState.stack(posteriors), RSSMState.stack(priors)
 
+    def packed(self, dtype: torch.dtype = torch.float32) -> PackedRSSM:
+        """A snapshot of the prior's weights for stepping many candidates at once (see ``PackedRSSM``)."""
+        return PackedRSSM(self, dtype)
+
     def rollout(self, start: RSSMState, actions: torch.Tensor, uniform: torch.Tensor | None = None) -> RSSMState:
         """Prior rollout under actions (H, B, A) -> states s_1..s_H, fields (H, B, ...); ``uniform`` (H, B, G)."""
         states = []
@@ -144,6 +166,37 @@ class RSSM(nn.Module):
             state = self.img_step(state, actions[t], None if uniform is None else uniform[t])
             states.append(state)
         return RSSMState.stack(states)
+
+
+class PackedRSSM:
+    """``RSSM.img_step`` on packed weights, on raw (deter, stoch) rows (N, D), (N, G*K): the prior's
+    logits are not kept. The categorical sample is taken in float32 whatever the packing dtype."""
+
+    def __init__(self, rssm: RSSM, dtype: torch.dtype) -> None:
+        self.config, self.dtype = rssm.config, dtype
+        self.input_layer = PackedMLP(rssm.input_layer, dtype)
+        self.cell = rssm.cell.packed(dtype)
+        self.prior_head = PackedMLP(rssm.prior_head, dtype)
+
+    def img_step(self, deter: torch.Tensor, stoch: torch.Tensor, action: torch.Tensor,
+                 uniform: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """p(s_{t+1} | s_t, a_t) with the given uniforms (N, G): (deter, stoch) -> (deter', stoch')."""
+        deter = self.cell(self.input_layer(torch.cat([stoch, action], -1)), deter)
+        return deter, self._sample(self.prior_head(deter), uniform)
+
+    def _sample(self, raw: torch.Tensor, uniform: torch.Tensor) -> torch.Tensor:
+        """``RSSM._stochastic``'s one-hot sample (N, G*K), by inverting each group's CDF with ``uniform``."""
+        config = self.config
+        probs = short_softmax(raw.float().unflatten(-1, (config.stoch_groups, config.stoch_classes)))
+        if config.unimix > 0.0:
+            probs = (1.0 - config.unimix) * probs + config.unimix / config.stoch_classes
+        # RSSM._stochastic's index, (cdf < u).sum() clamped to the last class, written as a one-hot step:
+        # the CDF is monotone, so [cdf_k >= u] turns on at the sampled class and stays on (forcing
+        # cdf_K = 1 does the clamp). Elementwise, so a compiled rollout vectorises it.
+        cdf = probs.cumsum(-1)
+        cdf[..., -1] = 1.0
+        reached = (cdf >= uniform.unsqueeze(-1)).to(self.dtype)
+        return (reached - F.pad(reached[..., :-1], (1, 0))).flatten(-2)
 
 
 def short_softmax(logits: torch.Tensor) -> torch.Tensor:

@@ -10,8 +10,8 @@ import torch.nn.functional as F
 from torch import nn
 
 from core.models.config import WorldModelConfig
-from core.models.networks import ImageDecoder, ImageEncoder, image_to_input, mlp
-from core.models.rssm import RSSM, RSSMState, categorical_kl, short_log_softmax
+from core.models.networks import ImageDecoder, ImageEncoder, PackedMLP, image_to_input, mlp
+from core.models.rssm import RSSM, PackedRSSM, RSSMState, categorical_kl, short_log_softmax
 
 
 def batch_to_tensors(batch: dict[str, np.ndarray], device: torch.device) -> dict[str, torch.Tensor]:
@@ -27,7 +27,8 @@ class WorldModel(nn.Module):
     """RSSM world model of the paper (§World Model, §Environment Change) with a verb API.
 
     The planner uses only ``initial``, ``observe``, ``obs_step``, ``imagine``, ``imagine_step``,
-    ``change`` and ``features``; the trainer uses ``loss`` / ``update``. Layout is time-major:
+    ``change``, ``features`` and ``packed`` (the same prior step and change head on a snapshot of the
+    weights, for scoring many candidates); the trainer uses ``loss`` / ``update``. Layout is time-major:
     frames (L+1, B, H, W, 3) uint8, actions (L, B, A) with actions[t] leading from x_t to x_{t+1},
     change (L+1, B, C, C) in {0, 1}.
     """
@@ -88,6 +89,11 @@ class WorldModel(nn.Module):
     def change(self, state: RSSMState) -> torch.Tensor:
         """r_theta(c_t | s_t): per-pixel change probabilities (..., C, C)."""
         return torch.sigmoid(self.change_logits(state))
+
+    def packed(self, dtype: torch.dtype, pooled_size: int) -> PackedWorldModel:
+        """A snapshot of the prior and the change head in ``dtype``, the change pooled to ``pooled_size``²
+        cells (see ``PackedWorldModel``)."""
+        return PackedWorldModel(self, dtype, pooled_size)
 
     def decode(self, state: RSSMState) -> torch.Tensor:
         """Mean reconstruction at decode_size, (..., 3, S, S) in [-0.5, 0.5] units."""
@@ -166,6 +172,34 @@ class WorldModel(nn.Module):
     def load_training_state(self, state: dict[str, Any]) -> None:
         self.load_state_dict(state["model"])
         self.optimizer.load_state_dict(state["optimizer"])
+
+
+class PackedWorldModel:
+    """``WorldModel.imagine_step`` and the change head r_theta pooled to cells, on packed weights and raw
+    (deter, stoch) rows, for CEM's candidates (``core.planning.imagination`` rolls them out). bfloat16
+    packing makes the GEMMs several times faster where bfloat16 is fast; the sample stays float32."""
+
+    def __init__(self, model: WorldModel, dtype: torch.dtype, pooled_size: int) -> None:
+        config = model.config
+        assert config.change_size % pooled_size == 0, (config.change_size, pooled_size)
+        self.config, self.dtype = config, dtype
+        self.rssm: PackedRSSM = model.rssm.packed(dtype)
+        self.change_head = PackedMLP(model.change_head, dtype)
+        block = config.change_size // pooled_size
+        cells = torch.arange(config.change_size, device=model.device) // block
+        cell_index = (cells[:, None] * pooled_size + cells[None, :]).reshape(-1)
+        # (C*C, P*P): each pixel's change probability averaged into its block's cell, as one GEMM.
+        self.pool = (F.one_hot(cell_index, pooled_size**2).to(torch.float32) / block**2).to(dtype)
+
+    def imagine_step(self, deter: torch.Tensor, stoch: torch.Tensor, action: torch.Tensor,
+                     uniform: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """One prior step with the given uniforms (N, G) (see ``PackedRSSM.img_step``)."""
+        return self.rssm.img_step(deter, stoch, action, uniform)
+
+    def pooled_change(self, deter: torch.Tensor, stoch: torch.Tensor) -> torch.Tensor:
+        """r_theta(c | s) average-pooled to cells (N, P*P), as ``ChangeEnsemble.pool(WorldModel.change(s))``;
+        their mean is the changed fraction of the image."""
+        return torch.sigmoid(self.change_head(torch.cat([deter, stoch], -1))) @ self.pool
 
 
 def _entropy(logits: torch.Tensor) -> torch.Tensor:
