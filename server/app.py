@@ -18,7 +18,7 @@ from server.errors import document_error_bodies
 from server.job_kinds import register_builtin_kinds
 from server.lab import Lab
 from server.settings import Settings
-from server.viser_view import ViserView
+from server.viser.view import ViserView
 from server.web import mount_dashboard
 
 log = logging.getLogger("alan.server")

@@ -12,7 +12,7 @@ from PIL import Image
 
 from server.lab import Lab
 from server.settings import Settings
-from server.viser_panels import OperatorPanels
+from server.viser.panels import OperatorPanels
 from storage.models import Goal
 
 from .live import LiveServer

@@ -59,7 +59,7 @@ def _record(env, seed: int, steps: int, success: bool):
 def view(tmp_path_factory):
     from server.lab import Lab
     from server.settings import Settings
-    from server.viser_view import ViewRates, ViserView
+    from server.viser.view import ViewRates, ViserView
 
     settings = Settings(data_dir=tmp_path_factory.mktemp("data"), viser_port=free_port(), max_upload_bytes=200_000)
     lab = Lab.open(settings)

@@ -9,7 +9,7 @@ from tests.web.live import free_port
 
 
 def test_overlay_tints_only_masked_pixels_and_the_picked_object_more():
-    from server.viser_scene import overlay_masks
+    from server.viser.scene import overlay_masks
 
     rgb = np.full((4, 4, 3), 100, dtype=np.uint8)
     first = np.zeros((4, 4), dtype=bool)
@@ -28,7 +28,7 @@ def test_overlay_tints_only_masked_pixels_and_the_picked_object_more():
 def scene():
     import viser
 
-    from server.viser_scene import KitchenScene
+    from server.viser.scene import KitchenScene
 
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     picks: list[str] = []

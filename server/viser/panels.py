@@ -5,7 +5,7 @@ from __future__ import annotations
 import io
 import logging
 import threading
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import viser
@@ -13,12 +13,12 @@ from PIL import Image
 
 from core.kitchen import KITCHENS
 from server.schemas import RunCreate
-from server.viser_replay import ReplayPanel
+from server.viser.replay import ReplayHost, ReplayPanel
 from storage.models import Goal
 
 if TYPE_CHECKING:
     from server.lab import Lab
-    from server.viser_view import ViserView
+    from server.viser.scene import KitchenScene
 
 log = logging.getLogger("alan.viser")
 
@@ -27,11 +27,25 @@ PRESETS = ("smoke", "small", "paper")
 NO_RUN = "(preview)"
 
 
+class PanelHost(ReplayHost, Protocol):
+    """What the panels need of the view (``server.viser.view.ViserView``), so that they need not import it."""
+
+    kitchen: str
+    picked: str | None
+    scene: KitchenScene | None
+
+    def show_kitchen(self, kitchen: str) -> None:
+        """Show ``kitchen`` in the mirror."""
+
+    def watch(self, run_id: int | None) -> None:
+        """Mirror the run's kitchen and replay what it stores (None: preview only)."""
+
+
 class OperatorPanels:
     """The GUI of the Viser view. Every action goes through the same server code as the HTTP API
     (``server.services``, the job manager, ``server.schemas`` validation), so both surfaces agree."""
 
-    def __init__(self, server: viser.ViserServer, lab: Lab, view: ViserView) -> None:
+    def __init__(self, server: viser.ViserServer, lab: Lab, view: PanelHost) -> None:
         self.server = server
         self.lab = lab
         self.view = view

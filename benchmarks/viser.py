@@ -1,4 +1,7 @@
-"""How much the Viser view slows the sampler: kitchen steps per second with and without the view watching."""
+"""How much the Viser view slows the sampler: kitchen steps per second with and without the view watching.
+
+Run: ``MUJOCO_GL=egl .venv/bin/python -m benchmarks.viser --json`` (not one of ``alan bench``'s figures).
+"""
 
 from __future__ import annotations
 
@@ -32,7 +35,7 @@ def sampler_rate(data_dir: Path, with_view: bool, trajectories: int = 4, image_s
     from core.kitchen import AlanKitchenEnv
     from server.lab import Lab
     from server.settings import Settings
-    from server.viser_view import ViserView
+    from server.viser.view import ViserView
     from storage import crud
 
     settings = Settings(data_dir=data_dir, viser_port=_free_port(), viser_enabled=with_view)

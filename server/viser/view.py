@@ -13,8 +13,8 @@ from server.settings import Settings
 if TYPE_CHECKING:
     from core.types import Trajectory
     from server.lab import Lab
-    from server.viser_panels import OperatorPanels
-    from server.viser_scene import KitchenScene
+    from server.viser.panels import OperatorPanels
+    from server.viser.scene import KitchenScene
 
 log = logging.getLogger("alan.viser")
 
@@ -54,7 +54,7 @@ class ViserView:
         self._builder: threading.Thread | None = None
         self._follower: threading.Thread | None = None
         self.updates = 0
-        # CPU seconds of the update loop (the scene's render thread not included), for server.viser_rate.
+        # CPU seconds of the update loop (the scene's render thread not included), for benchmarks.viser.
         self.busy_seconds = 0.0
 
     def start(self) -> None:
@@ -71,7 +71,7 @@ class ViserView:
 
     def _build(self) -> None:
         try:
-            from server.viser_panels import OperatorPanels
+            from server.viser.panels import OperatorPanels
 
             self.show_kitchen(self.kitchen)
             if self.lab is not None:
@@ -87,7 +87,7 @@ class ViserView:
 
     def show_kitchen(self, kitchen: str) -> None:
         """Show ``kitchen`` (a preview until a run of it is watched), with its first object picked."""
-        from server.viser_scene import KitchenScene
+        from server.viser.scene import KitchenScene
 
         with self._lock:
             if self.scene is not None and self.scene.kitchen == kitchen:

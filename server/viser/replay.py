@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import plotly.graph_objects as go
@@ -13,10 +13,18 @@ import viser
 if TYPE_CHECKING:
     from core.types import Trajectory
     from server.lab import Lab
-    from server.viser_view import ViserView
 
 VIEW_LABELLER = "viser"
 """Labeller name used when the operator does not type one (the Viser view has no token)."""
+
+
+class ReplayHost(Protocol):
+    """What the replay panel needs of the view (``server.viser.view.ViserView``), so it need not import it."""
+
+    watched_run: int | None
+
+    def replay_step(self, trajectory: Trajectory, t: int) -> None:
+        """Pose the mirror at step ``t`` of a stored trajectory."""
 
 
 class ReplayPanel:
@@ -25,7 +33,7 @@ class ReplayPanel:
     Labels go through ``storage.crud.set_label``, the code behind ``PUT /api/trajectories/{id}/label``.
     """
 
-    def __init__(self, server: viser.ViserServer, lab: Lab, view: ViserView, say: Callable[[str], None]) -> None:
+    def __init__(self, server: viser.ViserServer, lab: Lab, view: ReplayHost, say: Callable[[str], None]) -> None:
         self.lab = lab
         self.view = view
         self.say = say
