@@ -12,9 +12,9 @@ import viser
 from PIL import Image
 
 from core.kitchen import KITCHENS
+from server.errors import Conflict, TooLarge, Unprocessable, UnsupportedMedia
 from server.schemas import RunCreate
 from server.viser.replay import ReplayHost, ReplayPanel
-from storage.models import Goal
 
 if TYPE_CHECKING:
     from server.lab import Lab
@@ -43,7 +43,7 @@ class PanelHost(ReplayHost, Protocol):
 
 class OperatorPanels:
     """The GUI of the Viser view. Every action goes through the same server code as the HTTP API
-    (``server.services``, the job manager, ``server.schemas`` validation), so both surfaces agree."""
+    (``server.services`` and ``server.schemas`` validation), so both surfaces agree."""
 
     def __init__(self, server: viser.ViserServer, lab: Lab, view: PanelHost) -> None:
         self.server = server
@@ -142,11 +142,10 @@ class OperatorPanels:
             self.start_runs()
 
     def start_runs(self) -> list[int]:
-        """Create and start runs for the picked object through the handler of ``POST /api/runs``; returns their ids."""
-        from fastapi import HTTPException
+        """Create and start runs for the picked object through the service behind ``POST /api/runs``; returns their ids."""
         from pydantic import ValidationError
 
-        from server.api.routes.runs import create_runs
+        from server.services.run_launch import create_runs
 
         if self.view.picked is None:
             self.say("Pick an object first.")
@@ -161,11 +160,11 @@ class OperatorPanels:
                 seeds=seeds,
             )
             with self.lab.sessions() as session:
-                run_ids = [run.id for run in create_runs(request, session, self.lab, operator=None)]
+                run_ids = [run.id for run in create_runs(session, self.lab, request)]
         except (ValueError, ValidationError) as error:
             self.say(f"Not started: {error}")
             return []
-        except HTTPException as error:
+        except (Conflict, Unprocessable) as error:
             self.say(f"Not started ({error.status_code}): {error.detail}")
             return []
         self.say(f"Started run(s) {', '.join(f'#{run_id}' for run_id in run_ids)}.")
@@ -221,56 +220,45 @@ class OperatorPanels:
 
     def add_goal_upload(self, name: str, content: bytes) -> int | None:
         """Store an uploaded goal with the API's checks (size cap, type, decoding); returns its id."""
-        from fastapi import HTTPException
-
-        from server.services import goals
-        from storage import crud
+        from server.services.goal_intake import store_upload
+        from server.services.goals import ACCEPTED_TYPES
 
         target = self._goal_target()
         if target is None:
             return None
-        settings = self.lab.settings
         suffix = name.rsplit(".", 1)[-1].lower()
-        by_suffix = {kind.split("/")[1]: kind for kind in goals.ACCEPTED_TYPES} | {"jpg": "image/jpeg"}
+        by_suffix = {kind.split("/")[1]: kind for kind in ACCEPTED_TYPES} | {"jpg": "image/jpeg"}
         content_type = by_suffix.get(suffix, f"application/x-{suffix}")
         try:
-            if len(content) > settings.max_upload_bytes:
-                raise HTTPException(413, f"the upload is over the limit of {settings.max_upload_bytes} bytes")
-            image = goals.decode_goal_upload(content, content_type, settings.max_upload_pixels, settings.policy_image_size)
-        except HTTPException as error:
+            # The column (and the API's form field) hold 128 characters; a browser's file name may be longer.
+            goal = store_upload(self.lab, self.view.kitchen, target, content, content_type, name[:128])
+        except (TooLarge, Unprocessable, UnsupportedMedia) as error:
             self.say(f"Goal refused ({error.status_code}): {error.detail}")
             return None
-        with self.lab.sessions() as session:
-            goal = crud.create_goal(
-                session, kitchen=self.view.kitchen, target=target, source="uploaded", image_png=goals.encode_png(image),
-                name=name[:128],  # the column (and the API's form field) hold 128 characters
-            )
-            goal_id = goal.id
-        self.goal_image.image = image
-        self.say(f"Goal #{goal_id} uploaded for {self.view.kitchen}/{target}.")
-        return goal_id
+        self.goal_image.image = _decode_png(goal.image_png)
+        self.say(f"Goal #{goal.id} uploaded for {self.view.kitchen}/{target}.")
+        return goal.id
 
     def capture_goal(self) -> int | None:
-        """Capture a goal with the scripted expert through the handler of ``POST /api/goals/capture``."""
-        from fastapi import HTTPException
-
-        from server.api.routes.goals import capture
-        from server.schemas import GoalCapture
+        """Capture a goal with the scripted expert through the service behind ``POST /api/goals/capture``."""
+        from server.services.goal_intake import store_capture
 
         target = self._goal_target()
         if target is None:
             return None
         self.say(f"Capturing a {target} goal…")
         try:
-            goal = capture(GoalCapture(kitchen=self.view.kitchen, target=target), self.lab, operator=None)
-        except HTTPException as error:
+            goal = store_capture(self.lab, self.view.kitchen, target)
+        except Unprocessable as error:
             self.say(f"Capture failed ({error.status_code}): {error.detail}")
             return None
-        with self.lab.read_sessions() as session:
-            png = session.get_one(Goal, goal.id).image_png
-        self.goal_image.image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+        self.goal_image.image = _decode_png(goal.image_png)
         self.say(f"Goal #{goal.id} captured for {self.view.kitchen}/{target}.")
         return goal.id
 
     def on_new_trajectory(self, run_id: int, count: int) -> None:
         self.replay.on_new_trajectory(run_id, count)
+
+
+def _decode_png(png: bytes) -> np.ndarray:
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))

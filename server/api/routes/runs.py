@@ -8,10 +8,9 @@ from fastapi import APIRouter, Query, status
 
 from server.api.params import PathId
 from server.deps import LabDep, OperatorDep, ReadSessionDep, SessionDep
-from server.errors import Conflict, Unprocessable
-from server.jobs import RunBusy
 from server.lab import Lab
 from server.schemas import JobPublic, Method, RunCreate, RunDetail, RunPublic, StatusName
+from server.services import run_launch as launch
 from server.services import runs as service
 from storage import crud
 from storage.models import Job, Run, Status
@@ -37,12 +36,8 @@ def publish(session, runs: Sequence[Run]) -> list[RunPublic]:
 
 
 def _start(lab: Lab, run_id: int) -> JobPublic:
-    """Queue the run's exploration job. Call with no write transaction open: the job manager writes
-    the job row on its own connection."""
-    try:
-        job_id = lab.jobs.submit("explore", {"run_id": run_id}, run_id=run_id)
-    except RunBusy as error:
-        raise Conflict(str(error)) from error
+    """Queue the run's exploration job; the job as the API shows it."""
+    job_id = launch.start_exploration(lab, run_id)
     with lab.read_sessions() as reader:
         return JobPublic.model_validate(reader.get_one(Job, job_id))
 
@@ -50,18 +45,7 @@ def _start(lab: Lab, run_id: int) -> JobPublic:
 @router.post("", response_model=list[RunPublic], status_code=status.HTTP_201_CREATED)
 def create_runs(body: RunCreate, session: SessionDep, lab: LabDep, operator: OperatorDep) -> list[RunPublic]:
     """One run per (method, seed); with ``start`` (the default) each is queued for exploration at once."""
-    configs = []
-    for method, seed in body.pairs():
-        try:
-            configs.append(service.resolve_config(body.preset, body.kitchen, body.target, method, seed, body.trajectories))
-        except (KeyError, ValueError, AssertionError) as error:
-            raise Unprocessable(f"cannot build a {body.preset} config for {method}: {error}") from error
-    runs = [service.create_run(session, config, body.name) for config in configs]
-    if body.start:
-        for run in runs:
-            _start(lab, run.id)
-    session.expire_all()
-    return publish(session, [session.get_one(Run, run.id) for run in runs])
+    return publish(session, launch.create_runs(session, lab, body))
 
 
 @router.get("", response_model=list[RunPublic])
