@@ -3,19 +3,21 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-KITCHEN_TARGETS: dict[str, tuple[str, ...]] = {
-    "kitchen1": ("cabinet", "knife", "pan"),
-    "kitchen2": ("shelf", "pot", "fridge"),
-}
-"""The fixed contract of DESIGN.md: which objects (visual priors) each kitchen offers."""
+from core.catalog import catalog
 
-Kitchen = Literal["kitchen1", "kitchen2"]
-Method = Literal["alan", "ec", "awr", "lexa", "random"]
-Preset = Literal["smoke", "small", "paper"]
+if TYPE_CHECKING:
+    # A Literal built at run time is opaque to type checkers: they see the closed sets as strings.
+    Kitchen = str
+    Method = str
+    Preset = str
+else:
+    Kitchen = Literal[catalog().kitchen_names]
+    Method = Literal[catalog().method_names]
+    Preset = Literal[catalog().preset_names]
 StatusName = Literal["queued", "running", "stopped", "interrupted", "finished", "failed"]
 
 
@@ -28,8 +30,9 @@ class _Public(BaseModel):
 
 
 def _check_target(kitchen: str, target: str) -> None:
-    if target not in KITCHEN_TARGETS[kitchen]:
-        raise ValueError(f"target {target!r} is not in {kitchen}; choose one of {', '.join(KITCHEN_TARGETS[kitchen])}")
+    targets = catalog().targets[kitchen]
+    if target not in targets:
+        raise ValueError(f"target {target!r} is not in {kitchen}; choose one of {', '.join(targets)}")
 
 
 class Health(BaseModel):
@@ -40,6 +43,24 @@ class Health(BaseModel):
     live_jobs: int
     viser: str
     viser_port: int
+
+
+class CatalogKitchen(BaseModel):
+    name: str
+    targets: list[str] = Field(description="the kitchen's objects (visual priors), in object-state order")
+
+
+class CatalogEntry(BaseModel):
+    name: str
+    description: str
+
+
+class CatalogPublic(BaseModel):
+    """What the lab offers: the kitchens with their targets, the methods, the presets (the quickest first)."""
+
+    kitchens: list[CatalogKitchen]
+    methods: list[CatalogEntry]
+    presets: list[CatalogEntry]
 
 
 class OperatorPublic(_Public):

@@ -8,18 +8,18 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from core.explore.methods import METHODS
-from core.kitchen.layout import KITCHENS
+from core.catalog import catalog
 
 MANIFEST_NAME = "manifest.json"
 
 
 def kitchen_of(target: str) -> str:
     """The kitchen that holds ``target``."""
-    for kitchen, targets in KITCHENS.items():
+    offered = catalog().targets
+    for kitchen, targets in offered.items():
         if target in targets:
             return kitchen
-    raise KeyError(f"unknown target {target!r}; known: {', '.join(t for ts in KITCHENS.values() for t in ts)}")
+    raise KeyError(f"unknown target {target!r}; known: {', '.join(t for ts in offered.values() for t in ts)}")
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,7 @@ class ReproduceConfig:
 
     preset: str = "small"
     targets: tuple[str, ...] = ("cabinet", "knife")
-    methods: tuple[str, ...] = ("alan", "ec", "awr", "lexa", "random")
+    methods: tuple[str, ...] = catalog().method_names
     seeds: int = 2
     trajectories: int | None = None
     features: str = "tcn"
@@ -56,8 +56,9 @@ class ReproduceConfig:
     def __post_init__(self) -> None:
         for target in self.targets:
             kitchen_of(target)
-        unknown = [method for method in self.methods if method not in METHODS]
-        assert not unknown, f"unknown methods {unknown}; known: {sorted(METHODS)}"
+        known = catalog().method_names
+        unknown = [method for method in self.methods if method not in known]
+        assert not unknown, f"unknown methods {unknown}; known: {sorted(known)}"
         assert self.seeds >= 1, self.seeds
         assert self.targets and self.methods, (self.targets, self.methods)
 

@@ -8,8 +8,7 @@ import math
 import sys
 from typing import Any
 
-METHOD_NAMES = ("alan", "ec", "awr", "lexa", "random")
-PRESET_NAMES = ("smoke", "small", "paper")
+from core.catalog import catalog
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -19,10 +18,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Explore with one method (random phase first, then the method), writing every "
         "trajectory, metric and checkpoint to the lab's store. --resume RUN continues a stopped run.",
     )
-    parser.add_argument("--kitchen", default="kitchen1", choices=("kitchen1", "kitchen2"))
-    parser.add_argument("--target", default="cabinet", help="cabinet|knife|pan (kitchen1), shelf|pot|fridge (kitchen2)")
-    parser.add_argument("--method", default="alan", choices=METHOD_NAMES)
-    parser.add_argument("--preset", default="small", choices=PRESET_NAMES)
+    offered = catalog()
+    parser.add_argument("--kitchen", default="kitchen1", choices=offered.kitchen_names)
+    parser.add_argument("--target", default="cabinet", help=", ".join(
+        f"{'|'.join(targets)} ({kitchen})" for kitchen, targets in offered.targets.items()))
+    parser.add_argument("--method", default="alan", choices=offered.method_names)
+    parser.add_argument("--preset", default="small", choices=offered.preset_names)
     parser.add_argument(
         "--trajectories", type=int, default=None, help="total trajectories, random phase included (preset's otherwise)"
     )

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-KITCHEN_NAMES = ("kitchen1", "kitchen2")
+from core.catalog import catalog
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -16,7 +16,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     show = commands.add_parser("show", help="write PNGs of both cameras, object masks, robot mask and depth, "
                                           "and a contact sheet <kitchen>.png")
-    show.add_argument("--kitchen", choices=KITCHEN_NAMES, default="kitchen1")
+    show.add_argument("--kitchen", choices=catalog().kitchen_names, default="kitchen1")
     show.add_argument("--out", type=Path, required=True, help="directory for the PNGs")
     show.add_argument("--size", type=int, default=480, help="image height in pixels (width is 4/3 of it)")
     show.set_defaults(handler=_show)

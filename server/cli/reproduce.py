@@ -10,10 +10,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from core.catalog import catalog
 from core.goals.results import TARGET_ORDER
-
-METHOD_NAMES = ("alan", "ec", "awr", "lexa", "random")
-PRESET_NAMES = ("smoke", "small", "paper")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -27,10 +25,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "shape) and raw CSVs. Runs live in the lab's store (visible in the dashboard); --out/manifest.json "
         "records them, so a second invocation skips what has finished and resumes what has not.",
     )
-    parser.add_argument("--preset", default="small", choices=PRESET_NAMES)
+    offered = catalog()
+    parser.add_argument("--preset", default="small", choices=offered.preset_names)
     parser.add_argument("--out", required=True, help="output folder (figure, tables, CSVs, manifest)")
     parser.add_argument("--targets", nargs="+", default=list(TARGET_ORDER), help="objects (default: all six)")
-    parser.add_argument("--methods", nargs="+", default=list(METHOD_NAMES), choices=METHOD_NAMES)
+    parser.add_argument("--methods", nargs="+", default=list(offered.method_names),
+                        choices=offered.method_names)
     parser.add_argument("--seeds", type=int, default=2, help="seeds per object and method (0 .. N-1)")
     parser.add_argument("--trajectories", type=int, default=None, help="total trajectories per run (preset's)")
     parser.add_argument("--features", default="tcn", help="goal features phi for reaching (tcn, world_model, pixels)")

@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from core.kitchen import KITCHENS
+from core.catalog import catalog
 from server.errors import TooLarge, Unprocessable
 from server.services.goals import array_bytes, decode_goal_upload, encode_png
 from storage import crud
@@ -18,8 +18,9 @@ if TYPE_CHECKING:
 
 def check_target(kitchen: str, target: str) -> None:
     """Unprocessable unless ``target`` is one of ``kitchen``'s objects."""
-    if target not in KITCHENS[kitchen]:
-        raise Unprocessable(f"target {target!r} is not in {kitchen}; choose one of {', '.join(KITCHENS[kitchen])}")
+    targets = catalog().targets[kitchen]
+    if target not in targets:
+        raise Unprocessable(f"target {target!r} is not in {kitchen}; choose one of {', '.join(targets)}")
 
 
 def store_upload(lab: Lab, kitchen: str, target: str, data: bytes, content_type: str | None, name: str) -> Goal:

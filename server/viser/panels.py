@@ -11,7 +11,7 @@ import numpy as np
 import viser
 from PIL import Image
 
-from core.kitchen import KITCHENS
+from core.catalog import catalog
 from server.errors import Conflict, TooLarge, Unprocessable, UnsupportedMedia
 from server.schemas import RunCreate
 from server.viser.replay import ReplayHost, ReplayPanel
@@ -22,8 +22,6 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("alan.viser")
 
-METHODS = ("alan", "ec", "awr", "lexa", "random")
-PRESETS = ("smoke", "small", "paper")
 NO_RUN = "(preview)"
 
 
@@ -74,9 +72,9 @@ class OperatorPanels:
 
     def _build_scene_panel(self) -> None:
         with self.gui.add_folder("Kitchen"):
-            self.kitchen = self.gui.add_dropdown("Kitchen", tuple(KITCHENS), initial_value=self.view.kitchen)
+            self.kitchen = self.gui.add_dropdown("Kitchen", catalog().kitchen_names, initial_value=self.view.kitchen)
             self.watch = self.gui.add_dropdown("Watch run", (NO_RUN,), initial_value=NO_RUN)
-            self.object = self.gui.add_dropdown("Object", ("(none)", *KITCHENS[self.view.kitchen]), initial_value="(none)")
+            self.object = self.gui.add_dropdown("Object", ("(none)", *catalog().targets[self.view.kitchen]), initial_value="(none)")
             self.camera = self.gui.add_image(np.zeros((128, 128, 3), dtype=np.uint8), label="policy camera, masks overlaid")
 
         @self.kitchen.on_update
@@ -92,14 +90,14 @@ class OperatorPanels:
 
         @self.object.on_update
         def _(_event: viser.GuiEvent) -> None:
-            if self.object.value in KITCHENS[self.view.kitchen] and self.object.value != self.view.picked:
+            if self.object.value in catalog().targets[self.view.kitchen] and self.object.value != self.view.picked:
                 assert self.view.scene is not None
                 self.view.scene.pick(self.object.value)
 
     def on_kitchen(self, kitchen: str) -> None:
         """The view now shows ``kitchen``: reset the object choices and the camera."""
         self.kitchen.value = kitchen
-        self.object.options = ("(none)", *KITCHENS[kitchen])
+        self.object.options = ("(none)", *catalog().targets[kitchen])
         self.object.value = "(none)"
         self.refresh_camera()
 
@@ -132,8 +130,15 @@ class OperatorPanels:
     def _build_run_panel(self) -> None:
         with self.gui.add_folder("New run"):
             self.run_target = self.gui.add_markdown("Target (mask): pick an object first.")
-            self.methods = {method: self.gui.add_checkbox(method, initial_value=method == "alan") for method in METHODS}
-            self.preset = self.gui.add_dropdown("Preset", PRESETS, initial_value="smoke")
+            self.methods = {
+                method.name: self.gui.add_checkbox(method.name, initial_value=method.name == "alan", hint=method.description)
+                for method in catalog().methods
+            }
+            presets = catalog().presets
+            self.preset = self.gui.add_dropdown(
+                "Preset", tuple(preset.name for preset in presets), initial_value="smoke",
+                hint="; ".join(f"{preset.name}: {preset.description}" for preset in presets),
+            )
             self.seeds = self.gui.add_text("Seeds", initial_value="0")
             self.start_button = self.gui.add_button("Start run", disabled=True, icon=viser.Icon.PLAYER_PLAY)
 
