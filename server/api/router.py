@@ -2,8 +2,19 @@
 
 from fastapi import APIRouter
 
-from server.api.routes import goals, health, jobs, labels, metrics, operators, reach, runs, trajectories
+from server.api.routes import (
+    catalog,
+    goals,
+    health,
+    jobs,
+    labels,
+    metrics,
+    operators,
+    reach,
+    runs,
+    trajectories,
+)
 
 api_router = APIRouter()
-for module in (health, operators, runs, trajectories, labels, goals, reach, metrics, jobs):
+for module in (health, catalog, operators, runs, trajectories, labels, goals, reach, metrics, jobs):
     api_router.include_router(module.router)
