@@ -1,7 +1,7 @@
 // The exploration page: cumulative coincidental successes (Fig. 7), change norm, training curves.
 
 import { get, query } from "./api.js";
-import { METHODS, runLabel } from "./ui.js";
+import { methodNames, runLabel } from "./ui.js";
 
 const METHOD_COLOURS = { alan: "#c0392b", ec: "#2471a3", awr: "#27ae60", lexa: "#8e44ad", random: "#7f8c8d" };
 const LAYOUT = { margin: { l: 50, r: 10, t: 30, b: 40 }, legend: { orientation: "h" }, height: 340 };
@@ -95,7 +95,7 @@ export class ExplorePage {
     const shown = new Set();
     objects.forEach((object, column) => {
       const axis = column === 0 ? "" : String(column + 1);
-      for (const method of METHODS) {
+      for (const method of methodNames()) {
         const series = runs
           .filter((run) => `${run.kitchen}/${run.target}` === object && run.method === method && byRun.get(run.id)?.length)
           .map((run) => byRun.get(run.id));

@@ -1,7 +1,7 @@
 // The goals page: upload or capture a goal image, launch goal reaching, Table I and each trial's frames.
 
 import { frameUrl, get, goalImageUrl, post, query } from "./api.js";
-import { METHODS, bindKitchenTarget, element, runLabel, toast } from "./ui.js";
+import { bindKitchenTarget, element, methodNames, runLabel, toast } from "./ui.js";
 
 /** Goal images, goal-reaching launches and their results. */
 export class GoalsPage {
@@ -101,7 +101,7 @@ export class GoalsPage {
   async loadTable() {
     const table = await get("/metrics/reach");
     const objects = [...new Set(table.cells.map((cell) => cell.target))];
-    const methods = METHODS.filter((method) => table.cells.some((cell) => cell.method === method));
+    const methods = methodNames().filter((method) => table.cells.some((cell) => cell.method === method));
     const head = element("tr", {}, element("th", {}, "method"), ...objects.map((o) => element("th", {}, o)));
     const rows = methods.map((method) =>
       element(

@@ -5,7 +5,7 @@ import { GoalsPage } from "./goals.js";
 import { ExplorePage } from "./explore.js";
 import { LabelPage } from "./label.js";
 import { RunsPage } from "./runs.js";
-import { toast } from "./ui.js";
+import { loadCatalog, toast } from "./ui.js";
 
 async function checkToken() {
   const dialog = document.getElementById("token-dialog");
@@ -57,7 +57,8 @@ async function main() {
     localStorage.removeItem("alan.operatorToken");
     location.reload();
   });
-  await checkToken();
+  // The catalogue is public: it is fetched while the operator's token is checked.
+  await Promise.all([checkToken(), loadCatalog()]);
 
   const pages = {
     runs: new RunsPage(),

@@ -1,7 +1,7 @@
 // The runs page: the new-run form, the runs table with live progress, start / stop / resume, compare.
 
 import { get, post } from "./api.js";
-import { METHODS, bindKitchenTarget, element, toast } from "./ui.js";
+import { bindKitchenTarget, catalog, element, entryOptions, toast } from "./ui.js";
 
 /** Fraction done of a run, from its stored progress or from a progress event. */
 export function progressOf(source) {
@@ -19,11 +19,13 @@ export class RunsPage {
     this.body = document.querySelector("#runs-table tbody");
     bindKitchenTarget(document.getElementById("run-kitchen"), document.getElementById("run-target"));
     const methods = document.getElementById("run-methods");
-    for (const method of METHODS) {
-      const box = element("input", { type: "checkbox", name: "methods", value: method });
-      if (method === "alan") box.checked = true;
-      methods.append(element("label", { class: "inline" }, box, ` ${method}`));
+    for (const method of catalog.methods) {
+      const box = element("input", { type: "checkbox", name: "methods", value: method.name });
+      if (method.name === "alan") box.checked = true;
+      methods.append(element("label", { class: "inline", title: method.description }, box, ` ${method.name}`));
     }
+    // The catalogue lists the quickest preset first, so a new run defaults to it.
+    document.getElementById("run-preset").replaceChildren(...entryOptions(catalog.presets));
     this.form.addEventListener("submit", (event) => {
       event.preventDefault();
       this.create();

@@ -1,11 +1,28 @@
 // Small shared pieces of the dashboard: the lab's catalogue, the confirmation toast, form helpers.
 
-/** The fixed catalogue of the lab (shared/DESIGN.md, "Fixed contracts"). */
-export const KITCHENS = {
-  kitchen1: ["cabinet", "knife", "pan"],
-  kitchen2: ["shelf", "pot", "fridge"],
-};
-export const METHODS = ["alan", "ec", "awr", "lexa", "random"];
+import { get } from "./api.js";
+
+/** The lab's catalogue as GET /api/catalog serves it: kitchens with their targets, methods, presets. */
+export const catalog = { kitchens: [], methods: [], presets: [] };
+
+/** Fetches the catalogue; the pages are built once it has arrived. */
+export async function loadCatalog() {
+  Object.assign(catalog, await get("/catalog"));
+}
+
+/** The method names in the catalogue's order. */
+export function methodNames() {
+  return catalog.methods.map((method) => method.name);
+}
+
+/** An <option> per catalogue entry, its description as the tooltip. */
+export function entryOptions(entries) {
+  return entries.map((entry) => {
+    const option = new Option(entry.name, entry.name);
+    option.title = entry.description;
+    return option;
+  });
+}
 
 let toastTimer = null;
 
@@ -20,9 +37,10 @@ export function toast(message) {
 
 /** Fills a kitchen <select> and keeps its target <select> in step with it. */
 export function bindKitchenTarget(kitchenSelect, targetSelect) {
-  kitchenSelect.replaceChildren(...Object.keys(KITCHENS).map((k) => new Option(k, k)));
+  kitchenSelect.replaceChildren(...catalog.kitchens.map((kitchen) => new Option(kitchen.name, kitchen.name)));
   const fillTargets = () => {
-    targetSelect.replaceChildren(...KITCHENS[kitchenSelect.value].map((t) => new Option(t, t)));
+    const kitchen = catalog.kitchens.find((entry) => entry.name === kitchenSelect.value);
+    targetSelect.replaceChildren(...kitchen.targets.map((t) => new Option(t, t)));
   };
   kitchenSelect.addEventListener("change", fillTargets);
   fillTargets();
