@@ -56,6 +56,7 @@ def sampler_rate(data_dir: Path, with_view: bool, trajectories: int = 4, image_s
         def sample() -> None:
             env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=image_size)
             rng = np.random.default_rng(0)
+            assert env.action_space.shape is not None
             actor = RandomActor(env.action_space.shape[0], rng, check_stop=lambda: None)
 
             def labeller(frames: np.ndarray) -> np.ndarray:

@@ -17,6 +17,9 @@ from server.schemas import RunCreate
 from server.viser.replay import ReplayHost, ReplayPanel
 
 if TYPE_CHECKING:
+    # viser does not export the progress bar's handle type at its top level.
+    from viser._gui_handles import GuiProgressBarHandle
+
     from server.lab import Lab
     from server.viser.scene import KitchenScene
 
@@ -48,7 +51,7 @@ class OperatorPanels:
         self.lab = lab
         self.view = view
         self.gui = server.gui
-        self._job_bars: dict[int, viser.GuiProgressBarHandle] = {}
+        self._job_bars: dict[int, GuiProgressBarHandle] = {}
         self._jobs_lock = threading.Lock()
         self.status = self.gui.add_markdown("Pick an object: click it in 3D or choose it below.")
         self._build_scene_panel()

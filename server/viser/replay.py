@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Literal, Protocol
 
 import numpy as np
 import plotly.graph_objects as go
@@ -16,6 +16,9 @@ if TYPE_CHECKING:
 
 VIEW_LABELLER = "viser"
 """Labeller name used when the operator does not type one (the Viser view has no token)."""
+
+CURVES: tuple[tuple[Literal["oracle", "human"], str], ...] = (("oracle", "solid"), ("human", "dot"))
+"""The chart's two curves: whose verdicts count, and the line's dash."""
 
 
 class ReplayHost(Protocol):
@@ -121,8 +124,10 @@ class ReplayPanel:
     def show_verdicts(self) -> None:
         from storage import crud
 
+        trajectory_id = self.trajectory_id
+        assert trajectory_id is not None, "no trajectory is shown"
         with self.lab.read_sessions() as session:
-            labels = [(label.labeller, label.success) for label in crud.current_labels(session, self.trajectory_id)]
+            labels = [(label.labeller, label.success) for label in crud.current_labels(session, trajectory_id)]
         oracle = "success" if self.trajectory is not None and self.trajectory.success else "no success"
         human = ", ".join(f"{name}: {'success' if success else 'no success'}" for name, success in labels) or "none yet"
         self.verdicts.content = f"Trajectory id {self.trajectory_id}. Oracle: **{oracle}**. Labels: {human}."
@@ -148,7 +153,7 @@ class ReplayPanel:
         figure = go.Figure()
         if run_id is not None:
             with self.lab.read_sessions() as session:
-                for source, dash in (("oracle", "solid"), ("human", "dot")):
+                for source, dash in CURVES:
                     runs, _methods = success_curves(session, [run_id], source)
                     for curve in runs:
                         cumulative = curve["cumulative"]

@@ -108,18 +108,19 @@ class KitchenScene:
     def _attach_picking(self) -> None:
         """Every mesh handle that draws only bodies of one object picks that object when clicked."""
         owner = {int(self.model.geom_bodyid[geom]): label for label, geoms in self.objects.geoms.items() for geom in geoms}
-        self.pick_handles: dict[str, list[viser.SceneNodeHandle]] = {label: [] for label in self.labels}
+        self.pick_handles: dict[str, list[viser.BatchedGlbHandle | viser.GlbHandle]] = {label: [] for label in self.labels}
         for group in self.scene._mesh_groups:
             labels = {owner.get(int(body)) for body in group.body_ids}
-            if len(labels) == 1 and None not in labels:
-                self._bind_click(group.handle, labels.pop())
+            label = labels.pop() if len(labels) == 1 else None
+            if label is not None:
+                self._bind_click(group.handle, label)
         for (body, _group, _sub), handle in self.scene._fixed_geom_handles.items():
             if int(body) in owner:
                 self._bind_click(handle, owner[int(body)])
         missing = [label for label, handles in self.pick_handles.items() if not handles]
         assert not missing, f"objects without a clickable mesh in {self.kitchen}: {missing}"
 
-    def _bind_click(self, handle: viser.SceneNodeHandle, label: str) -> None:
+    def _bind_click(self, handle: viser.BatchedGlbHandle | viser.GlbHandle, label: str) -> None:
         self.pick_handles[label].append(handle)
 
         @handle.on_click
@@ -143,7 +144,8 @@ class KitchenScene:
             points, target = self.call(self._prior, label)
             for node in self.prior_nodes:
                 node.remove()
-            colour = tuple(int(c) for c in MASK_COLOURS[self.labels.index(label)])
+            red, green, blue = (int(c) for c in MASK_COLOURS[self.labels.index(label)])
+            colour = (red, green, blue)
             self.prior_nodes = [
                 self.server.scene.add_point_cloud("/prior/points", points, colors=colour, point_size=0.01),
                 self.server.scene.add_icosphere("/prior/reset_target", radius=0.03, color=(255, 255, 255), position=target),
@@ -161,6 +163,7 @@ class KitchenScene:
         points = np.concatenate([detect_points(frame, self.env.detector, label) for frame in frames]).astype(np.float32)
         assert len(points) > 0, f"no camera's detector sees {label!r}"
         prior = locate(frames, label, self.env.detector)
+        assert prior is not None, f"no prior for {label!r}"
         return points, (prior.centre + prior.standoff).astype(np.float32)
 
     def _camera(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
