@@ -156,7 +156,7 @@ def test_job_progress_bars_follow_the_job_table(view):
     assert job_id not in panels._job_bars and panels.no_jobs.visible
 
 
-def test_capturing_a_goal_goes_through_the_api_handler(view):
+def test_capturing_a_goal_goes_through_the_service_behind_the_api(view):
     from storage import crud
 
     panels = view.panels
