@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import http.client
 import json
-import os
 import socket
 import subprocess
 import sys
@@ -17,6 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from server.settings import child_environment
 
 
 @dataclass(frozen=True)
@@ -68,8 +69,7 @@ def live_server(data_dir: Path, timeout_s: float) -> Iterator[tuple[subprocess.P
     """``alan serve --no-viser`` on a free loopback port with ``ALAN_DATA=data_dir``: (process, port, token).
     Stopped with SIGTERM (then SIGKILL) afterwards; its log is ``data_dir/serve.log``."""
     port = _free_port()
-    env = dict(os.environ, ALAN_DATA=str(data_dir), ALAN_TORCH_THREADS="1", ALAN_VISER="0")
-    env.pop("ALAN_DB_URL", None)
+    env = child_environment(data_dir, ALAN_TORCH_THREADS="1", ALAN_VISER="0")
     command = [sys.executable, "-m", "server.cli", "serve", "--host", "127.0.0.1", "--port", str(port), "--no-viser",
                "--workers", "1"]
     with open(data_dir / "serve.log", "wb") as log:

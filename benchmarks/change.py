@@ -3,32 +3,34 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 
 
-def bench_segmenter():
-    """The lab's segmenter (``$ALAN_DATA`` or the shipped one) when there is one, else an untrained
-    network of the default architecture: the cost of f_c does not depend on the weights."""
+def bench_segmenter(data_dir: Path):
+    """The lab's segmenter (the one under ``data_dir``, or the shipped one) when there is one, else an
+    untrained network of the default architecture: the cost of f_c does not depend on the weights."""
     from core.change import RobotSegmenter, SegmenterConfig
     from core.change.checkpoints import load_segmenter
 
     try:
-        return load_segmenter(), "trained"
+        return load_segmenter(data_dir), "trained"
     except FileNotFoundError:
         return RobotSegmenter(SegmenterConfig()).eval(), "untrained (default architecture)"
 
 
-def measure_change(frames: np.ndarray, repeats: int = 3) -> dict[str, float | str]:
+def measure_change(frames: np.ndarray, data_dir: Path, repeats: int = 3) -> dict[str, float | str]:
     """Median wall (and process CPU) ms per frame of ``change_images(frames, reference="first")``.
 
     ``frames`` (T+1, H, W, 3) uint8 is one trajectory, labelled the way the loop labels it: every
-    frame against the first, robot masks and Psi from one batched segmenter pass.
+    frame against the first, robot masks and Psi from one batched segmenter pass; the segmenter is the
+    lab's under ``data_dir`` (``bench_segmenter``).
     """
     from core.change import ChangeConfig, change_images
 
     assert frames.ndim == 4 and frames.shape[-1] == 3 and frames.dtype == np.uint8, (frames.shape, frames.dtype)
-    segmenter, weights = bench_segmenter()
+    segmenter, weights = bench_segmenter(data_dir)
     config = ChangeConfig()
     change_images(frames, segmenter, config)  # warm-up: first calls allocate
     walls, cpus = [], []

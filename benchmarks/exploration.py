@@ -2,36 +2,22 @@
 
 from __future__ import annotations
 
-import contextlib
-import os
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 
-@contextlib.contextmanager
-def scratch_data_dir(path: Path) -> Iterator[Path]:
-    """Point ``ALAN_DATA`` at ``path`` (with the lab's segmenter copied in) for the duration, then restore it."""
+def scratch_data_dir(path: Path, lab_data_dir: Path) -> Path:
+    """``path`` made a data directory of its own, holding the lab's segmenter (the one under ``lab_data_dir``)."""
     from benchmarks.change import bench_segmenter
     from core.change.checkpoints import model_path
     from core.change.segmenter import save_segmenter
 
-    segmenter, weights = bench_segmenter()
+    segmenter, weights = bench_segmenter(lab_data_dir)
     path.mkdir(parents=True, exist_ok=True)
     save_segmenter(segmenter, model_path(path), {"command": "alan bench", "weights": weights})
-    before = {name: os.environ.get(name) for name in ("ALAN_DATA", "ALAN_DB_URL")}
-    os.environ["ALAN_DATA"] = str(path)
-    os.environ.pop("ALAN_DB_URL", None)
-    try:
-        yield path
-    finally:
-        for name, value in before.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
+    return path
 
 
 @dataclass(frozen=True)
@@ -54,9 +40,10 @@ class TrajectoryBench:
         assert self.explore_trajectories >= 2, "the first explored trajectory runs without concurrent training"
 
 
-def measure_trajectory(bench: TrajectoryBench, work_dir: Path) -> dict[str, float | str]:
+def measure_trajectory(bench: TrajectoryBench, work_dir: Path, lab_data_dir: Path) -> dict[str, float | str]:
     """Run the loop (``core.explore.run_exploration``, asynchronous trainer) into a fresh store under
-    ``work_dir`` and report the loop's own ``time/*`` metrics of the measured trajectories."""
+    ``work_dir`` (with the segmenter of the lab's ``lab_data_dir``) and report the loop's own ``time/*``
+    metrics of the measured trajectories."""
     from core.explore import resolve, run_exploration
     from storage import crud
     from storage.db import make_engine, session_factory, upgrade
@@ -74,16 +61,16 @@ def measure_trajectory(bench: TrajectoryBench, work_dir: Path) -> dict[str, floa
         if "time/trajectory_s" in values:
             recorded[step - 1] = values
 
-    with scratch_data_dir(work_dir):
-        engine = make_engine()
-        upgrade(engine)
-        with session_factory(engine)() as session:
-            run_id = crud.create_run(session, kitchen=config.kitchen, target=config.target, method=config.method,
-                                     preset=config.preset, config=config.to_dict(), name="alan bench").id
-        try:
-            summary = run_exploration(config, TrajectoryStore(engine), run_id, metrics=metrics)
-        finally:
-            engine.dispose()
+    data_dir = scratch_data_dir(work_dir, lab_data_dir)
+    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+    upgrade(engine)
+    with session_factory(engine)() as session:
+        run_id = crud.create_run(session, kitchen=config.kitchen, target=config.target, method=config.method,
+                                 preset=config.preset, config=config.to_dict(), name="alan bench").id
+    try:
+        summary = run_exploration(config, TrajectoryStore(engine), run_id, data_dir=data_dir, metrics=metrics)
+    finally:
+        engine.dispose()
     first_measured = bench.random_trajectories + 1
     measured = [recorded[index] for index in range(first_measured, config.schedule.total_trajectories)]
     assert measured, sorted(recorded)

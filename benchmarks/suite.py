@@ -16,6 +16,7 @@ from benchmarks.api import ApiBench
 from benchmarks.exploration import TrajectoryBench
 from core.models.config import EnsembleConfig, WorldModelConfig
 from core.planning.cem import CEMConfig
+from server.settings import Settings
 
 Progress = Callable[[str], None]
 
@@ -60,8 +61,9 @@ QUICK = replace(
 )
 
 
-def machine() -> dict[str, Any]:
-    """What the figures were measured on: cores, torch threads and device, versions, load."""
+def machine(mujoco_gl: str) -> dict[str, Any]:
+    """What the figures were measured on: cores, torch threads and device, versions, load, and the
+    rendering backend ``mujoco_gl`` (the settings' ``MUJOCO_GL``)."""
     import mujoco
     import torch
 
@@ -82,7 +84,7 @@ def machine() -> dict[str, Any]:
         "mujoco": mujoco.__version__,
         "python": platform.python_version(),
         "platform": platform.platform(),
-        "mujoco_gl": os.environ.get("MUJOCO_GL", ""),
+        "mujoco_gl": mujoco_gl,
         "load_average": [round(value, 2) for value in os.getloadavg()],
     }
 
@@ -95,11 +97,13 @@ def _paper_world_model(sizes: BenchSizes) -> tuple[WorldModelConfig, int, int]:
             sizes.wm_length or paper.schedule.batch_length)
 
 
-def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: Progress | None = None) -> dict[str, Any]:
+def run_bench(settings: Settings, sizes: BenchSizes = FULL, work_dir: Path | None = None,
+              progress: Progress | None = None) -> dict[str, Any]:
     """Every figure of ``alan bench`` as one flat dict (plus ``machine``, ``sizes``, ``seconds``, ``errors``).
 
     Peers are measured back to back in the same process: the lab's kitchen next to FrankaKitchen-v1's
-    MJCF, the world-model update next to CEM. ``work_dir`` holds the scratch databases (a temporary
+    MJCF, the world-model update next to CEM. ``settings`` name the lab whose segmenter f_c and the
+    trajectory use (its data directory) and the rendering backend. ``work_dir`` holds the scratch databases (a temporary
     directory by default, removed afterwards). A measurement that raises is recorded in ``errors`` (step
     name -> the exception) and the bench goes on with the next one.
     """
@@ -117,7 +121,7 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
     say = progress or (lambda message: None)
     configure_threads()
     started = time.perf_counter()
-    figures: dict[str, Any] = {"machine": machine()}
+    figures: dict[str, Any] = {"machine": machine(settings.mujoco_gl)}
     errors: dict[str, str] = {}
     with tempfile.TemporaryDirectory(prefix="alan-bench-", dir=work_dir) as scratch:
         scratch_dir = Path(scratch)
@@ -149,7 +153,7 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
                     "franka_kitchen_v1_hz": stock_hz, "env_hz_ratio": env_hz / stock_hz, **rates}
 
         step("kitchen rates (AlanKitchenEnv vs FrankaKitchen-v1 MJCF)", kitchen)
-        step("change metric f_c", lambda: measure_change(frames(), sizes.change_repeats))
+        step("change metric f_c", lambda: measure_change(frames(), settings.data_dir, sizes.change_repeats))
         config, batch, length = _paper_world_model(sizes)
         device = str(select_device())
 
@@ -181,7 +185,7 @@ def run_bench(sizes: BenchSizes = FULL, work_dir: Path | None = None, progress: 
 
         step("world-model update and CEM", world_model)
         step("one explored trajectory with concurrent training",
-             lambda: measure_trajectory(sizes.trajectory, scratch_dir / "explore"))
+             lambda: measure_trajectory(sizes.trajectory, scratch_dir / "explore", settings.data_dir))
         step("store", lambda: measure_storage(scratch_dir / "store", frames=frames(), list_count=sizes.list_count,
                                               appends=sizes.store_appends))
         step("API label latency against alan serve", lambda: measure_api_labels(sizes.api, scratch_dir / "api"))

@@ -1,10 +1,14 @@
-"""Device selection, seeding and thread settings shared by every torch user in core."""
+"""Device selection, seeding and thread settings shared by every torch user in core.
+
+``ALAN_DEVICE`` and ``ALAN_TORCH_THREADS`` are read here, not in ``server/settings.py``: they tune torch for
+whoever runs core (the lab, a test, a script), and are the documented exceptions to "only the settings
+read the environment".
+"""
 
 from __future__ import annotations
 
 import os
 import random
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -35,9 +39,3 @@ def configure_threads(threads: int | None = None) -> int:
     torch.set_num_threads(count)
     return count
 
-
-def data_dir() -> Path:
-    """The lab's data directory: ``$ALAN_DATA`` or ``./data`` (created on first use)."""
-    path = Path(os.environ.get("ALAN_DATA", "data")).resolve()
-    path.mkdir(parents=True, exist_ok=True)
-    return path

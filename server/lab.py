@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import sqlalchemy as sa
 from sqlalchemy.orm import Session, sessionmaker
@@ -36,15 +36,14 @@ class Lab:
         self.ledger = JobLedger(self.sessions)
         self.jobs = JobManager(self, self.ledger, self.bus, self.settings.workers, self.settings.heartbeat_seconds)
 
+    @property
+    def data_dir(self) -> Path:
+        """Where this lab's runs, checkpoints, segmenter and caches live; its jobs pass it down to core."""
+        return self.settings.data_dir
+
     @classmethod
     def open(cls, settings: Settings) -> Lab:
-        settings.data_dir.mkdir(parents=True, exist_ok=True)
-        # core finds run folders, checkpoints and the segmenter through ALAN_DATA (core.runtime.data_dir);
-        # the jobs this lab runs must use the lab's own data directory.
-        os.environ["ALAN_DATA"] = str(settings.data_dir)
-        url = settings.db_url or f"sqlite:///{settings.data_dir / 'alan.db'}"
-        engine = make_engine(url)
-        upgrade(engine)
+        engine = open_database(settings)
         return cls(
             settings=settings,
             engine=engine,
@@ -55,3 +54,12 @@ class Lab:
 
     def close(self) -> None:
         self.engine.dispose()
+
+
+def open_database(settings: Settings) -> sa.Engine:
+    """An engine on the settings' database, migrated to the newest revision; the data directory is made first
+    (the default SQLite file lives in it)."""
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    engine = make_engine(settings.database_url)
+    upgrade(engine)
+    return engine

@@ -1,4 +1,10 @@
-"""The server's typed settings, read once from the environment."""
+"""The lab's typed settings: the one module that reads the environment; everything else gets them as arguments.
+
+Two documented exceptions read the environment elsewhere: ``core.runtime`` reads ``ALAN_DEVICE`` and
+``ALAN_TORCH_THREADS`` (the torch device and thread count, which core's own entry points honour too), and
+the ``alan`` entry point (``server.cli.main``) sets defaults for ``MUJOCO_GL`` and ``PYOPENGL_PLATFORM``
+before anything imports MuJoCo.
+"""
 
 from __future__ import annotations
 
@@ -24,7 +30,8 @@ class Settings:
     ``from_env`` reads ``ALAN_DATA`` (default ``./data``), ``ALAN_DB_URL`` (default SQLite in the data
     directory), ``ALAN_HOST``, ``ALAN_PORT``, ``ALAN_VISER_PORT``, ``ALAN_WORKERS``,
     ``ALAN_CORS_ORIGINS`` (comma separated; empty means CORS off) and ``ALAN_VISER`` (``0`` disables
-    the Viser view, e.g. in tests).
+    the Viser view, e.g. in tests). ``mujoco_gl`` records ``MUJOCO_GL`` (the rendering backend) for
+    ``alan bench``'s machine description.
     """
 
     data_dir: Path
@@ -41,6 +48,7 @@ class Settings:
     heartbeat_seconds: float = 5.0
     keepalive_seconds: float = 15.0
     shutdown_timeout_seconds: float = 60.0
+    mujoco_gl: str = ""
 
     def __post_init__(self) -> None:
         assert self.workers >= 1, f"workers must be >= 1, got {self.workers}"
@@ -58,10 +66,24 @@ class Settings:
             viser_enabled=os.environ.get("ALAN_VISER", "1") not in ("0", "false", "off"),
             workers=_int("ALAN_WORKERS", 2),
             cors_origins=origins,
+            mujoco_gl=os.environ.get("MUJOCO_GL", ""),
         )
         return replace(settings, **overrides) if overrides else settings
+
+    @property
+    def database_url(self) -> str:
+        """``db_url`` when given (``ALAN_DB_URL``), else the SQLite file ``alan.db`` in the data directory."""
+        return self.db_url or f"sqlite:///{self.data_dir / 'alan.db'}"
 
     @property
     def token_path(self) -> Path:
         """Where the first operator's token is written on first start."""
         return self.data_dir / "operator-token"
+
+
+def child_environment(data_dir: Path, **variables: str) -> dict[str, str]:
+    """The environment for a child ``alan`` process (a live server in the tests and the bench): this
+    process's own, with the child's data directory, its database under it (``ALAN_DB_URL`` dropped) and
+    ``variables`` on top."""
+    environment = {name: value for name, value in os.environ.items() if name != "ALAN_DB_URL"}
+    return {**environment, "ALAN_DATA": str(data_dir), **variables}

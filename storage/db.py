@@ -1,4 +1,4 @@
-"""The database engine (SQLite under ``$ALAN_DATA`` by default, ``ALAN_DB_URL`` overrides), migrations and sessions.
+"""The database engine for a URL (the settings give SQLite under the data directory by default), migrations and sessions.
 
 SQLite is opened in WAL mode (readers never block the writer), with foreign keys on, a 30 s busy
 timeout and ``synchronous=NORMAL`` (with WAL a process crash loses no committed transaction; a power
@@ -12,7 +12,6 @@ for ``read_only=True`` and start with a plain ``BEGIN``, so they never wait on a
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any
 
@@ -26,17 +25,8 @@ BUSY_TIMEOUT_MS = 30_000
 READ_ONLY = "alan_read_only"
 
 
-def database_url() -> str:
-    """``ALAN_DB_URL`` when set, else the SQLite file ``$ALAN_DATA/alan.db``."""
-    # Imported here: core.runtime brings torch, which processes that pass a URL need not load.
-    from core.runtime import data_dir
-
-    return os.environ.get("ALAN_DB_URL") or f"sqlite:///{data_dir() / 'alan.db'}"
-
-
-def make_engine(url: str | None = None, **kwargs: Any) -> sa.Engine:
-    """An engine for ``url`` (default: ``database_url()``); SQLite gets WAL, foreign keys and a busy timeout."""
-    url = url or database_url()
+def make_engine(url: str, **kwargs: Any) -> sa.Engine:
+    """An engine for ``url``; SQLite gets WAL, foreign keys and a busy timeout."""
     if not url.startswith("sqlite"):
         return sa.create_engine(url, pool_pre_ping=True, **kwargs)
     connect_args = {"timeout": BUSY_TIMEOUT_MS / 1000, "check_same_thread": False}

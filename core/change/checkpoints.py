@@ -12,16 +12,15 @@ import torch
 from core.change.dataset import DatasetConfig, SegmentationSet, load_split
 from core.change.segmenter import RobotSegmenter, read_segmenter, save_segmenter
 from core.change.training import TrainConfig, mask_iou, train_segmenter
-from core.runtime import data_dir as default_data_dir
 from core.types import ProgressCallback
 
 SHIPPED_CHECKPOINT = Path(__file__).parent / "weights" / "segmenter.pt"
 """The checkpoint shipped with the code, so that a fresh install can explore at once."""
 
 
-def model_path(data_dir: Path | None = None) -> Path:
-    """``$ALAN_DATA/models/segmenter.pt``: where ``alan segmenter train`` writes and the lab looks first."""
-    return (data_dir or default_data_dir()) / "models" / "segmenter.pt"
+def model_path(data_dir: Path) -> Path:
+    """``<data_dir>/models/segmenter.pt``: where ``alan segmenter train`` writes and the lab looks first."""
+    return data_dir / "models" / "segmenter.pt"
 
 
 def split_figures(model: RobotSegmenter, data: SegmentationSet) -> dict[str, Any]:
@@ -38,15 +37,16 @@ def split_figures(model: RobotSegmenter, data: SegmentationSet) -> dict[str, Any
 
 def train_and_save(
     path: Path,
-    data_dir: Path | None = None,
+    data_dir: Path,
     dataset: DatasetConfig = DatasetConfig(),
     training: TrainConfig = TrainConfig(),
     command: str = "",
     progress: ProgressCallback | None = None,
     show_bar: bool = False,
 ) -> tuple[RobotSegmenter, dict[str, Any]]:
-    """Render (or reuse the cached) splits, train m_phi, score it on val and test, save it to ``path``."""
-    cache_dir = (data_dir or default_data_dir()) / "cache"
+    """Render (or reuse the cached, under ``data_dir/cache``) splits, train m_phi, score it on val and test,
+    save it to ``path``."""
+    cache_dir = data_dir / "cache"
     started = time.perf_counter()
     splits = {split: load_split(dataset, split, cache_dir, progress, show_bar) for split in ("train", "val", "test")}
     rendered = time.perf_counter()
@@ -88,18 +88,22 @@ def train_and_save(
     return model, metadata
 
 
-def load_segmenter(path: Path | None = None, device: torch.device | str = "cpu") -> RobotSegmenter:
-    """The segmenter at ``path``; without one, ``$ALAN_DATA/models/segmenter.pt`` when it exists, else the
-    shipped checkpoint. Raises FileNotFoundError when there is none."""
-    candidates = [path] if path is not None else [model_path(), SHIPPED_CHECKPOINT]
-    for candidate in candidates:
-        if candidate.exists():
-            return read_segmenter(candidate, device)[0]
-    raise FileNotFoundError(f"no segmenter checkpoint at {', '.join(map(str, candidates))}")
+def lab_checkpoint(data_dir: Path) -> Path | None:
+    """The segmenter checkpoint the lab uses: ``<data_dir>/models/segmenter.pt`` when it exists, else the
+    shipped one when it exists, else None."""
+    return next((path for path in (model_path(data_dir), SHIPPED_CHECKPOINT) if path.exists()), None)
+
+
+def load_segmenter(data_dir: Path, device: torch.device | str = "cpu") -> RobotSegmenter:
+    """The segmenter of ``lab_checkpoint(data_dir)``. Raises FileNotFoundError when there is none."""
+    path = lab_checkpoint(data_dir)
+    if path is None:
+        raise FileNotFoundError(f"no segmenter checkpoint at {model_path(data_dir)} or {SHIPPED_CHECKPOINT}")
+    return read_segmenter(path, device)[0]
 
 
 def load_or_train_segmenter(
-    data_dir: Path | None = None,
+    data_dir: Path,
     progress: ProgressCallback | None = None,
     device: torch.device | str = "cpu",
     dataset: DatasetConfig = DatasetConfig(),

@@ -10,15 +10,14 @@ from typing import Any
 import torch
 
 from core.explore.presets import ExploreConfig
-from core.runtime import data_dir
 
 CHECKPOINT_NAME = "checkpoint.pt"
 CONFIG_NAME = "config.json"
 
 
-def run_dir(run_id: int, root: Path | None = None) -> Path:
-    """``$ALAN_DATA/runs/<run_id>/``, created on first use."""
-    path = (root or data_dir()) / "runs" / str(run_id)
+def run_dir(data_dir: Path, run_id: int) -> Path:
+    """``<data_dir>/runs/<run_id>/``, created on first use."""
+    path = data_dir / "runs" / str(run_id)
     path.mkdir(parents=True, exist_ok=True)
     return path
 

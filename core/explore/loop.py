@@ -18,7 +18,7 @@ from core.explore.checkpoint import load_checkpoint, run_dir, save_checkpoint, s
 from core.explore.presets import ExploreConfig
 from core.explore.rollout import Labeller, RandomActor, collect_trajectory
 from core.explore.trainer import Schedule, Trainer, restore_rng_state, rng_state
-from core.runtime import configure_threads, data_dir, select_device
+from core.runtime import configure_threads, select_device
 from core.types import Cancelled, ProgressCallback, ReplaySink, ReplaySource
 
 
@@ -41,6 +41,8 @@ def run_exploration(
     config: ExploreConfig,
     store: ExplorationStore,
     run_id: int,
+    *,
+    data_dir: Path,
     progress: ProgressCallback | None = None,
     should_stop: Callable[[], bool] | None = None,
     metrics: MetricSink | None = None,
@@ -48,7 +50,7 @@ def run_exploration(
 ) -> dict[str, Any]:
     """Explore until the run holds ``config.schedule.total_trajectories`` trajectories; resumable.
 
-    Resumes from ``$ALAN_DATA/runs/<run_id>/checkpoint.pt`` when it exists; trajectories stored after
+    Resumes from ``<data_dir>/runs/<run_id>/checkpoint.pt`` when it exists; trajectories stored after
     that checkpoint are kept and counted (the store's count is the next index). Raises
     ``core.types.Cancelled`` at a safe point (between steps; a partial trajectory is dropped) once
     ``should_stop()`` is true, after saving a checkpoint. ``metrics`` receives every metric as the
@@ -57,7 +59,7 @@ def run_exploration(
     one (it is reset fresh, and left open); building the kitchen and its renderer costs seconds.
     Returns a summary.
     """
-    run = _set_up(config, store, run_id, env, progress or (lambda event: None),
+    run = _set_up(config, store, run_id, data_dir, env, progress or (lambda event: None),
                   metrics or (lambda step, values: None), should_stop)
     schedule, emit = run.schedule, run.emit
     trainer = Trainer(run.learner, store, run_id, schedule, run.trainer_rng, run.lock, run.weights.publish,
@@ -108,6 +110,7 @@ class _Run:
     config: ExploreConfig
     store: ExplorationStore
     run_id: int
+    data_dir: Path
     directory: Path
     emit: Callable[[dict[str, Any]], None]
     write_metrics: MetricSink
@@ -148,7 +151,7 @@ class _Run:
                 "config": self.config.to_dict(),
             }
         path = save_checkpoint(self.directory, payload)
-        self.emit({"kind": "checkpoint", "step": payload["stored"], "path": str(path.relative_to(data_dir())),
+        self.emit({"kind": "checkpoint", "step": payload["stored"], "path": str(path.relative_to(self.data_dir)),
                    "metrics": {"updates": payload["updates"]}})
 
 
@@ -171,7 +174,7 @@ def _open_env(config: ExploreConfig, env: Any | None) -> tuple[Any, bool]:
     return env, owns_env
 
 
-def _set_up(config: ExploreConfig, store: ExplorationStore, run_id: int, env: Any | None,
+def _set_up(config: ExploreConfig, store: ExplorationStore, run_id: int, data_dir: Path, env: Any | None,
             emit: Callable[[dict[str, Any]], None], write_metrics: MetricSink,
             should_stop: Callable[[], bool] | None) -> _Run:
     """Set up the kitchen, f_c and the networks, and resume them from the run's checkpoint if it has one."""
@@ -180,11 +183,11 @@ def _set_up(config: ExploreConfig, store: ExplorationStore, run_id: int, env: An
 
     configure_threads()
     device = select_device(config.device)
-    directory = run_dir(run_id)
+    directory = run_dir(data_dir, run_id)
     save_config(directory, config)
     env, owns_env = _open_env(config, env)
     emit({"kind": "status", "message": "loading the robot segmenter"})
-    segmenter = load_or_train_segmenter(data_dir(), progress=emit, device=device)
+    segmenter = load_or_train_segmenter(data_dir, progress=emit, device=device)
 
     def labeller(frames: np.ndarray) -> np.ndarray:
         return change_images(frames, segmenter, config.change, reference="first")
@@ -202,7 +205,7 @@ def _set_up(config: ExploreConfig, store: ExplorationStore, run_id: int, env: An
         updates = checkpoint["updates"]
     acting.load_weights(learner.weights())
     schedule = Schedule(config.schedule, stored=store.count(run_id), updates=updates)
-    return _Run(config, store, run_id, directory, emit, write_metrics, should_stop, env, owns_env, labeller,
+    return _Run(config, store, run_id, data_dir, directory, emit, write_metrics, should_stop, env, owns_env, labeller,
                 learner, acting, trainer_rng, schedule, resumed=checkpoint is not None)
 
 

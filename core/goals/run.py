@@ -8,14 +8,13 @@ import numpy as np
 import torch
 
 from core.goals.reach import RunContext
-from core.runtime import data_dir as default_data_dir
 from core.runtime import select_device
 from core.types import ProgressCallback, ReplaySource
 
 
-def load_run_context(run_id: int, source: ReplaySource, device: torch.device | str | None = None,
-                     root: Path | None = None, progress: ProgressCallback | None = None) -> RunContext:
-    """The run's saved config and last checkpoint (``$ALAN_DATA/runs/<run_id>/``), its exploration
+def load_run_context(run_id: int, source: ReplaySource, *, data_dir: Path, device: torch.device | str | None = None,
+                     progress: ProgressCallback | None = None) -> RunContext:
+    """The run's saved config and last checkpoint (``<data_dir>/runs/<run_id>/``), its exploration
     trajectories from ``source`` (goal-phase trajectories excluded) and its change labeller.
 
     Raises FileNotFoundError when the run has no saved config or checkpoint yet.
@@ -25,8 +24,7 @@ def load_run_context(run_id: int, source: ReplaySource, device: torch.device | s
     from core.explore.checkpoint import CHECKPOINT_NAME, CONFIG_NAME, load_checkpoint, load_config
     from core.models import WorldModel
 
-    root = root or default_data_dir()
-    directory = root / "runs" / str(run_id)
+    directory = data_dir / "runs" / str(run_id)
     for name in (CONFIG_NAME, CHECKPOINT_NAME):
         if not (directory / name).exists():
             raise FileNotFoundError(f"run {run_id} has no {name} in {directory}: has it explored yet?")
@@ -37,7 +35,7 @@ def load_run_context(run_id: int, source: ReplaySource, device: torch.device | s
     world_model = WorldModel(config.world_model, device)
     world_model.load_training_state(checkpoint["agent"]["world_model"])
     world_model.eval()
-    segmenter = load_or_train_segmenter(root, progress=progress, device=device)
+    segmenter = load_or_train_segmenter(data_dir, progress=progress, device=device)
 
     def labeller(frames: np.ndarray) -> np.ndarray:
         return change_images(frames, segmenter, config.change, reference="first")
@@ -53,5 +51,5 @@ def load_run_context(run_id: int, source: ReplaySource, device: torch.device | s
         run_id=run_id, kitchen=config.kitchen, target=config.target, method=config.method, seed=config.seed,
         world_model=world_model, cem=config.planner.cem, labeller=labeller, make_env=make_env,
         trajectories=[(index, trajectory) for index, trajectory in trajectories if trajectory.phase != "goal"],
-        data_dir=root,
+        data_dir=data_dir,
     )

@@ -31,6 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _handle(args: argparse.Namespace) -> int:
     from benchmarks.markdown import results_markdown
     from benchmarks.suite import FULL, QUICK, run_bench
+    from server.settings import Settings
 
     if args.from_json is not None:
         with open(args.from_json) as handle:
@@ -42,7 +43,7 @@ def _handle(args: argparse.Namespace) -> int:
     def progress(message: str) -> None:
         print(f"[bench {time.perf_counter() - started:6.1f} s] {message}", file=sys.stderr, flush=True)
 
-    figures = run_bench(QUICK if args.quick else FULL, work_dir=args.work_dir, progress=progress)
+    figures = run_bench(Settings.from_env(), QUICK if args.quick else FULL, work_dir=args.work_dir, progress=progress)
     figures["quick"] = bool(args.quick)
     if args.markdown:
         print(results_markdown(figures))

@@ -31,13 +31,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _evaluate(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
-    from core.change.checkpoints import SHIPPED_CHECKPOINT, model_path, split_figures
+    from core.change.checkpoints import lab_checkpoint, split_figures
     from core.change.dataset import DatasetConfig, render_split
     from core.change.episodes import ALL_SETTINGS, EpisodeConfig, load_episodes
     from core.change.evaluation import evaluate_change
     from core.change.metric import ChangeConfig
     from core.change.segmenter import read_segmenter
-    from core.runtime import configure_threads, data_dir
+    from core.runtime import configure_threads
+    from server.settings import Settings
 
     configure_threads(args.threads)
     settings = ALL_SETTINGS
@@ -47,7 +48,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         if unknown:
             print(f"unknown settings {unknown}; choose from {['/'.join(s) for s in ALL_SETTINGS]}", file=sys.stderr)
             return 2
-    path = args.segmenter or next((p for p in (model_path(), SHIPPED_CHECKPOINT) if p.exists()), None)
+    data_dir = Settings.from_env().data_dir
+    path = args.segmenter or lab_checkpoint(data_dir)
     if path is None or not path.exists():
         print("no segmenter checkpoint: run `alan segmenter train` first", file=sys.stderr)
         return 1
@@ -61,7 +63,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     # f_c against the simulator's truth on expert and robot-only episodes
     episodes_config = EpisodeConfig(settings=settings, expert=args.expert, robot_only=args.robot_only,
                                     steps=args.steps, seed=args.seed)
-    episodes = load_episodes(episodes_config, data_dir() / "cache", show_bar=True)
+    episodes = load_episodes(episodes_config, data_dir / "cache", show_bar=True)
     change_config = ChangeConfig()
     figures = evaluate_change(episodes, segmenter, change_config)
 

@@ -44,8 +44,10 @@ def _handle(args: argparse.Namespace) -> int:
     from core.explore import explore_config, run_exploration
     from core.explore.checkpoint import load_config, run_dir
     from core.types import Cancelled
+    from server.lab import open_database
+    from server.settings import Settings
     from storage import crud
-    from storage.db import make_engine, session_factory, upgrade
+    from storage.db import session_factory
     from storage.store import TrajectoryStore
 
     if args.compile:
@@ -55,13 +57,13 @@ def _handle(args: argparse.Namespace) -> int:
             print("alan explore: --compile needs a C++ compiler for torch.compile on CPU (g++ was not found)",
                   file=sys.stderr)
             return 2
-    engine = make_engine()
-    upgrade(engine)
+    settings = Settings.from_env()
+    engine = open_database(settings)
     sessions = session_factory(engine)
     store = TrajectoryStore(engine)
     if args.resume is not None:
         run_id = args.resume
-        config = load_config(run_dir(run_id))
+        config = load_config(run_dir(settings.data_dir, run_id))
     else:
         config = explore_config(
             args.preset, args.kitchen, args.target, args.method, seed=args.seed,
@@ -107,7 +109,8 @@ def _handle(args: argparse.Namespace) -> int:
     with sessions() as session:
         crud.update_run(session, run_id, status="running")
     try:
-        summary = run_exploration(config, store, run_id, progress=progress, metrics=record_metrics)
+        summary = run_exploration(config, store, run_id, data_dir=settings.data_dir, progress=progress,
+                                  metrics=record_metrics)
     except (Cancelled, KeyboardInterrupt):
         bar.close()
         with sessions() as session:

@@ -22,13 +22,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _sessions():
+    from server.lab import open_database
     from server.settings import Settings
-    from storage.db import make_engine, session_factory, upgrade
+    from storage.db import session_factory
 
-    settings = Settings.from_env()
-    settings.data_dir.mkdir(parents=True, exist_ok=True)
-    engine = make_engine(settings.db_url or f"sqlite:///{settings.data_dir / 'alan.db'}")
-    upgrade(engine)
+    engine = open_database(Settings.from_env())
     return engine, session_factory(engine)
 
 

@@ -101,10 +101,11 @@ def goal_spec_from_row(goal: Any, size: int) -> Any:
                     source=goal.source, object_state=state, goal_id=goal.id, name=goal.name)
 
 
-def reach_stored_goal(engine: Any, goal_id: int, run_id: int, config: Any = None, progress: Any = None,
-                      should_stop: Any = None, device: str | None = None, replace: bool = False) -> dict[str, Any]:
-    """Reach stored goal ``goal_id`` with run ``run_id``: load both, run ``core.goals.run_reach`` into the
-    store. Raises ValueError when the goal belongs to another kitchen or already has trials with this
+def reach_stored_goal(engine: Any, data_dir: Path, goal_id: int, run_id: int, config: Any = None,
+                      progress: Any = None, should_stop: Any = None, device: str | None = None,
+                      replace: bool = False) -> dict[str, Any]:
+    """Reach stored goal ``goal_id`` with run ``run_id`` (its folder under ``data_dir``): load both, run
+    ``core.goals.run_reach`` into the store. Raises ValueError when the goal belongs to another kitchen or already has trials with this
     run (unless ``replace``, which deletes those trial rows first), FileNotFoundError when the run has
     no checkpoint yet."""
     import sqlalchemy as sa
@@ -128,7 +129,7 @@ def reach_stored_goal(engine: Any, goal_id: int, run_id: int, config: Any = None
         if earlier:
             session.execute(sa.delete(GoalTrial).where(GoalTrial.goal_id == goal_id, GoalTrial.run_id == run_id))
             session.commit()
-    run = load_run_context(run_id, store, device=device, progress=progress)
+    run = load_run_context(run_id, store, data_dir=data_dir, device=device, progress=progress)
     if goal_row.kitchen != run.kitchen:
         raise ValueError(f"goal {goal_id} is in {goal_row.kitchen}, run {run_id} explored {run.kitchen}")
     goal = goal_spec_from_row(goal_row, run.trajectories[0][1].frames.shape[1] if run.trajectories else 128)
@@ -185,14 +186,14 @@ def create_captured_goal(session: Any, kitchen: str, target: str, size: int, see
                             sim_state=captured.sim_state.astype("float64").tobytes())
 
 
-def _store_goal(engine: Any, spec: str, run_id: int, seed: int) -> int:
+def _store_goal(engine: Any, data_dir: Path, spec: str, run_id: int, seed: int) -> int:
     """Store the goal named on the command line and return its id (a number is taken as an id)."""
     from core.explore.checkpoint import load_config, run_dir
     from storage.db import session_factory
 
     if spec.isdigit():
         return int(spec)
-    config = load_config(run_dir(run_id))
+    config = load_config(run_dir(data_dir, run_id))
     size = config.env.image_size
     with session_factory(engine)() as session:
         if spec == "capture":
@@ -228,17 +229,18 @@ def _handle(args: argparse.Namespace) -> int:
     from core.goals import ReachConfig
     from core.runtime import configure_threads
     from core.types import Cancelled
-    from storage.db import make_engine, upgrade
+    from server.lab import open_database
+    from server.settings import Settings
 
-    engine = make_engine()
-    upgrade(engine)
+    settings = Settings.from_env()
+    engine = open_database(settings)
     if args.table:
         return _print_table(engine, args.json)
     if args.goal is None or args.run is None:
         raise SystemExit("alan reach needs --goal and --run (or --table)")
     configure_threads()
     try:
-        goal_id = _store_goal(engine, args.goal, args.run, args.seed)
+        goal_id = _store_goal(engine, settings.data_dir, args.goal, args.run, args.seed)
     except (ValueError, FileNotFoundError, RuntimeError) as error:
         raise SystemExit(f"cannot use --goal {args.goal!r} with run {args.run}: {error}") from error
     config = ReachConfig(top_trajectories=args.top, executions=args.executions, features=args.features,
@@ -267,7 +269,7 @@ def _handle(args: argparse.Namespace) -> int:
             print(event["message"], file=sys.stderr)
 
     try:
-        summary = reach_stored_goal(engine, goal_id, args.run, config, progress, device=args.device,
+        summary = reach_stored_goal(engine, settings.data_dir, goal_id, args.run, config, progress, device=args.device,
                                     replace=args.replace)
     except (Cancelled, KeyboardInterrupt):
         print("reaching stopped; finished trials are stored", file=sys.stderr)

@@ -64,7 +64,7 @@ def _goal_for(engine: Any, target: str, image_size: int) -> int:
     raise RuntimeError(f"no goal for {target}: {'; '.join(failures)}")
 
 
-def _explore(engine: Any, store: Any, key: Any, run_id: int, envs: dict, run_progress: Progress,
+def _explore(engine: Any, data_dir: Path, store: Any, key: Any, run_id: int, envs: dict, run_progress: Progress,
              should_stop: Callable[[], bool] | None) -> None:
     """Explore (or resume) run ``run_id`` to its total, keeping its status and metrics in the store."""
     from core.explore import ExploreConfig, run_exploration
@@ -93,8 +93,8 @@ def _explore(engine: Any, store: Any, key: Any, run_id: int, envs: dict, run_pro
         run_progress({**event, "run": key.name, "run_id": run_id})
 
     try:
-        run_exploration(config, store, run_id, progress=progress, should_stop=should_stop, metrics=metrics,
-                        env=envs[shape])
+        run_exploration(config, store, run_id, data_dir=data_dir, progress=progress, should_stop=should_stop,
+                        metrics=metrics, env=envs[shape])
     except Cancelled:
         with sessions() as session:
             crud.update_run(session, run_id, status="stopped")
@@ -133,7 +133,7 @@ def _records(engine: Any, config: Any, manifest: Any) -> tuple[list, list]:
     return exploration, trials
 
 
-def run_reproduction(engine: Any, config: Any, out_dir: Path, progress: Progress | None = None,
+def run_reproduction(engine: Any, data_dir: Path, config: Any, out_dir: Path, progress: Progress | None = None,
                      run_progress: Progress | None = None, should_stop: Callable[[], bool] | None = None
                      ) -> dict[str, Any]:
     """Explore every run of ``config`` (a ``core.reproduce.ReproduceConfig``), reach each object's goal with
@@ -187,7 +187,7 @@ def run_reproduction(engine: Any, config: Any, out_dir: Path, progress: Progress
                                              name=f"reproduce {key.name}").id
                 entry = manifest.runs[key.name] = RunEntry(run_id=run_id)
                 manifest.save()
-            _explore(engine, store, key, entry.run_id, envs, inner, should_stop)
+            _explore(engine, data_dir, store, key, entry.run_id, envs, inner, should_stop)
             entry.explored = True
             manifest.save()
             finished("explore", key, skipped=False)
@@ -206,7 +206,7 @@ def run_reproduction(engine: Any, config: Any, out_dir: Path, progress: Progress
             manifest.goals[key.target] = _goal_for(engine, key.target, size)
             manifest.save()
         reach = ReachConfig(features=config.features, seed=key.seed)
-        reach_stored_goal(engine, manifest.goals[key.target], entry.run_id, reach,
+        reach_stored_goal(engine, data_dir, manifest.goals[key.target], entry.run_id, reach,
                           progress=lambda event, key=key: inner({**event, "run": key.name}),
                           should_stop=should_stop, device=config.device, replace=True)
         entry.reached = True
@@ -228,7 +228,8 @@ def _handle(args: argparse.Namespace) -> int:
     from core.reproduce import ReproduceConfig
     from core.runtime import configure_threads
     from core.types import Cancelled
-    from storage.db import make_engine, upgrade
+    from server.lab import open_database
+    from server.settings import Settings
 
     try:
         config = ReproduceConfig(preset=args.preset, targets=tuple(args.targets), methods=tuple(args.methods),
@@ -237,8 +238,8 @@ def _handle(args: argparse.Namespace) -> int:
     except (AssertionError, KeyError) as error:
         raise SystemExit(f"alan reproduce: {error}") from error
     configure_threads()
-    engine = make_engine()
-    upgrade(engine)
+    settings = Settings.from_env()
+    engine = open_database(settings)
     overall = tqdm(total=2 * len(config.keys()), desc="reproduce", unit="stage", file=sys.stderr, dynamic_ncols=True)
     current: dict[str, Any] = {}
 
@@ -263,7 +264,7 @@ def _handle(args: argparse.Namespace) -> int:
         current["bar"].refresh()
 
     try:
-        summary = run_reproduction(engine, config, Path(args.out), progress, run_progress)
+        summary = run_reproduction(engine, settings.data_dir, config, Path(args.out), progress, run_progress)
     except (Cancelled, KeyboardInterrupt):
         print("reproduction stopped; run the same command again to continue", file=sys.stderr)
         return 130

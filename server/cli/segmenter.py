@@ -29,7 +29,8 @@ def _train(args: argparse.Namespace) -> int:
     from core.change.checkpoints import model_path, train_and_save
     from core.change.dataset import DatasetConfig
     from core.change.training import TrainConfig
-    from core.runtime import configure_threads, data_dir
+    from core.runtime import configure_threads
+    from server.settings import Settings
 
     configure_threads(args.threads)
     dataset = DatasetConfig()
@@ -38,13 +39,14 @@ def _train(args: argparse.Namespace) -> int:
     training = TrainConfig(seed=args.seed)
     if args.epochs is not None:
         training = replace(training, epochs=args.epochs)
-    path = args.out or model_path()
+    data_dir = Settings.from_env().data_dir
+    path = args.out or model_path(data_dir)
     command = (
         f"alan segmenter train --train {dataset.train_configurations} --val {dataset.val_configurations}"
         f" --test {dataset.test_configurations} --epochs {training.epochs} --seed {training.seed}"
         + (f" --out {args.out}" if args.out else "")
     )
-    model, metadata = train_and_save(path, data_dir(), dataset, training, command=command, show_bar=True)
+    model, metadata = train_and_save(path, data_dir, dataset, training, command=command, show_bar=True)
     summary = {key: metadata[key] for key in ("command", "sizes", "data_seeds", "val_iou", "render_seconds",
                                                "train_seconds")}
     summary["test_iou"] = metadata["test"]["iou"]

@@ -36,6 +36,7 @@ def run_explore(context: JobContext) -> dict[str, Any]:
         config,
         context.lab.store,
         run_id,
+        data_dir=context.lab.data_dir,
         progress=context.progress,
         should_stop=context.should_stop,
         metrics=record_metrics,

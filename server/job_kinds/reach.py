@@ -24,6 +24,7 @@ def run_reach_job(context: JobContext) -> dict[str, Any]:
     )
     summary = reach_stored_goal(
         context.lab.engine,
+        context.lab.data_dir,
         params["goal_id"],
         context.run_id,
         config=config,

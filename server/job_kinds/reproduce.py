@@ -1,4 +1,4 @@
-"""The "reproduce" job kind: ``alan reproduce`` from the dashboard, writing under ``$ALAN_DATA/reproductions/``."""
+"""The "reproduce" job kind: ``alan reproduce`` from the dashboard, writing under the data directory's ``reproductions/``."""
 
 from __future__ import annotations
 
@@ -51,12 +51,12 @@ def check_reproduce_params(params: dict[str, Any]) -> None:
 
 def run_reproduce_job(context: JobContext) -> dict[str, Any]:
     """Explore, reach and report (``server.cli.reproduce.run_reproduction``); the folder is
-    ``$ALAN_DATA/reproductions/<name>``, so a job started again with the same name continues the earlier one."""
+    ``<data_dir>/reproductions/<name>``, so a job started again with the same name continues the earlier one."""
     from server.cli.reproduce import run_reproduction
 
     config, name = reproduction_plan(context.params)
-    out_dir = context.lab.settings.data_dir / "reproductions" / name
-    summary = run_reproduction(context.lab.engine, config, out_dir, progress=context.progress,
+    out_dir = context.lab.data_dir / "reproductions" / name
+    summary = run_reproduction(context.lab.engine, context.lab.data_dir, config, out_dir, progress=context.progress,
                                should_stop=context.should_stop)
     return jsonable(summary)
 

@@ -12,9 +12,9 @@ def run_segmenter(context: JobContext) -> dict[str, Any]:
     """Load the lab's segmenter, training (and saving) it under the data directory when there is none."""
     from core.change import load_or_train_segmenter
 
-    segmenter = load_or_train_segmenter(context.lab.settings.data_dir, progress=context.progress)
+    segmenter = load_or_train_segmenter(context.lab.data_dir, progress=context.progress)
     parameters = sum(parameter.numel() for parameter in segmenter.parameters())
-    return jsonable({"parameters": parameters, "data_dir": context.lab.settings.data_dir})
+    return jsonable({"parameters": parameters, "data_dir": context.lab.data_dir})
 
 
 def check_segmenter_params(params: dict[str, Any]) -> None:

@@ -49,7 +49,6 @@ def test_bench_quick_json_has_every_named_figure(tmp_path, monkeypatch, capsys):
 
     monkeypatch.setenv("ALAN_DATA", str(tmp_path / "data"))
     monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
-    monkeypatch.delenv("ALAN_DB_URL", raising=False)
     monkeypatch.setattr(suite, "QUICK", TINY)
     torch.set_num_threads(1)
 

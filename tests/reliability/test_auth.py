@@ -40,9 +40,8 @@ TRAVERSALS = (
 
 @pytest.fixture
 def lab_client(tmp_path, monkeypatch):
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
     monkeypatch.delenv("ALAN_CORS_ORIGINS", raising=False)
-    settings = Settings.from_env(viser_enabled=False, workers=1)
+    settings = Settings.from_env(data_dir=tmp_path, viser_enabled=False, workers=1)
     with TestClient(create_app(settings)) as client:
         add_run(client.app.state.lab, successes=(True, False))
         yield client, settings.token_path.read_text().strip()

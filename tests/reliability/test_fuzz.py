@@ -32,7 +32,6 @@ own tests. ``POST /api/runs`` is fuzzed with a token, its runs created unstarted
 
 @pytest.fixture
 def app(tmp_path, monkeypatch):
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
     monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
     lab_settings = Settings(data_dir=tmp_path, viser_enabled=False, workers=1, keepalive_seconds=0.5)
     with TestClient(create_app(lab_settings)) as client:

@@ -24,11 +24,15 @@ from storage.models import Run
 
 
 @pytest.fixture
-def settings(tmp_path, monkeypatch) -> Settings:
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
-    monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
-    monkeypatch.delenv("ALAN_DB_URL", raising=False)
+def settings(tmp_path) -> Settings:
     return Settings(data_dir=tmp_path, viser_enabled=False, workers=2, heartbeat_seconds=0.2, keepalive_seconds=0.5)
+
+
+@pytest.fixture
+def cli_settings(settings, monkeypatch) -> Settings:
+    """``settings`` put in the environment too, where the ``alan`` commands run in-process read them."""
+    monkeypatch.setenv("ALAN_DATA", str(settings.data_dir))
+    return settings
 
 
 @pytest.fixture

@@ -24,6 +24,7 @@ def test_settings_from_the_environment(monkeypatch, tmp_path):
         monkeypatch.setenv(name, value)
     settings = Settings.from_env(port=9100)
     assert settings.data_dir == tmp_path and settings.db_url == "postgresql://lab@db/alan"
+    assert settings.database_url == "postgresql://lab@db/alan"
     assert (settings.host, settings.port, settings.viser_port, settings.workers) == ("0.0.0.0", 9100, 9001, 3)
     assert settings.cors_origins == ("http://a.example", "http://b.example") and not settings.viser_enabled
     assert settings.token_path == tmp_path / "operator-token"
@@ -38,6 +39,7 @@ def test_defaults_bind_localhost_without_cors(monkeypatch):
     settings = Settings.from_env()
     assert (settings.host, settings.port, settings.viser_port, settings.workers) == ("127.0.0.1", 8000, 8080, 2)
     assert settings.cors_origins == () and settings.data_dir == Path("data").resolve()
+    assert settings.database_url == f"sqlite:///{Path('data').resolve() / 'alan.db'}"
 
 
 def test_cors_only_when_configured(client, settings):
@@ -114,10 +116,3 @@ def test_a_slow_subscriber_loses_events_instead_of_memory():
 
     assert asyncio.run(scenario()) == (2, 3)
 
-
-def test_core_uses_the_labs_data_directory(settings, monkeypatch, tmp_path_factory):
-    from core.runtime import data_dir
-
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path_factory.mktemp("elsewhere")))
-    with TestClient(create_app(settings)):
-        assert data_dir() == settings.data_dir

@@ -27,7 +27,8 @@ def free_port() -> int:
         return probe.getsockname()[1]
 
 
-def test_operator_add_prints_a_token_that_authenticates(settings, capsys):
+def test_operator_add_prints_a_token_that_authenticates(cli_settings, capsys):
+    settings = cli_settings
     assert main(["operator", "add", "alice"]) == 0
     added = capsys.readouterr()
     token = added.out.strip()
@@ -76,11 +77,11 @@ def test_serve_brings_the_lab_up_and_down(tmp_path):
     assert token not in output.split("first operator token", 1)[-1].split("\n", 2)[-1], "the token is printed once"
 
 
-def test_explore_compile_without_a_compiler_fails_before_making_a_run(settings, capsys, monkeypatch):
+def test_explore_compile_without_a_compiler_fails_before_making_a_run(cli_settings, capsys, monkeypatch):
     import shutil
 
     monkeypatch.setattr(shutil, "which", lambda name: None)
     assert main(["explore", "--preset", "smoke", "--compile"]) == 2
     assert "C++ compiler" in capsys.readouterr().err
-    data = Path(os.environ["ALAN_DATA"])
+    data = cli_settings.data_dir
     assert not (data / "runs").exists() and not (data / "alan.db").exists()

@@ -14,10 +14,8 @@ from storage.store import TrajectoryStore
 
 
 @pytest.fixture
-def engine(tmp_path, monkeypatch) -> sa.Engine:
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
-    monkeypatch.delenv("ALAN_DB_URL", raising=False)
-    engine = make_engine()
+def engine(tmp_path) -> sa.Engine:
+    engine = make_engine(f"sqlite:///{tmp_path / 'alan.db'}")
     upgrade(engine)
     yield engine
     engine.dispose()

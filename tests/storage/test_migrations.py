@@ -9,7 +9,7 @@ from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 
-from storage.db import alembic_config, database_url, make_engine, upgrade
+from storage.db import alembic_config, make_engine, upgrade
 from storage.models import Base
 
 
@@ -28,7 +28,7 @@ def test_upgrade_twice_is_a_no_op(engine):
 
 
 def test_sqlite_pragmas(engine, tmp_path):
-    assert database_url() == f"sqlite:///{tmp_path / 'alan.db'}"
+    assert engine.url.render_as_string() == f"sqlite:///{tmp_path / 'alan.db'}"
     with engine.connect() as connection:
         assert connection.exec_driver_sql("PRAGMA journal_mode").scalar_one() == "wal"
         assert connection.exec_driver_sql("PRAGMA foreign_keys").scalar_one() == 1
@@ -36,10 +36,12 @@ def test_sqlite_pragmas(engine, tmp_path):
 
 
 def test_db_url_override(tmp_path, monkeypatch):
+    from server.settings import Settings
+
     url = f"sqlite:///{tmp_path / 'elsewhere.db'}"
     monkeypatch.setenv("ALAN_DB_URL", url)
-    assert database_url() == url
-    engine = make_engine()
+    assert Settings.from_env().database_url == url
+    engine = make_engine(url)
     upgrade(engine)
     assert (tmp_path / "elsewhere.db").exists()
     engine.dispose()

@@ -23,7 +23,7 @@ def test_metadata_names_command_seeds_and_iou() -> None:
 
 
 def test_iou_on_fresh_renders() -> None:
-    model = load_segmenter(SHIPPED_CHECKPOINT)
+    model = read_segmenter(SHIPPED_CHECKPOINT)[0]
     fresh = DatasetConfig(test_configurations=3, test_seed=8123)
     figures = split_figures(model, render_split(fresh, "test"))
     assert figures["images"] == 12
@@ -31,12 +31,11 @@ def test_iou_on_fresh_renders() -> None:
     assert min(figures["by_kitchen"].values()) >= 0.8, figures
 
 
-def test_the_lab_falls_back_to_the_shipped_checkpoint(tmp_path, monkeypatch) -> None:
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
+def test_the_lab_falls_back_to_the_shipped_checkpoint(tmp_path) -> None:
     model = load_or_train_segmenter(tmp_path)
     assert model.config == read_segmenter(SHIPPED_CHECKPOINT)[0].config
     assert not (tmp_path / "models").exists()
-    assert load_segmenter().config == model.config
+    assert load_segmenter(tmp_path).config == model.config
 
 
 def test_load_or_train_trains_once_on_first_need(tmp_path) -> None:

@@ -1,5 +1,5 @@
 """Fixtures: one kitchen for the in-process runs, and a migrated SQLite store (with the tests' tiny
-segmenter) under a temporary ALAN_DATA."""
+segmenter) in a temporary data directory (the test's ``tmp_path``)."""
 
 from __future__ import annotations
 
@@ -26,12 +26,11 @@ def kitchen():
 
 @pytest.fixture
 def lab(tmp_path, monkeypatch, install_segmenter):
-    """(store, sessions, new_run) over a fresh database; ``new_run(method, seed)`` returns a run id."""
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
+    """(store, sessions, new_run) over a fresh database in ``tmp_path``, the runs' data directory;
+    ``new_run(method, seed)`` returns a run id."""
     monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
-    monkeypatch.delenv("ALAN_DB_URL", raising=False)
     install_segmenter(tmp_path)
-    engine = make_engine()
+    engine = make_engine(f"sqlite:///{tmp_path / 'alan.db'}")
     upgrade(engine)
     sessions = session_factory(engine)
 

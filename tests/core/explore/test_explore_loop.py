@@ -13,7 +13,7 @@ from core.types import Cancelled
 from storage import crud
 
 
-def _explore(lab, kitchen, method: str, seed: int = 0, **overrides):
+def _explore(lab, kitchen, data_dir, method: str, seed: int = 0, **overrides):
     store, sessions, new_run = lab
     run_id = new_run(method, seed)
     config = resolve("smoke", method=method, seed=seed, **overrides)
@@ -24,14 +24,15 @@ def _explore(lab, kitchen, method: str, seed: int = 0, **overrides):
             crud.log_metrics(session, run_id, step, values)
         metrics.update(values)
 
-    summary = run_exploration(config, store, run_id, progress=events.append, metrics=record, env=kitchen)
+    summary = run_exploration(config, store, run_id, data_dir=data_dir, progress=events.append, metrics=record,
+                              env=kitchen)
     return run_id, config, summary, events, metrics
 
 
 @pytest.mark.parametrize("method", ["alan", "ec", "awr", "lexa", "random"])
-def test_each_method_explores_end_to_end_on_smoke(lab, kitchen, method):
+def test_each_method_explores_end_to_end_on_smoke(lab, kitchen, tmp_path, method):
     store, sessions, _ = lab
-    run_id, config, summary, events, metrics = _explore(lab, kitchen, method)
+    run_id, config, summary, events, metrics = _explore(lab, kitchen, tmp_path, method)
     schedule = config.schedule
     total = schedule.total_trajectories
     assert store.count(run_id) == total == summary["stored"]
@@ -58,24 +59,24 @@ def test_each_method_explores_end_to_end_on_smoke(lab, kitchen, method):
         assert "loss/world_model" in crud.metric_names(session, run_id)
     done = [event["done"] for event in events if event["kind"] == "trajectory"]
     assert done == list(range(1, total + 1))
-    checkpoint = load_checkpoint(run_dir(run_id))
+    checkpoint = load_checkpoint(run_dir(tmp_path, run_id))
     assert checkpoint["stored"] == total and checkpoint["updates"] == summary["updates"]
     assert set(checkpoint["agent"]) >= {"world_model"}
 
 
-def test_random_method_is_reproducible_from_its_seed(lab, kitchen):
+def test_random_method_is_reproducible_from_its_seed(lab, kitchen, tmp_path):
     store = lab[0]
     short = {"schedule": {"random_trajectories": 1, "explore_trajectories": 1}}
-    first, *_ = _explore(lab, kitchen, "random", seed=11, **short)
-    second, *_ = _explore(lab, kitchen, "random", seed=11, **short)
-    other, *_ = _explore(lab, kitchen, "random", seed=12, **short)
+    first, *_ = _explore(lab, kitchen, tmp_path, "random", seed=11, **short)
+    second, *_ = _explore(lab, kitchen, tmp_path, "random", seed=11, **short)
+    other, *_ = _explore(lab, kitchen, tmp_path, "random", seed=12, **short)
     for index in range(store.count(first)):
         np.testing.assert_array_equal(store.load(first, index).actions, store.load(second, index).actions)
         np.testing.assert_array_equal(store.load(first, index).frames, store.load(second, index).frames)
     assert not np.array_equal(store.load(first, 0).actions, store.load(other, 0).actions)
 
 
-def test_should_stop_cancels_at_a_safe_point_and_the_run_resumes(lab, kitchen):
+def test_should_stop_cancels_at_a_safe_point_and_the_run_resumes(lab, kitchen, tmp_path):
     store, _, new_run = lab
     run_id = new_run("ec")
     config = resolve("smoke", method="ec")
@@ -85,10 +86,10 @@ def test_should_stop_cancels_at_a_safe_point_and_the_run_resumes(lab, kitchen):
         return store.count(run_id) >= 3
 
     with pytest.raises(Cancelled):
-        run_exploration(config, store, run_id, should_stop=should_stop, env=kitchen)
+        run_exploration(config, store, run_id, data_dir=tmp_path, should_stop=should_stop, env=kitchen)
     assert store.count(run_id) == 3
-    assert load_checkpoint(run_dir(run_id))["stored"] == 3
-    summary = run_exploration(config, store, run_id, env=kitchen)
+    assert load_checkpoint(run_dir(tmp_path, run_id))["stored"] == 3
+    summary = run_exploration(config, store, run_id, data_dir=tmp_path, env=kitchen)
     assert summary["resumed_from"] == 3
     assert store.count(run_id) == total
     # Every index once; the kitchen was started fresh at index 0 and again where the run resumed.

@@ -19,7 +19,7 @@ from storage.models import Status
 REPO = Path(__file__).resolve().parents[3]
 
 
-def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, tmp_path, capsys):
+def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, tmp_path, capsys, monkeypatch):
     store, sessions, _ = lab
     total, kill_after = 4, 3
     env = {**os.environ, "ALAN_DATA": str(tmp_path), "ALAN_TORCH_THREADS": "1", "MUJOCO_GL": "egl",
@@ -44,17 +44,18 @@ def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, tm
     assert process.returncode == -signal.SIGKILL
     stored = store.count(run_id)
     assert kill_after <= stored <= total
-    checkpoint = load_checkpoint(run_dir(run_id))
+    checkpoint = load_checkpoint(run_dir(tmp_path, run_id))
     assert checkpoint is not None and checkpoint["stored"] <= stored
 
     # Resume with the CLI: it reads the saved config and continues at the store's count.
+    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
     assert main(["explore", "--resume", str(run_id), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["resumed_from"] == stored and summary["stored"] == store.count(run_id) == total
     seeds = [store.load(run_id, index).info["reset_seed"] for index in range(total)]
     fresh = {0: trajectory_seed(4, 0), stored: trajectory_seed(4, stored)}
     assert seeds == [fresh.get(index) for index in range(total)]
-    assert load_checkpoint(run_dir(run_id))["stored"] == total
+    assert load_checkpoint(run_dir(tmp_path, run_id))["stored"] == total
     with sessions() as session:
         run = crud.get_run(session, run_id)
         assert run.status == Status.FINISHED and run.progress == 1.0

@@ -32,9 +32,8 @@ def test_trajectory_seeds_depend_on_run_seed_and_index_only():
     assert len(seeds) == 150
 
 
-def test_checkpoint_and_config_round_trip(tmp_path, monkeypatch):
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
-    directory = run_dir(7)
+def test_checkpoint_and_config_round_trip(tmp_path):
+    directory = run_dir(tmp_path, 7)
     assert directory == tmp_path / "runs" / "7"
     assert load_checkpoint(directory) is None
     config = resolve("smoke", method="ec", seed=5)
@@ -48,9 +47,8 @@ def test_checkpoint_and_config_round_trip(tmp_path, monkeypatch):
     assert sorted(path.name for path in directory.iterdir()) == ["checkpoint.pt", "config.json"]
 
 
-def test_a_failing_trainer_surfaces_in_the_sampler(tmp_path, monkeypatch):
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
-    engine = make_engine()
+def test_a_failing_trainer_surfaces_in_the_sampler(tmp_path):
+    engine = make_engine(f"sqlite:///{tmp_path / 'alan.db'}")
     upgrade(engine)
     with session_factory(engine)() as session:
         run_id = crud.create_run(session, kitchen="kitchen1", target="knife", method="ec", preset="smoke").id

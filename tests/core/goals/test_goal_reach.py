@@ -39,7 +39,8 @@ def _tiny_segmenter(env, data_dir) -> None:
 
 @pytest.fixture(scope="module")
 def explored(tmp_path_factory):
-    """A finished smoke-preset ``alan`` run on the cabinet, in a fresh store: (engine, store, run id, env)."""
+    """A finished smoke-preset ``alan`` run on the cabinet, in a fresh store and data directory:
+    (engine, store, run id, env, data directory)."""
     from core.explore import explore_config, run_exploration
     from core.kitchen import AlanKitchenEnv
     from storage import crud
@@ -48,21 +49,19 @@ def explored(tmp_path_factory):
 
     data_dir = tmp_path_factory.mktemp("data")
     with pytest.MonkeyPatch.context() as patch:
-        patch.setenv("ALAN_DATA", str(data_dir))
         patch.setenv("ALAN_TORCH_THREADS", "1")
-        patch.delenv("ALAN_DB_URL", raising=False)
         config = explore_config("smoke", "kitchen1", "cabinet", "alan", seed=0)
         env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=config.env.image_size,
                              episode_length=config.env.episode_length, reset_mode=config.env.reset_mode)
         _tiny_segmenter(env, data_dir)
-        engine = make_engine()
+        engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
         upgrade(engine)
         store = TrajectoryStore(engine)
         with session_factory(engine)() as session:
             run_id = crud.create_run(session, kitchen="kitchen1", target="cabinet", method="alan", preset="smoke",
                                      config=config.to_dict()).id
-        run_exploration(config, store, run_id, env=env)
-        yield engine, store, run_id, env
+        run_exploration(config, store, run_id, data_dir=data_dir, env=env)
+        yield engine, store, run_id, env, data_dir
         engine.dispose()
         env.close()
 
@@ -72,8 +71,8 @@ def test_reach_end_to_end_at_smoke_scale_stores_ten_trials(explored):
     from storage import crud
     from storage.db import session_factory
 
-    engine, store, run_id, env = explored
-    run = load_run_context(run_id, store)
+    engine, store, run_id, env, data_dir = explored
+    run = load_run_context(run_id, store, data_dir=data_dir)
     assert len(run.trajectories) == store.count(run_id) == 4
     # The goal: the last frame of the run's third trajectory, with the object state there.
     source_index, source = run.trajectories[2]
@@ -82,7 +81,8 @@ def test_reach_end_to_end_at_smoke_scale_stores_ten_trials(explored):
         goal_id = crud.create_goal(session, kitchen="kitchen1", target="cabinet", source="captured",
                                    image_png=encode_png(goal_image), object_state=goal_state.tolist()).id
     events = []
-    summary = reach_stored_goal(engine, goal_id, run_id, ReachConfig(features="pixels"), progress=events.append)
+    summary = reach_stored_goal(engine, data_dir, goal_id, run_id, ReachConfig(features="pixels"),
+                                progress=events.append)
 
     assert summary["trials"] == 10 and summary["method"] == "alan"
     retrieved = next(event for event in events if event["kind"] == "retrieved")
@@ -108,12 +108,12 @@ def test_reach_end_to_end_at_smoke_scale_stores_ten_trials(explored):
     assert stored.change.shape == (steps + 1, *source.change.shape[1:])
     # A second attempt must ask to replace the first one's trial rows.
     with pytest.raises(ValueError, match="already has 10 trials"):
-        reach_stored_goal(engine, goal_id, run_id, ReachConfig(features="pixels"))
+        reach_stored_goal(engine, data_dir, goal_id, run_id, ReachConfig(features="pixels"))
 
 
 def test_refinement_starts_from_the_retrieved_actions_and_cancels(explored):
-    engine, store, run_id, env = explored
-    run = load_run_context(run_id, store)
+    engine, store, run_id, env, data_dir = explored
+    run = load_run_context(run_id, store, data_dir=data_dir)
     _, source = run.trajectories[1]
     goal_image = np.array(source.frames[3])
     actor = GoalActor(run.world_model, goal_image, source.actions[:3], run.cem, 0.3, torch.Generator().manual_seed(0),
@@ -180,13 +180,14 @@ def test_captured_goals_need_the_goal_event_and_uploaded_ones_get_a_hint():
     assert success_table(records)["alan"]["cabinet"].rate == 0.5
 
 
-def test_the_cli_stores_an_uploaded_goal_reaches_it_and_prints_the_table(explored, tmp_path, capsys):
+def test_the_cli_stores_an_uploaded_goal_reaches_it_and_prints_the_table(explored, tmp_path, capsys, monkeypatch):
     from server.cli import main
     from server.cli.reach import stored_table
     from storage import crud
     from storage.db import session_factory
 
-    engine, store, run_id, env = explored
+    engine, store, run_id, env, data_dir = explored
+    monkeypatch.setenv("ALAN_DATA", str(data_dir))
     path = tmp_path / "my_goal.png"
     path.write_bytes(encode_png(np.array(store.load(run_id, 3).frames[4])))
     code = main(["reach", "--goal", str(path), "--run", str(run_id), "--features", "pixels", "--top", "1",
@@ -227,7 +228,7 @@ def test_a_perturbed_kitchen_frame_retrieves_its_own_trajectory_first(explored):
     from core.goals.knn import retrieve
     from tests.core.goals.synthetic import perturb
 
-    engine, store, run_id, env = explored
+    engine, store, run_id, env, _ = explored
     trajectories = [np.array(store.load(run_id, index).frames) for index in range(store.count(run_id))]
     steps = len(trajectories[0]) - 1
     for known, step in [(1, steps), (2, steps - 1), (3, steps)]:

@@ -10,8 +10,7 @@ from PIL import Image
 from server.cli import main
 
 
-def test_show_writes_pictures_of_both_cameras(tmp_path, capsys, monkeypatch):
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path / "data"))
+def test_show_writes_pictures_of_both_cameras(tmp_path, capsys):
     assert main(["kitchen", "show", "--kitchen", "kitchen2", "--out", str(tmp_path), "--size", "60"]) == 0
     listing = json.loads(capsys.readouterr().out)
     assert len(listing["files"]) == 9
@@ -22,8 +21,7 @@ def test_show_writes_pictures_of_both_cameras(tmp_path, capsys, monkeypatch):
     assert not np.array_equal(masks, np.asarray(Image.open(tmp_path / "kitchen2_left_rgb.png")))
 
 
-def test_check_json_reports_one_setting(capsys, monkeypatch, tmp_path):
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
+def test_check_json_reports_one_setting(capsys):
     code = main(["kitchen", "check", "--json", "--setting", "kitchen2/pot", "--seeds", "1"])
     out = capsys.readouterr().out
     report = json.loads(out)["settings"]["kitchen2/pot"]

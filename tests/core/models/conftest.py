@@ -1,4 +1,4 @@
-"""Fixtures for the model tests: one torch thread, a private data directory, one trained tiny model."""
+"""Fixtures for the model tests: one torch thread, one trained tiny model."""
 
 from __future__ import annotations
 
@@ -11,12 +11,6 @@ from tests.core.models.synthetic import trained_tiny_world_model
 @pytest.fixture(autouse=True, scope="session")
 def _one_thread() -> None:
     torch.set_num_threads(1)
-
-
-@pytest.fixture(autouse=True)
-def _data_dir(tmp_path, monkeypatch):
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path / "data"))
-    return tmp_path / "data"
 
 
 @pytest.fixture(scope="session")

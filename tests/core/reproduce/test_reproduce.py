@@ -15,10 +15,10 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture
 def lab_data(tmp_path, monkeypatch, install_segmenter):
-    """A fresh ALAN_DATA holding the tests' tiny robot segmenter, so nothing trains m_phi."""
+    """A fresh data directory ``tmp_path/data`` holding the tests' tiny robot segmenter, so nothing trains
+    m_phi; it is in the environment too, for the ``alan reproduce`` run in-process."""
     monkeypatch.setenv("ALAN_DATA", str(tmp_path / "data"))
     monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
-    monkeypatch.delenv("ALAN_DB_URL", raising=False)
     install_segmenter(tmp_path / "data")
     return tmp_path
 
@@ -40,14 +40,15 @@ def test_reproduce_writes_the_report_resumes_a_stopped_run_and_skips_finished_on
     out = lab_data / "out"
     config = ReproduceConfig(preset="smoke", targets=("cabinet",), methods=("alan", "random"), seeds=1,
                              features="pixels")
-    engine = make_engine()
+    data_dir = lab_data / "data"
+    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
     upgrade(engine)
     trajectories = resolve("smoke").schedule.total_trajectories
 
     # Stop during the second run's exploration: the first run is finished, the second is left stopped.
     seen = []
     with pytest.raises(Cancelled):
-        run_reproduction(engine, config, out, run_progress=seen.append,
+        run_reproduction(engine, data_dir, config, out, run_progress=seen.append,
                          should_stop=lambda: any(e.get("run") == "cabinet/random/seed0" and e.get("kind") == "trajectory"
                                                  for e in seen))
     first_runs = _runs(engine)
@@ -82,7 +83,7 @@ def test_reproduce_writes_the_report_resumes_a_stopped_run_and_skips_finished_on
 
     # A third invocation finds everything finished: nothing explored, nothing reached again.
     events = []
-    again = run_reproduction(engine, config, out, progress=events.append)
+    again = run_reproduction(engine, data_dir, config, out, progress=events.append)
     stages = [event for event in events if event["stage"] in ("explore", "reach")]
     assert len(stages) == 4 and all(event["skipped"] for event in stages)
     assert _runs(engine) == runs and again["trials"] == 20

@@ -11,9 +11,7 @@ from server.settings import Settings
 
 @pytest.fixture
 def client(tmp_path, monkeypatch):
-    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
     monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
-    monkeypatch.delenv("ALAN_DB_URL", raising=False)
     settings = Settings(data_dir=tmp_path, viser_enabled=False, workers=1, heartbeat_seconds=0.2)
     with TestClient(create_app(settings)) as client:
         client.headers["Authorization"] = f"Bearer {settings.token_path.read_text().strip()}"
