@@ -12,9 +12,9 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import JSONResponse
 from starlette.types import ASGIApp, Receive, Scope, Send
 
+from server.api.errors import document_error_bodies, install_error_handler
 from server.api.router import api_router
 from server.auth import announce_first_token, ensure_first_operator
-from server.errors import document_error_bodies
 from server.job_kinds import register_builtin_kinds
 from server.lab import Lab
 from server.settings import Settings
@@ -92,6 +92,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         log.exception("unexpected error on %s %s", request.method, request.url.path)
         return JSONResponse(status_code=500, content={"detail": f"internal error: {type(error).__name__}"})
 
+    install_error_handler(app)
     app.include_router(api_router, prefix="/api")
     document_error_bodies(app)
     mount_dashboard(app)

@@ -1,71 +1,47 @@
-"""Client-facing errors with their HTTP status, raised by services and turned into JSON by the app."""
+"""Domain errors: what the lab refuses and why, raised by services and caught by every surface that calls them.
+
+Each carries the HTTP ``status`` the API answers it with and a ``detail`` message; only the app
+(``server.api.errors``) turns them into responses. The CLI, the jobs and the Viser view catch ``DomainError``.
+"""
 
 from __future__ import annotations
 
-from typing import Any
 
-from fastapi import FastAPI, HTTPException
+class DomainError(Exception):
+    """A request the lab refuses for a reason its sender can act on."""
 
-ERROR_MESSAGE = {
-    "title": "ErrorMessage",
-    "type": "object",
-    "properties": {"detail": {"type": "string", "title": "Detail"}},
-    "required": ["detail"],
-}
+    status = 400
+
+    def __init__(self, detail: str) -> None:
+        super().__init__(detail)
+        self.detail = detail
 
 
-class NotFound(HTTPException):
+class NotFound(DomainError):
     """404: the id names nothing."""
 
-    def __init__(self, detail: str) -> None:
-        super().__init__(404, detail)
+    status = 404
 
 
-class Conflict(HTTPException):
+class Conflict(DomainError):
     """409: the resource is in the wrong state for this request."""
 
-    def __init__(self, detail: str) -> None:
-        super().__init__(409, detail)
+    status = 409
 
 
-class Unprocessable(HTTPException):
+class Unprocessable(DomainError):
     """422: the request is well formed but its content is not acceptable."""
 
-    def __init__(self, detail: str) -> None:
-        super().__init__(422, detail)
+    status = 422
 
 
-class TooLarge(HTTPException):
+class TooLarge(DomainError):
     """413: an upload over the size or pixel limit."""
 
-    def __init__(self, detail: str) -> None:
-        super().__init__(413, detail)
+    status = 413
 
 
-class UnsupportedMedia(HTTPException):
+class UnsupportedMedia(DomainError):
     """415: an upload of a type the lab does not read."""
 
-    def __init__(self, detail: str) -> None:
-        super().__init__(415, detail)
-
-
-def document_error_bodies(app: FastAPI) -> None:
-    """Make ``/openapi.json`` tell the truth about 422: besides FastAPI's list of validation errors, the
-    API answers ``{"detail": "message"}`` when a well-formed request's content is refused (``Unprocessable``)."""
-    generate = app.openapi
-
-    def openapi() -> dict[str, Any]:
-        schema = generate()
-        components = schema.setdefault("components", {}).setdefault("schemas", {})
-        if "ErrorMessage" not in components:
-            components["ErrorMessage"] = ERROR_MESSAGE
-            either = {"anyOf": [{"$ref": "#/components/schemas/HTTPValidationError"},
-                                {"$ref": "#/components/schemas/ErrorMessage"}]}
-            for path in schema.get("paths", {}).values():
-                for operation in path.values():
-                    refused = operation.get("responses", {}).get("422", {}).get("content", {}).get("application/json")
-                    if refused is not None:
-                        refused["schema"] = either
-        return schema
-
-    app.openapi = openapi
+    status = 415

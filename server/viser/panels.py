@@ -173,7 +173,7 @@ class OperatorPanels:
             self.say(f"Not started: {error}")
             return []
         except (Conflict, Unprocessable) as error:
-            self.say(f"Not started ({error.status_code}): {error.detail}")
+            self.say(f"Not started ({error.status}): {error.detail}")
             return []
         self.say(f"Started run(s) {', '.join(f'#{run_id}' for run_id in run_ids)}.")
         self.refresh_runs()
@@ -241,7 +241,7 @@ class OperatorPanels:
             # The column (and the API's form field) hold 128 characters; a browser's file name may be longer.
             goal = store_upload(self.lab, self.view.kitchen, target, content, content_type, name[:128])
         except (TooLarge, Unprocessable, UnsupportedMedia) as error:
-            self.say(f"Goal refused ({error.status_code}): {error.detail}")
+            self.say(f"Goal refused ({error.status}): {error.detail}")
             return None
         self.goal_image.image = _decode_png(goal.image_png)
         self.say(f"Goal #{goal.id} uploaded for {self.view.kitchen}/{target}.")
@@ -258,7 +258,7 @@ class OperatorPanels:
         try:
             goal = store_capture(self.lab, self.view.kitchen, target)
         except Unprocessable as error:
-            self.say(f"Capture failed ({error.status_code}): {error.detail}")
+            self.say(f"Capture failed ({error.status}): {error.detail}")
             return None
         self.goal_image.image = _decode_png(goal.image_png)
         self.say(f"Goal #{goal.id} captured for {self.view.kitchen}/{target}.")

@@ -116,3 +116,31 @@ def test_a_slow_subscriber_loses_events_instead_of_memory():
 
     assert asyncio.run(scenario()) == (2, 3)
 
+
+
+def test_a_domain_error_is_answered_with_its_status_and_detail(settings):
+    from server.errors import Conflict, DomainError, NotFound
+
+    app = create_app(settings)
+
+    def refused() -> None:
+        raise Conflict("the run is busy")
+
+    app.add_api_route("/api/refused", refused)
+    app.router.routes.insert(0, app.router.routes.pop())  # ahead of the dashboard mounted at "/"
+    with TestClient(app) as client:
+        response = client.get("/api/refused")
+    assert response.status_code == 409 and response.json() == {"detail": "the run is busy"}
+    assert issubclass(NotFound, DomainError) and NotFound("no run").status == 404 and NotFound("no run").detail == "no run"
+
+
+def test_services_speak_no_http():
+    import ast
+
+    services = Path(__file__).resolve().parents[2] / "server" / "services"
+    for path in services.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([alias.name for alias in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            for name in names:
+                assert not name.startswith(("fastapi", "starlette", "server.api")), (path.name, name)
