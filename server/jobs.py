@@ -8,21 +8,47 @@ import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from pathlib import Path
+from typing import Any, Protocol
+
+import sqlalchemy as sa
+from sqlalchemy.orm import Session, sessionmaker
 
 from core.types import Cancelled
 from server.events import EventBus
 from server.ledger import JobLedger
+from server.settings import Settings
 from storage.models import Status
-
-if TYPE_CHECKING:
-    from server.lab import Lab
+from storage.store import TrajectoryStore
 
 log = logging.getLogger("alan.jobs")
 
 TERMINAL = (Status.FINISHED, Status.FAILED, Status.STOPPED, Status.INTERRUPTED)
 """States a job never leaves; "queued" and "running" are the live ones. A cancelled job ends "stopped",
 one stopped by a server shutdown ends "interrupted" (and can be resumed)."""
+
+
+class JobResources(Protocol):
+    """What a job may use of the lab that runs it (``server.lab.Lab`` is one): its settings and data
+    directory, the database and the trajectory store."""
+
+    @property
+    def settings(self) -> Settings: ...
+
+    @property
+    def data_dir(self) -> Path: ...
+
+    @property
+    def engine(self) -> sa.Engine: ...
+
+    @property
+    def sessions(self) -> sessionmaker[Session]: ...
+
+    @property
+    def read_sessions(self) -> sessionmaker[Session]: ...
+
+    @property
+    def store(self) -> TrajectoryStore: ...
 
 
 class RunBusy(RuntimeError):
@@ -39,13 +65,15 @@ class JobStopped(Cancelled):
 
 @dataclass
 class JobContext:
-    """What a running job sees: its parameters, the lab, progress reporting and the stop signal."""
+    """What a running job sees: its parameters, the lab's resources, progress reporting and the stop signal."""
 
     job_id: int
     kind: str
     run_id: int | None
     params: dict[str, Any]
-    lab: Lab
+    lab: JobResources
+    bus: EventBus
+    ledger: JobLedger
     _stop: threading.Event = field(default_factory=threading.Event)
     _stop_reason: str = "cancel"
     _last_write: float = 0.0
@@ -75,14 +103,14 @@ class JobContext:
         fraction = None
         if isinstance(done, int | float) and isinstance(total, int | float) and total > 0:
             fraction = max(0.0, min(1.0, float(done) / float(total)))
-        self.lab.bus.publish(
+        self.bus.publish(
             "progress", {"job_id": self.job_id, "kind": self.kind, "run_id": self.run_id, "fraction": fraction, **event}
         )
         now = time.monotonic()
         final = fraction is not None and fraction >= 1.0
         if final or now - self._last_write >= 0.25:
             self._last_write = now
-            self.lab.ledger.progress(self.job_id, fraction, event, owns_run=JOB_KINDS[self.kind].owns_run)
+            self.ledger.progress(self.job_id, fraction, event, owns_run=JOB_KINDS[self.kind].owns_run)
 
     def request_stop(self, reason: str) -> None:
         self._stop_reason = reason
@@ -121,7 +149,8 @@ class JobManager:
     to stop at a safe point (they checkpoint and end "interrupted") and waits for them.
     """
 
-    def __init__(self, lab: Lab, ledger: JobLedger, bus: EventBus, workers: int, heartbeat_seconds: float) -> None:
+    def __init__(self, lab: JobResources, ledger: JobLedger, bus: EventBus, workers: int,
+                 heartbeat_seconds: float) -> None:
         self._lab = lab
         self._ledger = ledger
         self._bus = bus
@@ -156,7 +185,8 @@ class JobManager:
                 if busy is not None:
                     raise RunBusy(f"run {run_id} already has live job {busy}")
             job_id = self._ledger.create(kind, params, run_id, run_state=Status.QUEUED if job_kind.owns_run else None)
-            context = JobContext(job_id=job_id, kind=kind, run_id=run_id, params=params, lab=self._lab)
+            context = JobContext(job_id=job_id, kind=kind, run_id=run_id, params=params, lab=self._lab,
+                                 bus=self._bus, ledger=self._ledger)
             self._contexts[job_id] = context
             self._futures[job_id] = self._executor.submit(self._execute, job_kind, context)
         self._bus.publish("job", {"job_id": job_id, "kind": kind, "run_id": run_id, "status": "queued"})
