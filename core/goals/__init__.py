@@ -4,7 +4,7 @@ The entry point the server's reach job and ``alan reach`` call::
 
     from core.goals import ReachConfig, load_run_context, run_reach
 
-    run = load_run_context(run_id, store)            # store: any core.types.ReplaySource
+    run = load_run_context(run_id, store, data_dir=data_dir)  # store: any core.types.ReplaySource
     summary = run_reach(
         goal,                    # GoalSpec(image (H, W, 3) uint8, kitchen, target, source, object_state, goal_id)
         run,                     # RunContext: the run's world model, f_c, kitchen factory, exploration data
@@ -15,7 +15,7 @@ The entry point the server's reach job and ``alan reach`` call::
     ) -> dict                    # goal_id, run_id, method, target, features, trials, matches,
                                  # oracle_successes, success_rate (None for uploaded goals), events
 
-``server.cli.reach.StoreTrialSink(engine)`` is the storage-backed sink (each trial a phase "goal"
+``server.services.reach.StoreTrialSink(engine)`` is the storage-backed sink (each trial a phase "goal"
 trajectory in a companion run of the source run, plus its GoalTrial row); ``goal_spec_from_row``
 turns a stored Goal into a GoalSpec. Goals: ``decode_goal_image`` validates uploads,
 ``capture_goal`` captures them from the simulator. Results: ``success_table`` / ``format_table``.

@@ -1,6 +1,6 @@
 """Reproducing the paper's exploration figure (Fig. 7) and goal table (Table I): the plan of runs and the report.
 
-What runs where: ``server.cli.reproduce.run_reproduction`` explores and reaches goals through the lab's
+What runs where: ``server.services.reproduce.run_reproduction`` explores and reaches goals through the lab's
 store (``alan reproduce`` and the server's "reproduce" job call it); this package holds what needs no
 storage: the plan (``ReproduceConfig``, ``RunKey``, the resumable ``Manifest``) and the report built
 from plain records (``write_report``: the figure PNG, the goal table in Markdown and CSV, raw CSVs).

@@ -1,10 +1,10 @@
-"""``alan explore``: one exploration run (Algorithm 1) into the store, with a progress bar."""
+"""``alan explore``: one exploration run (Algorithm 1) into the store (``server.services.exploration``), with a
+progress bar."""
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from typing import Any
 
@@ -39,46 +39,71 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _handle(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from core.explore import explore_config, run_exploration
-    from core.explore.checkpoint import load_config, run_dir
     from core.types import Cancelled
     from server.lab import open_database
+    from server.services.exploration import explore_run
     from server.settings import Settings
-    from storage import crud
     from storage.db import session_factory
     from storage.store import TrajectoryStore
 
-    if args.compile:
-        from core.planning import can_compile
-
-        if not can_compile(args.device or "cpu"):
-            print("alan explore: --compile needs a C++ compiler for torch.compile on CPU (g++ was not found)",
-                  file=sys.stderr)
-            return 2
+    if args.compile and not _can_compile(args.device):
+        print("alan explore: --compile needs a C++ compiler for torch.compile on CPU (g++ was not found)",
+              file=sys.stderr)
+        return 2
     settings = Settings.from_env()
     engine = open_database(settings)
     sessions = session_factory(engine)
-    store = TrajectoryStore(engine)
-    if args.resume is not None:
-        run_id = args.resume
-        config = load_config(run_dir(settings.data_dir, run_id))
+    run_id, config = _run_to_explore(args, settings.data_dir, sessions)
+    bar = _Bar(f"run {run_id} {config.method} {config.target}", config.schedule.total_trajectories)
+    try:
+        summary = explore_run(sessions, TrajectoryStore(engine), settings.data_dir, run_id, config,
+                              progress=bar.progress, record_checkpoints=True)
+    except (Cancelled, KeyboardInterrupt):
+        print(f"run {run_id} stopped; resume with: alan explore --resume {run_id}", file=sys.stderr)
+        return 130
+    finally:
+        bar.close()
+    if args.json:
+        print(json.dumps(summary, sort_keys=True))
     else:
-        config = explore_config(
-            args.preset, args.kitchen, args.target, args.method, seed=args.seed,
-            trajectories=args.trajectories, device=args.device, compile_planner=args.compile,
-        )
-        with sessions() as session:
-            run = crud.create_run(session, kitchen=config.kitchen, target=config.target, method=config.method,
-                                  preset=config.preset, seed=config.seed, config=config.to_dict(), name=args.name)
-            run_id = run.id
-    total = config.schedule.total_trajectories
-    title = f"run {run_id} {config.method} {config.target}"
-    bar = tqdm(total=total, desc=title, unit="traj", file=sys.stderr, dynamic_ncols=True)
+        print(f"run {run_id}: {summary['stored']} trajectories stored, {summary['updates']} updates, "
+              f"{summary['successes']} oracle successes", file=sys.stderr)
+    return 0
 
-    def progress(event: dict[str, Any]) -> None:
-        kind = event.get("kind")
+
+def _can_compile(device: str | None) -> bool:
+    from core.planning import can_compile
+
+    return can_compile(device or "cpu")
+
+
+def _run_to_explore(args: argparse.Namespace, data_dir: Any, sessions: Any) -> tuple[int, Any]:
+    """(run id, config): the run to resume with its saved config, or a new run from the preset."""
+    from core.explore import explore_config
+    from core.explore.checkpoint import load_config, run_dir
+    from server.services.runs import create_run
+
+    if args.resume is not None:
+        return args.resume, load_config(run_dir(data_dir, args.resume))
+    config = explore_config(
+        args.preset, args.kitchen, args.target, args.method, seed=args.seed,
+        trajectories=args.trajectories, device=args.device, compile_planner=args.compile,
+    )
+    with sessions() as session:
+        return create_run(session, config.to_dict(), args.name).id, config
+
+
+class _Bar:
+    """The run's trajectories as a bar on stderr, its postfix the latest successes, change and phase."""
+
+    def __init__(self, title: str, total: int) -> None:
+        from tqdm import tqdm
+
+        self.title = title
+        self.bar = tqdm(total=total, desc=title, unit="traj", file=sys.stderr, dynamic_ncols=True)
+
+    def progress(self, event: dict[str, Any]) -> None:
+        kind, bar, title = event.get("kind"), self.bar, self.title
         if kind in ("start", "trajectory", "finished"):
             bar.n = event["done"]
             bar.set_description_str(title, refresh=False)
@@ -86,48 +111,11 @@ def _handle(args: argparse.Namespace) -> int:
                 metrics = event["metrics"]
                 bar.set_postfix(successes=int(metrics["explore/successes"]),
                                 change=f"{metrics['explore/change_sum']:.0f}", phase=event["phase"], refresh=False)
-                with sessions() as session:
-                    crud.update_run(session, run_id, progress=event["done"] / total)
             bar.refresh()
         elif kind == "status":
             bar.set_description_str(f"{title}: {event['message']}")
         elif kind == "train" and "loss/world_model" in event["metrics"]:
             bar.set_description_str(f"{title} loss {event['metrics']['loss/world_model']:.1f}")
-        elif kind == "checkpoint":
-            # One row per step: the checkpoint file is rewritten in place, a repeat at a step adds nothing.
-            with sessions() as session:
-                latest = crud.latest_checkpoint(session, run_id)
-                if latest is None or latest.step < event["step"]:
-                    crud.add_checkpoint(session, run_id, event["step"], event["path"], event["metrics"])
 
-    def record_metrics(step: int, values: dict[str, float]) -> None:
-        # The Metric table holds numbers only; a diverged (NaN) loss still shows in the progress events.
-        finite = {name: value for name, value in values.items() if math.isfinite(value)}
-        with sessions() as session:
-            crud.log_metrics(session, run_id, step, finite)
-
-    with sessions() as session:
-        crud.update_run(session, run_id, status="running")
-    try:
-        summary = run_exploration(config, store, run_id, data_dir=settings.data_dir, progress=progress,
-                                  metrics=record_metrics)
-    except (Cancelled, KeyboardInterrupt):
-        bar.close()
-        with sessions() as session:
-            crud.update_run(session, run_id, status="stopped")
-        print(f"run {run_id} stopped; resume with: alan explore --resume {run_id}", file=sys.stderr)
-        return 130
-    except Exception as error:
-        bar.close()
-        with sessions() as session:
-            crud.update_run(session, run_id, status="failed", error=repr(error))
-        raise
-    bar.close()
-    with sessions() as session:
-        crud.update_run(session, run_id, status="finished", progress=1.0)
-    if args.json:
-        print(json.dumps(summary, sort_keys=True))
-    else:
-        print(f"run {run_id}: {summary['stored']} trajectories stored, {summary['updates']} updates, "
-              f"{summary['successes']} oracle successes", file=sys.stderr)
-    return 0
+    def close(self) -> None:
+        self.bar.close()

@@ -6,13 +6,13 @@ from typing import Any
 
 from server.job_kinds.results import jsonable
 from server.jobs import JobContext, JobKind
+from server.services.reach import reach_stored_goal
 
 
 def run_reach_job(context: JobContext) -> dict[str, Any]:
-    """kNN retrieval then CEM refinement over the run's data (``core.goals.run_reach`` through the
-    store-backed ``server.cli.reach.reach_stored_goal``); each trial lands as a GoalTrial row."""
+    """kNN retrieval then CEM refinement over the run's data (``server.services.reach.reach_stored_goal``);
+    each trial lands as a GoalTrial row."""
     from core.goals import ReachConfig
-    from server.cli.reach import reach_stored_goal
 
     assert context.run_id is not None, "a reach job belongs to the run whose data it uses"
     params = context.params

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
+from sqlalchemy.orm import Session
 
 from core.catalog import catalog
 from server.errors import TooLarge, Unprocessable
@@ -37,17 +38,8 @@ def store_upload(lab: Lab, kitchen: str, target: str, data: bytes, content_type:
 def store_capture(lab: Lab, kitchen: str, target: str, seed: int = 0, name: str = "") -> Goal:
     """Reset the kitchen, let the scripted expert reach the target's goal state, store that frame with
     the object and simulator state; Unprocessable when the expert does not get there."""
-    from core.goals import capture_goal
-
-    check_target(kitchen, target)
-    try:
-        captured = capture_goal(kitchen, target, image_size=lab.settings.policy_image_size, seed=seed)
-    except RuntimeError as error:
-        raise Unprocessable(str(error)) from error
-    goal = captured.goal
-    object_state = [float(value) for value in np.asarray(goal.object_state).ravel()]
-    return _store(lab, kitchen, target, "captured", goal.image, name or goal.name, object_state,
-                  array_bytes(captured.sim_state))
+    with lab.sessions() as session:
+        return capture(session, kitchen, target, lab.settings.policy_image_size, seed, name)
 
 
 def _store(lab: Lab, kitchen: str, target: str, source: Literal["uploaded", "captured"], image: np.ndarray, name: str,
@@ -55,3 +47,32 @@ def _store(lab: Lab, kitchen: str, target: str, source: Literal["uploaded", "cap
     with lab.sessions() as session:
         return crud.create_goal(session, kitchen=kitchen, target=target, source=source, image_png=encode_png(image),
                                 name=name, object_state=object_state, sim_state=sim_state)
+
+
+def capture(session: Session, kitchen: str, target: str, size: int, seed: int = 0, name: str = "") -> Goal:
+    """``store_capture`` at ``size`` x ``size`` into ``session``: how ``alan reach --goal capture`` and a
+    reproduction capture a goal at their run's image size."""
+    from core.goals import capture_goal
+
+    check_target(kitchen, target)
+    try:
+        captured = capture_goal(kitchen, target, image_size=size, seed=seed)
+    except RuntimeError as error:
+        raise Unprocessable(str(error)) from error
+    goal = captured.goal
+    object_state = [float(value) for value in np.asarray(goal.object_state).ravel()]
+    return crud.create_goal(session, kitchen=kitchen, target=target, source="captured", image_png=encode_png(goal.image),
+                            name=name or goal.name, object_state=object_state, sim_state=array_bytes(captured.sim_state))
+
+
+def store_image(session: Session, data: bytes, kitchen: str, target: str, size: int, name: str = "") -> Goal:
+    """An image file named on the command line stored as an uploaded goal, resized to ``size``
+    (``core.goals.decode_goal_image``: Unprocessable with the reason when it is not usable)."""
+    from core.goals import decode_goal_image
+
+    try:
+        image = decode_goal_image(data, size)
+    except ValueError as error:
+        raise Unprocessable(str(error)) from error
+    return crud.create_goal(session, kitchen=kitchen, target=target, source="uploaded", image_png=encode_png(image),
+                            name=name)

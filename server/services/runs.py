@@ -45,7 +45,7 @@ def get_run(session: Session, run_id: int) -> Run:
 
 
 def is_reach_run(run: Run) -> bool:
-    """Goal-reaching trials live in a companion run of their source run (``server.cli.reach``); it is
+    """Goal-reaching trials live in a companion run of their source run (``server.services.reach``); it is
     no exploration run, so listings and success curves leave it out unless asked."""
     return "reach" in (run.config or {})
 

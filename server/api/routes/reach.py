@@ -6,10 +6,9 @@ from fastapi import APIRouter, status
 
 from server.api.params import PathId, QueryId
 from server.deps import LabDep, OperatorDep, ReadSessionDep, SessionDep
-from server.errors import Conflict, NotFound, Unprocessable
+from server.errors import NotFound
 from server.schemas import GoalTrialPublic, JobsStarted, LabelSet, ReachCreate
-from server.services.goals import get_goal
-from server.services.runs import LIVE, get_run, trajectory_counts
+from server.services.reach import check_reachable
 from storage import crud
 from storage.models import GoalTrial
 
@@ -20,17 +19,8 @@ router = APIRouter(prefix="/reach", tags=["reach"])
 def start_reach(body: ReachCreate, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobsStarted:
     """One "reach" job per run. 404 for an unknown goal or run, 422 for a run of another kitchen,
     409 for a run that is still exploring or has no trajectories to retrieve from."""
-    goal = get_goal(session, body.goal_id)
     run_ids = list(dict.fromkeys(body.run_ids))
-    counts = trajectory_counts(session, run_ids)
-    for run_id in run_ids:
-        run = get_run(session, run_id)
-        if run.kitchen != goal.kitchen:
-            raise Unprocessable(f"goal {goal.id} is in {goal.kitchen}; run {run_id} explored {run.kitchen}")
-        if run.status in LIVE:
-            raise Conflict(f"run {run_id} is {run.status.value}; stop it or let it finish before reaching goals")
-        if counts.get(run_id, (0, 0))[0] == 0:
-            raise Conflict(f"run {run_id} has no trajectories to retrieve from")
+    check_reachable(session, body.goal_id, run_ids)
     session.rollback()
     params = body.model_dump(exclude={"run_ids"})
     return JobsStarted(job_ids=[lab.jobs.submit("reach", params, run_id=run_id) for run_id in run_ids])

@@ -67,7 +67,7 @@ def explored(tmp_path_factory):
 
 
 def test_reach_end_to_end_at_smoke_scale_stores_ten_trials(explored):
-    from server.cli.reach import reach_stored_goal, stored_table
+    from server.services.reach import reach_stored_goal, stored_table
     from storage import crud
     from storage.db import session_factory
 
@@ -182,7 +182,7 @@ def test_captured_goals_need_the_goal_event_and_uploaded_ones_get_a_hint():
 
 def test_the_cli_stores_an_uploaded_goal_reaches_it_and_prints_the_table(explored, tmp_path, capsys, monkeypatch):
     from server.cli import main
-    from server.cli.reach import stored_table
+    from server.services.reach import stored_table
     from storage import crud
     from storage.db import session_factory
 

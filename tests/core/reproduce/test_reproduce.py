@@ -34,7 +34,7 @@ def _runs(engine) -> list:
 def test_reproduce_writes_the_report_resumes_a_stopped_run_and_skips_finished_ones(lab_data, capsys):
     from core.explore import resolve
     from server.cli import main
-    from server.cli.reproduce import run_reproduction
+    from server.services.reproduce import run_reproduction
     from storage.db import make_engine, upgrade
 
     out = lab_data / "out"
@@ -91,7 +91,7 @@ def test_reproduce_writes_the_report_resumes_a_stopped_run_and_skips_finished_on
 
 
 def test_reproduce_job_parameters_are_validated():
-    from server.job_kinds.reproduce import reproduce_config
+    from server.services.reproduce import reproduce_config
 
     config = reproduce_config({"preset": "smoke", "targets": ["knife"], "methods": ["alan"], "seeds": 1})
     assert config.keys()[0].name == "knife/alan/seed0"

@@ -1,0 +1,217 @@
+"""Reproductions: every (object, method, seed) explored, each object's goal reached, the figure and the goal
+table written; resumable through the output folder's manifest. ``alan reproduce`` and the "reproduce" job
+call it.
+
+core is imported where it is used: it brings torch and MuJoCo, which the app does not load until a job
+needs them.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import sqlalchemy as sa
+
+from core.types import ProgressCallback
+from server.errors import Unprocessable
+from server.services import exploration
+from server.services.goal_intake import capture
+from server.services.reach import reach_stored_goal
+from server.services.runs import create_run
+from storage import crud
+from storage.crud import TrajectoryFilter
+from storage.db import session_factory
+from storage.store import TrajectoryStore
+
+NAME_PATTERN = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
+PARAMETERS = {"preset", "targets", "methods", "seeds", "trajectories", "features", "name"}
+"""What a "reproduce" job accepts; the output folder is always under the lab's data directory."""
+
+
+def reproduce_config(params: dict[str, Any]) -> Any:
+    """A ``core.reproduce.ReproduceConfig`` from job parameters (preset, targets, methods, seeds,
+    trajectories, features); ValueError when one is not valid."""
+    from core.reproduce import ReproduceConfig
+
+    unknown = set(params) - PARAMETERS
+    if unknown:
+        raise ValueError(f"unknown reproduce parameters {sorted(unknown)}; known: {sorted(PARAMETERS)}")
+    defaults = ReproduceConfig()
+    try:
+        return ReproduceConfig(
+            preset=str(params.get("preset", defaults.preset)),
+            targets=tuple(params.get("targets", defaults.targets)),
+            methods=tuple(params.get("methods", defaults.methods)),
+            seeds=int(params.get("seeds", defaults.seeds)),
+            trajectories=params.get("trajectories"),
+            features=str(params.get("features", defaults.features)),
+        )
+    except (AssertionError, KeyError, TypeError) as error:
+        raise ValueError(f"invalid reproduce parameters: {error}") from error
+
+
+def reproduction_plan(params: dict[str, Any]) -> tuple[Any, str]:
+    """(``ReproduceConfig``, folder name) from job parameters; ValueError when either is not valid.
+    ``name`` defaults to the preset."""
+    config = reproduce_config(params)
+    name = str(params.get("name", config.preset))
+    if not NAME_PATTERN.match(name):
+        raise ValueError(f"reproduction name {name!r} must match {NAME_PATTERN.pattern}")
+    return config, name
+
+
+def run_reproduction(engine: sa.Engine, data_dir: Path, config: Any, out_dir: Path,
+                     progress: ProgressCallback | None = None, run_progress: ProgressCallback | None = None,
+                     should_stop: Callable[[], bool] | None = None) -> dict[str, Any]:
+    """Explore every run of ``config`` (a ``core.reproduce.ReproduceConfig``), reach each object's goal with
+    each run, and write the report into ``out_dir``; what the manifest marks finished is skipped.
+
+    ``progress`` gets {"kind": "reproduce", "stage", "run", "done", "total"} per finished stage of a run
+    (exploration, then reaching: two units per run); ``run_progress`` gets the current run's own events
+    (the loop's and reaching's) with its "run" name. Raises ``core.types.Cancelled`` once ``should_stop()``.
+    """
+    from core.reproduce import Manifest, write_report
+
+    out_dir = Path(out_dir)
+    stages = _Stages(engine, data_dir, config, Manifest.open(out_dir, config), progress, run_progress, should_stop)
+    stages.emit({"kind": "reproduce", "stage": "start", "done": 0, "total": stages.total})
+    stages.explore_all()
+    stages.reach_all()
+    exploration_records, trials = _records(engine, config, stages.manifest)
+    paths = write_report(out_dir, exploration_records, trials, title=f"ALAN Lab reproduction, preset {config.preset}")
+    stages.emit({"kind": "reproduce", "stage": "report", "done": stages.total, "total": stages.total})
+    return {"out": str(out_dir), "runs": {name: entry.run_id for name, entry in stages.manifest.runs.items()},
+            "goals": dict(stages.manifest.goals), "files": {name: str(path) for name, path in paths.items()},
+            "trajectories": len(exploration_records), "trials": len(trials)}
+
+
+class _Stages:
+    """The two stages of a reproduction over its runs, with the manifest saved after each step."""
+
+    def __init__(self, engine: sa.Engine, data_dir: Path, config: Any, manifest: Any,
+                 progress: ProgressCallback | None, run_progress: ProgressCallback | None,
+                 should_stop: Callable[[], bool] | None) -> None:
+        self.engine, self.data_dir, self.config, self.manifest = engine, data_dir, config, manifest
+        self.emit = progress or (lambda event: None)
+        self.inner = run_progress or (lambda event: None)
+        self.should_stop = should_stop
+        self.sessions = session_factory(engine)
+        self.keys = config.keys()
+        self.total, self.done = 2 * len(self.keys), 0
+
+    def finished(self, stage: str, key: Any, skipped: bool) -> None:
+        self.done += 1
+        self.emit({"kind": "reproduce", "stage": stage, "run": key.name, "skipped": skipped, "done": self.done,
+                   "total": self.total})
+
+    def known(self, entry: Any) -> bool:
+        with self.sessions() as session:
+            return entry is not None and crud.get_run(session, entry.run_id) is not None
+
+    def explore_all(self) -> None:
+        """Explore each run to its total: a new run for a key the store does not know, a resume for one
+        left stopped; one kitchen per shape, shared by the runs that fit it."""
+        store = TrajectoryStore(self.engine)
+        envs: dict[tuple, Any] = {}
+        try:
+            for key in self.keys:
+                entry = self.manifest.runs.get(key.name)
+                if self.known(entry) and entry.explored:
+                    self.finished("explore", key, skipped=True)
+                    continue
+                if not self.known(entry):
+                    entry = self.manifest.runs[key.name] = self._new_run(key)
+                    self.manifest.save()
+                self._explore(store, key, entry.run_id, envs)
+                entry.explored = True
+                self.manifest.save()
+                self.finished("explore", key, skipped=False)
+        finally:
+            for env in envs.values():
+                env.close()
+
+    def _new_run(self, key: Any) -> Any:
+        from core.explore import explore_config
+        from core.reproduce.plan import RunEntry
+
+        run_config = explore_config(self.config.preset, key.kitchen, key.target, key.method, seed=key.seed,
+                                    trajectories=self.config.trajectories, device=self.config.device)
+        with self.sessions() as session:
+            return RunEntry(run_id=create_run(session, run_config.to_dict(), f"reproduce {key.name}").id)
+
+    def _explore(self, store: TrajectoryStore, key: Any, run_id: int, envs: dict[tuple, Any]) -> None:
+        from core.kitchen import AlanKitchenEnv
+
+        config = exploration.stored_config(self.sessions, run_id)
+        shape = (config.kitchen, config.target, config.env.image_size, config.env.episode_length,
+                 config.env.reset_mode)
+        if shape not in envs:
+            envs[shape] = AlanKitchenEnv(kitchen=config.kitchen, target=config.target,
+                                         image_size=config.env.image_size, episode_length=config.env.episode_length,
+                                         reset_mode=config.env.reset_mode)
+        exploration.explore_run(self.sessions, store, self.data_dir, run_id, config,
+                                progress=lambda event: self.inner({**event, "run": key.name, "run_id": run_id}),
+                                should_stop=self.should_stop, env=envs[shape])
+
+    def reach_all(self) -> None:
+        """Reach each object's goal (captured once per object, into the manifest) with each run, 10 trials."""
+        from core.goals import ReachConfig
+
+        for key in self.keys:
+            entry = self.manifest.runs[key.name]
+            if entry.reached:
+                self.finished("reach", key, skipped=True)
+                continue
+            if key.target not in self.manifest.goals:
+                with self.sessions() as session:
+                    size = crud.get_run(session, entry.run_id).config["env"]["image_size"]
+                self.manifest.goals[key.target] = _goal_for(self.sessions, key.target, size)
+                self.manifest.save()
+            reach = ReachConfig(features=self.config.features, seed=key.seed)
+            reach_stored_goal(self.engine, self.data_dir, self.manifest.goals[key.target], entry.run_id, reach,
+                              progress=lambda event, key=key: self.inner({**event, "run": key.name}),
+                              should_stop=self.should_stop, device=self.config.device, replace=True)
+            entry.reached = True
+            self.manifest.save()
+            self.finished("reach", key, skipped=False)
+
+
+def _goal_for(sessions: Any, target: str, image_size: int) -> int:
+    """Capture ``target``'s goal with the scripted expert (first seed that reaches it) and store it."""
+    from core.reproduce import kitchen_of
+
+    failures = []
+    for seed in range(3):
+        try:
+            with sessions() as session:
+                return capture(session, kitchen_of(target), target, image_size, seed,
+                                    name=f"{target} (reproduce)").id
+        except Unprocessable as error:
+            failures.append(error.detail)
+    raise RuntimeError(f"no goal for {target}: {'; '.join(failures)}")
+
+
+def _records(engine: sa.Engine, config: Any, manifest: Any) -> tuple[list, list]:
+    """The report's records of every run in the manifest, read back from the store."""
+    from core.reproduce import ExplorationRecord, GoalTrialRecord
+
+    exploration_records, trials = [], []
+    with session_factory(engine, read_only=True)() as session:
+        for key in config.keys():
+            entry = manifest.runs.get(key.name)
+            if entry is None or not entry.explored:
+                continue
+            count = crud.count_trajectories(session, TrajectoryFilter(run_id=entry.run_id))
+            for row in crud.list_trajectory_summaries(session, TrajectoryFilter(run_id=entry.run_id), limit=count):
+                exploration_records.append(ExplorationRecord(key.target, key.method, key.seed, entry.run_id,
+                                                             row.index, row.phase, bool(row.success)))
+            goal_id = manifest.goals.get(key.target)
+            if goal_id is None or not entry.reached:
+                continue
+            for trial in crud.list_goal_trials(session, goal_id=goal_id, run_id=entry.run_id):
+                trials.append(GoalTrialRecord(key.target, key.method, key.seed, entry.run_id, goal_id, trial.trial,
+                                              trial.oracle_success, trial.human_success, trial.distance))
+    return exploration_records, trials
