@@ -13,7 +13,7 @@ for ``read_only=True`` and start with a plain ``BEGIN``, so they never wait on a
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import sqlalchemy as sa
 from alembic import command
@@ -86,3 +86,9 @@ def session_factory(engine: sa.Engine, read_only: bool = False) -> sessionmaker[
     still hand back what it wrote.
     """
     return sessionmaker(bind=reader(engine) if read_only else engine, expire_on_commit=False)
+
+
+def rows_affected(session: Session, statement: sa.Update | sa.Delete) -> int:
+    """Execute an UPDATE or DELETE in ``session``; how many rows it matched."""
+    # Session.execute is typed to return a plain Result, but a DML statement's result is a cursor's.
+    return cast("sa.CursorResult[Any]", session.execute(statement)).rowcount

@@ -16,11 +16,12 @@ used cache bounded in bytes, so ``sample`` does not go back to the database ever
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 import sqlalchemy as sa
 
-from core.types import Trajectory
+from core.types import Phase, Trajectory
 from storage.cache import ByteBoundedCache
 from storage.codecs import decode_array, decode_frames, encode_array, encode_frames, jsonable
 from storage.db import reader, session_factory
@@ -103,7 +104,7 @@ class TrajectoryStore:
         frames, events = stored.frames, stored.events
         # Encode before the transaction starts, so that the write lock is held only for the inserts.
         pngs = encode_frames(frames)
-        arrays = {
+        arrays: dict[str, bytes | None] = {
             name: encode_array(getattr(stored, name))
             for name in ("actions", "proprio", "object_state", "change", "change_sum")
         }
@@ -148,9 +149,9 @@ class TrajectoryStore:
     def count(self, run_id: int) -> int:
         """Number of stored trajectories of the run."""
         with self._read_sessions() as session:
-            return session.scalar(
+            return session.scalars(
                 sa.select(sa.func.count()).select_from(TrajectoryRow).where(TrajectoryRow.run_id == run_id)
-            )
+            ).one()
 
     def sample(self, run_id: int, batch: int, length: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """``batch`` windows of ``length`` actions from the run's trajectories, time-major.
@@ -249,7 +250,7 @@ class TrajectoryStore:
             object_state=decode_array(arrays.object_state),
             events=row.events,
             predicted_reward=predicted,
-            phase=row.phase,
+            phase=cast(Phase, row.phase),
             info=row.info,
         )
         return _read_only(record)

@@ -2,14 +2,25 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Literal, TypedDict, Unpack
 
 import sqlalchemy as sa
 from sqlalchemy.orm import Session
 
+from storage.db import rows_affected
 from storage.models import Goal, GoalTrial
 
-UPDATABLE_TRIAL_FIELDS = frozenset({"trajectory_id", "distance", "oracle_success", "human_success"})
+
+class GoalTrialChanges(TypedDict, total=False):
+    """The fields ``update_goal_trial`` may change."""
+
+    trajectory_id: int | None
+    distance: float | None
+    oracle_success: bool | None
+    human_success: bool | None
+
+
+UPDATABLE_TRIAL_FIELDS = frozenset(GoalTrialChanges.__annotations__)
 
 
 def create_goal(
@@ -56,7 +67,7 @@ def list_goals(session: Session, *, kitchen: str | None = None, target: str | No
 
 def delete_goal(session: Session, goal_id: int) -> bool:
     """Delete a goal and its trials; False when absent."""
-    deleted = session.execute(sa.delete(Goal).where(Goal.id == goal_id)).rowcount
+    deleted = rows_affected(session, sa.delete(Goal).where(Goal.id == goal_id))
     session.commit()
     return bool(deleted)
 
@@ -85,7 +96,7 @@ def add_goal_trial(
     return row
 
 
-def update_goal_trial(session: Session, trial_id: int, **changes: Any) -> GoalTrial:
+def update_goal_trial(session: Session, trial_id: int, **changes: Unpack[GoalTrialChanges]) -> GoalTrial:
     """Change some of trajectory_id, distance, oracle_success, human_success (the operator's verdict)."""
     unknown = set(changes) - UPDATABLE_TRIAL_FIELDS
     if unknown:

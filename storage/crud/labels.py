@@ -5,6 +5,7 @@ from __future__ import annotations
 import sqlalchemy as sa
 from sqlalchemy.orm import Session
 
+from storage.db import rows_affected
 from storage.models import Label, LabelRevision, Trajectory, utcnow
 
 
@@ -70,8 +71,8 @@ def run_labels(session: Session, run_id: int, labeller: str | None = None) -> li
 
 def delete_label(session: Session, trajectory_id: int, labeller: str) -> bool:
     """Withdraw the labeller's current label (its revisions stay in the history); False when there was none."""
-    deleted = session.execute(
-        sa.delete(Label).where(Label.trajectory_id == trajectory_id, Label.labeller == labeller)
-    ).rowcount
+    deleted = rows_affected(
+        session, sa.delete(Label).where(Label.trajectory_id == trajectory_id, Label.labeller == labeller)
+    )
     session.commit()
     return bool(deleted)

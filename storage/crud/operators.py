@@ -9,6 +9,7 @@ import secrets
 import sqlalchemy as sa
 from sqlalchemy.orm import Session
 
+from storage.db import rows_affected
 from storage.models import Operator
 
 
@@ -62,6 +63,6 @@ def rotate_token(session: Session, name: str) -> str:
 
 
 def delete_operator(session: Session, name: str) -> bool:
-    deleted = session.execute(sa.delete(Operator).where(Operator.name == name)).rowcount
+    deleted = rows_affected(session, sa.delete(Operator).where(Operator.name == name))
     session.commit()
     return bool(deleted)

@@ -2,14 +2,26 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TypedDict, Unpack
 
 import sqlalchemy as sa
 from sqlalchemy.orm import Session
 
+from storage.db import rows_affected
 from storage.models import Run, Status, utcnow
 
-UPDATABLE_RUN_FIELDS = frozenset({"name", "status", "progress", "error", "config"})
+
+class RunChanges(TypedDict, total=False):
+    """The fields ``update_run`` may change (a status given by name is converted)."""
+
+    name: str
+    status: Status | str
+    progress: float
+    error: str | None
+    config: dict[str, Any]
+
+
+UPDATABLE_RUN_FIELDS = frozenset(RunChanges.__annotations__)
 ENDED = frozenset({Status.STOPPED, Status.INTERRUPTED, Status.FINISHED, Status.FAILED})
 
 
@@ -67,7 +79,7 @@ def list_runs(
     return list(session.scalars(query.order_by(Run.id.desc()).offset(offset).limit(limit)))
 
 
-def update_run(session: Session, run_id: int, **changes: Any) -> Run:
+def update_run(session: Session, run_id: int, **changes: Unpack[RunChanges]) -> Run:
     """Change some of name, status, progress, error, config; status changes stamp started/finished times."""
     unknown = set(changes) - UPDATABLE_RUN_FIELDS
     if unknown:
@@ -91,17 +103,17 @@ def update_run(session: Session, run_id: int, **changes: Any) -> Run:
 
 def delete_run(session: Session, run_id: int) -> bool:
     """Delete a run with its trajectories, labels, checkpoints rows and metrics; False when absent."""
-    deleted = session.execute(sa.delete(Run).where(Run.id == run_id)).rowcount
+    deleted = rows_affected(session, sa.delete(Run).where(Run.id == run_id))
     session.commit()
     return bool(deleted)
 
 
 def interrupt_running_runs(session: Session) -> int:
     """Mark every running run interrupted (the process that ran it is gone); returns how many."""
-    count = session.execute(
+    count = rows_affected(session,
         sa.update(Run)
         .where(Run.status == Status.RUNNING)
         .values(status=Status.INTERRUPTED, updated_at=utcnow())
-    ).rowcount
+    )
     session.commit()
     return count

@@ -74,7 +74,7 @@ def metric_series(
     )
     if after_step is not None:
         query = query.where(Metric.step > after_step)
-    return [tuple(row) for row in session.execute(query.order_by(Metric.step, Metric.id))]
+    return [(step, value, time) for step, value, time in session.execute(query.order_by(Metric.step, Metric.id))]
 
 
 def metric_series_many(

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import sqlalchemy as sa
 from sqlalchemy.orm import Session
@@ -91,7 +91,7 @@ def list_trajectory_summaries(
     them would double the time), and with
     ``label_of`` a ``label`` column: that labeller's current verdict (None when not labelled).
     """
-    columns: list[sa.ColumnElement] = list(SUMMARY_COLUMNS)
+    columns: list[sa.SQLColumnExpression[Any]] = list(SUMMARY_COLUMNS)
     if label_of is not None:
         verdict = (
             sa.select(Label.success)

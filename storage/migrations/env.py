@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import sqlalchemy as sa
 from alembic import context
+from alembic.autogenerate.api import AutogenContext
 
 from storage.db import make_engine
 from storage.models import Base, UtcDateTime
 
 
-def render_item(kind: str, item: object, autogen_context: object) -> str | bool:
+def render_item(kind: str, item: object, autogen_context: AutogenContext) -> str | Literal[False]:
     # Revisions should not import the models: UtcDateTime is stored as a plain aware DateTime.
     if kind == "type" and isinstance(item, UtcDateTime):
         return "sa.DateTime(timezone=True)"
@@ -29,7 +32,7 @@ def run_migrations(connection: sa.Connection) -> None:
         context.run_migrations()
 
 
-def run_migrations_offline(url: str) -> None:
+def run_migrations_offline(url: str | None) -> None:
     # Offline mode prints the SQL a revision would run (``alembic upgrade head --sql``) on any dialect.
     context.configure(url=url, target_metadata=Base.metadata, literal_binds=True, render_item=render_item)
     with context.begin_transaction():
