@@ -25,6 +25,7 @@ test: install
 
 lint: install
 	$(VENV)/bin/ruff check core server storage benchmarks tests
+	$(VENV)/bin/mypy
 
 bench: install
 	$(VENV)/bin/alan bench --json

@@ -92,7 +92,8 @@ def measure_choices(repeats: int = 3, batch: int = 16, length: int = 20) -> dict
     # Encoder forward + backward at 64²: channels-last (used) vs contiguous NCHW.
     images = image_to_input(frames, 64)
     for layout, memory_format in (("channels_last", torch.channels_last), ("nchw", torch.contiguous_format)):
-        encoder = ImageEncoder(64, WorldModelConfig().conv_depth, 256).to(memory_format=memory_format)
+        # Module.to's stubs omit memory_format, which torch accepts.
+        encoder = ImageEncoder(64, WorldModelConfig().conv_depth, 256).to(memory_format=memory_format)  # type: ignore[call-overload]
         inputs = images.contiguous(memory_format=memory_format)
         figures[f"encoder_{layout}_ms"] = _median_ms(
             lambda encoder=encoder, inputs=inputs: encoder(inputs).sum().backward(), repeats)[1]
@@ -118,10 +119,10 @@ def measure_choices(repeats: int = 3, batch: int = 16, length: int = 20) -> dict
             result["wm_update_cpu_ms"] / 1000.0)
 
     # CEM at 512 x 10 x 4 with 5 members: float32 vs bfloat16 packed rollouts, eager and compiled, ALAN and LEXA.
-    variants = {"fp32": CEMConfig(bfloat16=False), "bf16": CEMConfig(bfloat16=True),
-                "bf16_compiled": CEMConfig(bfloat16=True, compile=True)}
+    cem_variants = {"fp32": CEMConfig(bfloat16=False), "bf16": CEMConfig(bfloat16=True),
+                    "bf16_compiled": CEMConfig(bfloat16=True, compile=True)}
     for objective in ("alan", "lexa"):
-        for name, cem in variants.items():
+        for name, cem in cem_variants.items():
             result = measure_cem(WorldModelConfig(), cem=cem, objective=objective, repeats=repeats)
             figures[f"cem_cpu_ms_{objective}_{name}"] = result["cem_cpu_ms_per_action"]
             figures[f"cem_ms_{objective}_{name}"] = result["cem_ms_per_action"]

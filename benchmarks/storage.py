@@ -97,6 +97,7 @@ def measure_storage(
         # A checkpoint runs outside any transaction: on the driver connection, which autocommits.
         connection = engine.raw_connection()
         try:
+            assert connection.driver_connection is not None, "a pooled connection has its DBAPI connection"
             connection.driver_connection.execute("PRAGMA wal_checkpoint(TRUNCATE)")
         finally:
             connection.close()

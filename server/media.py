@@ -39,7 +39,7 @@ def mp4_bytes(frames: np.ndarray, fps: float) -> bytes:
     height, width = frames.shape[1:3]
     with tempfile.TemporaryDirectory() as directory:
         path = Path(directory) / "trajectory.mp4"
-        writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (width, height))
+        writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"mp4v"), fps, (width, height))
         assert writer.isOpened(), "OpenCV could not open an mp4v writer"
         for frame in frames:
             writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))

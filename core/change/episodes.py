@@ -62,8 +62,9 @@ def render_episode(env, kind: EpisodeKind, seed: int, steps: int, robot_only_sca
     observation, info = env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     policy = expert_policy(env) if kind == "expert" else None
-    frames, segmentation = [], []
-    states = {label: [] for label in env.objects.labels}
+    frames: list[np.ndarray] = []
+    segmentation: list[np.ndarray] = []
+    states: dict[str, list[np.ndarray]] = {label: [] for label in env.objects.labels}
     _record(env, frames, segmentation, states)
     for _ in range(steps):
         if policy is not None:

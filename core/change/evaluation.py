@@ -90,13 +90,15 @@ def evaluate_change(
         "ms_per_frame": 1000.0 * seconds / max(frames, 1),
         "cpu_ms_per_frame": 1000.0 * cpu_seconds / max(frames, 1),
     }
+    mask_sets: tuple[tuple[str, Sequence[np.ndarray]], ...] = (
+        ("learned_mask", predicted_masks), ("true_mask", [e.robot_masks for e in episodes]))
     for reference in ("first", "previous"):
         reference_name: Reference = reference
-        true = [truth_cells(episode, truth, reference_name) for episode in episodes]
-        for mask_name, masks in (("learned_mask", predicted_masks), ("true_mask", [e.robot_masks for e in episodes])):
+        true_cells = [truth_cells(episode, truth, reference_name) for episode in episodes]
+        for mask_name, mask_set in mask_sets:
             found = [
                 change_from_parts(episode.frames, mask, maps, change, reference_name)
-                for episode, mask, maps in zip(episodes, masks, features, strict=True)
+                for episode, mask, maps in zip(episodes, mask_set, features, strict=True)
             ]
-            figures[f"{reference}/{mask_name}"] = score_change(found, true, kinds, detection_cells)
+            figures[f"{reference}/{mask_name}"] = score_change(found, true_cells, kinds, detection_cells)
     return figures

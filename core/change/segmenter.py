@@ -61,6 +61,8 @@ class RobotSegmenter(nn.Module):
         self.decoders = nn.ModuleList([_block(2 * channels[k], channels[k]) for k in range(len(channels) - 1)])
         self.head = nn.Conv2d(channels[0], 1, 1)
         # Per-channel statistics of RGB in [0, 1]; buffers so they travel with the checkpoint.
+        self.mean: torch.Tensor
+        self.std: torch.Tensor
         self.register_buffer("mean", torch.tensor([0.5, 0.5, 0.5]).view(1, 3, 1, 1))
         self.register_buffer("std", torch.tensor([0.25, 0.25, 0.25]).view(1, 3, 1, 1))
 

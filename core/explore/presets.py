@@ -6,7 +6,7 @@ import dataclasses
 import json
 import typing
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 from core.change.metric import ChangeConfig
 from core.explore.methods import get_method
@@ -175,7 +175,7 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
             continue
         value, kind = data[item.name], hints[item.name]
         if dataclasses.is_dataclass(kind) and isinstance(value, dict):
-            value = _build(kind, value)
+            value = _build(cast(type, kind), value)
         elif isinstance(value, list):
             value = tuple(value)
         values[item.name] = value

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import asdict, dataclass
+from typing import cast
 
 import numpy as np
 
@@ -64,7 +65,7 @@ def check_setting(kitchen: str, target: str, seeds: int = 10, image_size: int = 
     from core.kitchen import ENV_ID
 
     # Made through the registry so the env carries its spec: the checker re-makes it in each render mode.
-    env: AlanKitchenEnv = gym.make(ENV_ID, kitchen=kitchen, target=target, image_size=image_size).unwrapped
+    env = cast(AlanKitchenEnv, gym.make(ENV_ID, kitchen=kitchen, target=target, image_size=image_size).unwrapped)
     passed, messages = run_env_checker(env)
     if progress:
         progress(f"{kitchen}/{target}: check_env {'passed' if passed else 'FAILED'}")
@@ -78,6 +79,7 @@ def check_setting(kitchen: str, target: str, seeds: int = 10, image_size: int = 
     successes = [step for step in steps if step is not None]
     env.reset(seed=0)  # a fresh kitchen: the part where the prior was measured
     prior = env.prior_target
+    assert prior is not None, "reset computes the prior target"
     truth = env.part_position(target)
     env.close()
     return SettingReport(

@@ -78,7 +78,7 @@ class DoorExpert:
         self.direction = 1.0 if self.start_angle < 0.5 * (self.low + self.high) else -1.0
         self.rotation = nearest_rotation(item.reset_orientation, env.ik.site_pose(env.data)[1])
         radius = np.linalg.norm((env.part_position(env.target) - self.hinge)[:2])
-        self.arc_step, self.close_steps, self.turn = arc_length / radius, close_steps, turn
+        self.arc_step, self.close_steps, self.turn = float(arc_length / radius), close_steps, turn
         self.grasped = 0
 
     def __call__(self, observation: np.ndarray, info: dict) -> np.ndarray:

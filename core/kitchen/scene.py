@@ -25,7 +25,9 @@ SPHERE = mujoco.mjtGeom.mjGEOM_SPHERE
 def stock_kitchen_path() -> str:
     """Path of the installed FrankaKitchen MJCF (the package is used for its assets only)."""
     # find_spec locates the package without importing it (its import registers every robotics env).
-    root = os.path.dirname(importlib.util.find_spec("gymnasium_robotics").origin)
+    spec = importlib.util.find_spec("gymnasium_robotics")
+    assert spec is not None and spec.origin is not None, "gymnasium-robotics is not installed"
+    root = os.path.dirname(spec.origin)
     return os.path.join(root, "envs", "assets", "kitchen_franka", "kitchen_assets", "kitchen_env_model.xml")
 
 

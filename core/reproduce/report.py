@@ -153,7 +153,8 @@ def write_report(out_dir: Path, exploration: Sequence[ExplorationRecord], trials
         ("curves", "exploration_curves.csv"), ("table_md", "goal_table.md"), ("table_csv", "goal_table.csv"),
         ("trials", "goal_trials.csv"))}
 
-    rows, counts = [], {}
+    rows: list[list[object]] = []
+    counts: dict[tuple[str, str, int], tuple[int, int]] = {}
     for record in sorted(exploration, key=lambda r: (r.target, r.method, r.seed, r.index)):
         key = (record.target, record.method, record.seed)
         explored, successes = counts.get(key, (0, 0))

@@ -41,13 +41,14 @@ def _evaluate(args: argparse.Namespace) -> int:
     from server.settings import Settings
 
     configure_threads(args.threads)
-    settings = ALL_SETTINGS
+    settings: tuple[tuple[str, str], ...] = ALL_SETTINGS
     if args.setting:
-        settings = tuple(tuple(item.split("/", 1)) for item in args.setting)
-        unknown = [setting for setting in settings if setting not in ALL_SETTINGS]
+        requested = tuple(tuple(item.split("/", 1)) for item in args.setting)
+        unknown = [setting for setting in requested if setting not in ALL_SETTINGS]
         if unknown:
             print(f"unknown settings {unknown}; choose from {['/'.join(s) for s in ALL_SETTINGS]}", file=sys.stderr)
             return 2
+        settings = tuple((kitchen, target) for kitchen, target in requested)
     data_dir = Settings.from_env().data_dir
     path = args.segmenter or lab_checkpoint(data_dir)
     if path is None or not path.exists():

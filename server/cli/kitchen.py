@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 from core.catalog import catalog
 
@@ -53,9 +54,9 @@ def _show(args: argparse.Namespace) -> int:
         seen = depth[depth < 0.99 * depth.max()] if (depth < 0.99 * depth.max()).any() else depth  # not the sky
         near, far = np.percentile(seen, [1, 99])
         depth_image = (255 * (1 - np.clip((depth - near) / max(far - near, 1e-6), 0, 1))).astype(np.uint8)
-        policy = env.render_camera(camera)["rgb"]
+        policy_rgb = env.render_camera(camera)["rgb"]
         for name, image in (("rgb", rgb), ("masks", overlay.astype(np.uint8)), ("depth", depth_image),
-                            ("policy", policy)):
+                            ("policy", policy_rgb)):
             path = args.out / f"{args.kitchen}_{camera}_{name}.png"
             Image.fromarray(image).save(path)
             written.append(str(path))
@@ -95,7 +96,7 @@ def _check(args: argparse.Namespace) -> int:
     for kitchen, target in settings:
         reports.append(check_setting(kitchen, target, seeds=args.seeds, progress=lambda _: bar.update()))
     bar.close()
-    result = {
+    result: dict[str, Any] = {
         "settings": {f"{report.kitchen}/{report.target}": report.to_dict() for report in reports},
         "all_passed": all(report.check_env_passed and report.expert_success_rate >= 0.9 for report in reports),
     }

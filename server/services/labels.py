@@ -36,8 +36,8 @@ def agreement(session: Session, run_ids: Sequence[int] = ()) -> tuple[list[dict]
     if run_ids:
         query = query.where(TrajectoryRow.run_id.in_(run_ids))
     verdicts: dict[str, dict[int, tuple[bool, bool]]] = defaultdict(dict)
-    for labeller, trajectory_id, human, oracle in session.execute(query).all():
-        verdicts[labeller][trajectory_id] = (bool(human), bool(oracle))
+    for labeller, trajectory_id, human_success, oracle_success in session.execute(query).all():
+        verdicts[labeller][trajectory_id] = (bool(human_success), bool(oracle_success))
     labellers = []
     for labeller in sorted(verdicts):
         pairs = list(verdicts[labeller].values())

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import sqlalchemy as sa
@@ -29,7 +29,7 @@ def success_curves(session: Session, run_ids: Sequence[int], source: Source) -> 
     query = sa.select(Run).order_by(Run.id)
     if run_ids:
         query = query.where(Run.id.in_(run_ids))
-    run_curves = [
+    run_curves: list[dict[str, Any]] = [
         {
             "run_id": run.id,
             "method": run.method,

@@ -81,7 +81,7 @@ def latest_jobs(session: Session, run_ids: Sequence[int]) -> dict[int, int]:
         .where(Job.run_id.in_(run_ids), Job.kind == "explore")
         .group_by(Job.run_id)
     ).all()
-    return {run_id: job_id for run_id, job_id in rows}
+    return {run_id: job_id for run_id, job_id in rows if run_id is not None}
 
 
 def check_startable(run: Run, resume: bool) -> None:

@@ -95,10 +95,10 @@ async def events(
     async def stream() -> AsyncIterator[str]:
         try:
             yield ": connected\n\n"
-            for event in backlog:
-                if wanted(event):
-                    yield event.to_sse()
-                    if ends(event):
+            for past in backlog:
+                if wanted(past):
+                    yield past.to_sse()
+                    if ends(past):
                         return
             if final is not None:
                 # Ended before the bus remembers (an earlier server process, or history rolled over).
