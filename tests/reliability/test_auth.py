@@ -11,12 +11,11 @@ import re
 import pytest
 from fastapi.testclient import TestClient
 
+from benchmarks.live import LiveServer
 from server.app import create_app
 from server.cli import build_parser
 from server.settings import Settings
 from tests.server.conftest import add_run
-
-from .live import LiveServer
 
 MUTATING = ("post", "put", "patch", "delete")
 TRAVERSALS = (

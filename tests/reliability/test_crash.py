@@ -10,10 +10,9 @@ import pytest
 import sqlalchemy as sa
 import torch
 
+from benchmarks.live import LiveServer
 from storage.db import make_engine
 from storage.store import TrajectoryStore
-
-from .live import LiveServer
 
 pytestmark = pytest.mark.slow
 

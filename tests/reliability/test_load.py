@@ -10,12 +10,11 @@ import httpx
 import numpy as np
 import pytest
 
+from benchmarks.live import LiveServer
 from server.auth import add_operator, ensure_first_operator
 from server.lab import Lab
 from server.settings import Settings
 from tests.server.conftest import add_run
-
-from .live import LiveServer
 
 pytestmark = pytest.mark.slow
 

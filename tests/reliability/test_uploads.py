@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from benchmarks.live import LiveServer
 from server.lab import Lab
 from server.settings import Settings
 from server.viser.panels import OperatorPanels
 from storage.models import Goal
 
-from .live import LiveServer
 from .uploads import bad_uploads, converted_uploads, encode, multipart_stream
 
 HUGE_BODY = 100 * 1024 * 1024

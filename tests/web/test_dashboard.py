@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tests.web.live import chromium, live_lab, save_screenshot
+from benchmarks.live import LiveServer
+from tests.web.live import chromium, save_screenshot
 
 pytestmark = pytest.mark.browser
 
@@ -21,7 +22,7 @@ def _png(seed: int) -> bytes:
 
 
 def test_operator_flow_through_the_dashboard(explorable_data):
-    with live_lab(explorable_data, viser=False) as lab, chromium() as browser:
+    with LiveServer(explorable_data, viser=False) as lab, chromium() as browser:
         page = browser.new_page(viewport={"width": 1400, "height": 900})
         errors: list[str] = []
         page.on("pageerror", lambda error: errors.append(str(error)))

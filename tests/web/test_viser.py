@@ -8,13 +8,14 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tests.web.live import chromium, live_lab, save_screenshot
+from benchmarks.live import LiveServer
+from tests.web.live import chromium, save_screenshot
 
 pytestmark = pytest.mark.browser
 
 
 def test_viser_view_renders_and_starts_a_run(explorable_data):
-    with live_lab(explorable_data, viser=True) as lab, chromium() as browser:
+    with LiveServer(explorable_data, viser=True) as lab, chromium() as browser:
         lab.wait_for(lambda: lab.api("GET", "/health")["viser"] == "ready", 180, "the Viser scene to be built")
         page = browser.new_page(viewport={"width": 1100, "height": 720})
         page.goto(lab.viser_url + "/")

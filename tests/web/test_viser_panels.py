@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tests.web.live import free_port
+from benchmarks.live import free_port
 
 
 def _wait(predicate, timeout: float, what: str, state=lambda: ""):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.web.live import free_port
+from benchmarks.live import free_port
 
 
 def test_overlay_tints_only_masked_pixels_and_the_picked_object_more():

@@ -1,4 +1,5 @@
-"""Kill-and-resume: ``alan explore`` SIGKILLed mid-run resumes from its checkpoint, nothing lost or doubled."""
+"""``alan explore``: SIGKILLed mid-run it resumes from its checkpoint, nothing lost or doubled; ``--compile``
+without a compiler fails before making a run."""
 
 from __future__ import annotations
 
@@ -10,17 +11,33 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from core.explore.checkpoint import load_checkpoint, run_dir
 from core.explore.loop import trajectory_seed
 from server.cli import main
 from storage import crud
+from storage.db import make_engine, session_factory, upgrade
 from storage.models import Status
+from storage.store import TrajectoryStore
 
 REPO = Path(__file__).resolve().parents[3]
 
 
+@pytest.fixture
+def lab(tmp_path, monkeypatch, install_segmenter):
+    """(store, sessions) over a fresh database in ``tmp_path``, the run's data directory, which holds the
+    tests' tiny segmenter."""
+    monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
+    install_segmenter(tmp_path)
+    engine = make_engine(f"sqlite:///{tmp_path / 'alan.db'}")
+    upgrade(engine)
+    yield TrajectoryStore(engine), session_factory(engine)
+    engine.dispose()
+
+
 def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, tmp_path, capsys, monkeypatch):
-    store, sessions, _ = lab
+    store, sessions = lab
     total, kill_after = 4, 3
     env = {**os.environ, "ALAN_DATA": str(tmp_path), "ALAN_TORCH_THREADS": "1", "MUJOCO_GL": "egl",
            "PYTHONPATH": str(REPO)}
@@ -64,3 +81,13 @@ def test_a_killed_run_resumes_without_losing_or_duplicating_trajectories(lab, tm
             crud.metric_names(session, run_id))
         steps = [checkpoint.step for checkpoint in crud.list_checkpoints(session, run_id)]
         assert steps == sorted(set(steps)) and steps[-1] == total
+
+
+def test_explore_compile_without_a_compiler_fails_before_making_a_run(cli_settings, capsys, monkeypatch):
+    import shutil
+
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    assert main(["explore", "--preset", "smoke", "--compile"]) == 2
+    assert "C++ compiler" in capsys.readouterr().err
+    data = cli_settings.data_dir
+    assert not (data / "runs").exists() and not (data / "alan.db").exists()

@@ -1,11 +1,10 @@
-"""``alan operator`` and ``alan serve``: tokens made on the command line work, and the lab comes up and down."""
+"""``alan serve``: the lab comes up and down."""
 
 from __future__ import annotations
 
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import urllib.error
@@ -13,35 +12,10 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-from fastapi.testclient import TestClient
 
-from server.app import create_app
-from server.cli import main
+from benchmarks.live import free_port
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
-def test_operator_add_prints_a_token_that_authenticates(cli_settings, capsys):
-    settings = cli_settings
-    assert main(["operator", "add", "alice"]) == 0
-    added = capsys.readouterr()
-    token = added.out.strip()
-    assert len(token) >= 40 and token not in added.err
-    assert main(["operator", "add", "alice"]) == 1
-    assert "already exists" in capsys.readouterr().err
-    with TestClient(create_app(settings)) as client:
-        me = client.get("/api/operators/me", headers={"Authorization": f"Bearer {token}"})
-        assert me.status_code == 200 and me.json()["name"] == "alice"
-    assert not settings.token_path.exists(), "the first-start token is only made when there is no operator yet"
-    assert main(["operator", "list"]) == 0
-    listed = capsys.readouterr().out
-    assert "alice" in listed and token not in listed
+ROOT = Path(__file__).resolve().parents[3]
 
 
 @pytest.mark.slow
@@ -75,13 +49,3 @@ def test_serve_brings_the_lab_up_and_down(tmp_path):
         output, _ = process.communicate(timeout=120)
     assert process.returncode == 0, output
     assert token not in output.split("first operator token", 1)[-1].split("\n", 2)[-1], "the token is printed once"
-
-
-def test_explore_compile_without_a_compiler_fails_before_making_a_run(cli_settings, capsys, monkeypatch):
-    import shutil
-
-    monkeypatch.setattr(shutil, "which", lambda name: None)
-    assert main(["explore", "--preset", "smoke", "--compile"]) == 2
-    assert "C++ compiler" in capsys.readouterr().err
-    data = cli_settings.data_dir
-    assert not (data / "runs").exists() and not (data / "alan.db").exists()

@@ -1,4 +1,4 @@
-"""``alan serve`` as a real subprocess on free ports and its own data directory: start, kill, restart, measure."""
+"""A live ``alan serve`` subprocess on free loopback ports over its own data directory (benchmarks and tests)."""
 
 from __future__ import annotations
 
@@ -8,27 +8,36 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TypeVar
 
 import httpx
 
+ROOT = Path(__file__).resolve().parents[1]
 STARTUP_SECONDS = 120.0
+T = TypeVar("T")
 
 
 def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on right now."""
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
         return int(sock.getsockname()[1])
 
 
 class LiveServer:
-    """One ``alan serve --no-viser`` process over ``data_dir``; ``start`` again after a kill reuses the
-    data directory (a restart). ``client`` is an httpx client with the first operator's token."""
+    """One ``alan serve`` process over ``data_dir`` (the Viser view only with ``viser=True``); ``start``
+    again after a stop or a kill reuses the data directory (a restart). ``client`` is an httpx client
+    of the API with the first operator's token. Use it as a context manager to start and stop it."""
 
-    def __init__(self, data_dir: Path, workers: int = 1) -> None:
+    def __init__(self, data_dir: Path, workers: int = 1, viser: bool = False,
+                 startup_timeout: float = STARTUP_SECONDS) -> None:
         self.data_dir = data_dir
         self.workers = workers
+        self.startup_timeout = startup_timeout
         self.port = free_port()
+        self.viser_port = free_port() if viser else None
         self.process: subprocess.Popen | None = None
         self.client: httpx.Client | None = None
         self.starts = 0
@@ -36,6 +45,11 @@ class LiveServer:
     @property
     def url(self) -> str:
         return f"http://127.0.0.1:{self.port}"
+
+    @property
+    def viser_url(self) -> str:
+        assert self.viser_port is not None, "started without the Viser view"
+        return f"http://127.0.0.1:{self.viser_port}"
 
     @property
     def log_path(self) -> Path:
@@ -46,36 +60,42 @@ class LiveServer:
         return (self.data_dir / "operator-token").read_text().strip()
 
     def start(self) -> LiveServer:
+        """Start the process and wait until ``/api/health`` answers 200."""
         assert self.process is None or self.process.poll() is not None, "the server is already running"
         self.starts += 1
-        env = dict(
-            os.environ, ALAN_DATA=str(self.data_dir), MUJOCO_GL="egl", PYOPENGL_PLATFORM="egl",
-            ALAN_TORCH_THREADS="1", ALAN_WORKERS=str(self.workers),
-        )
+        view = ["--no-viser"] if self.viser_port is None else ["--viser-port", str(self.viser_port)]
+        env = {
+            "MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "egl", **os.environ,
+            "ALAN_DATA": str(self.data_dir), "ALAN_TORCH_THREADS": "1", "ALAN_WORKERS": str(self.workers),
+            "ALAN_VISER": "0" if self.viser_port is None else "1",
+        }
         env.pop("ALAN_DB_URL", None)
         env.pop("ALAN_HOST", None)
         self.data_dir.mkdir(parents=True, exist_ok=True)
-        log = open(self.log_path, "wb")  # noqa: SIM115 - the child writes to it for its whole life
-        self.process = subprocess.Popen(
-            [sys.executable, "-m", "server.cli", "serve", "--no-viser", "--port", str(self.port)],
-            env=env, stdout=log, stderr=subprocess.STDOUT, cwd=Path(__file__).resolve().parents[2],
-        )
-        log.close()
-        deadline = time.monotonic() + STARTUP_SECONDS
-        while time.monotonic() < deadline:
-            assert self.process.poll() is None, f"alan serve exited with {self.process.returncode}:\n{self.log()}"
+        with open(self.log_path, "wb") as log:  # the child keeps its own handle on it
+            self.process = subprocess.Popen(
+                [sys.executable, "-m", "server.cli", "serve", "--port", str(self.port), *view],
+                env=env, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT,
+            )
+
+        def healthy() -> bool:
             try:
-                if httpx.get(f"{self.url}/api/health", timeout=2).status_code == 200:
-                    break
+                return httpx.get(f"{self.url}/api/health", timeout=5).status_code == 200
             except httpx.TransportError:
-                pass
-            time.sleep(0.2)
-        else:
-            raise AssertionError(f"alan serve did not answer within {STARTUP_SECONDS} s:\n{self.log()}")
+                return False
+
+        self.wait_for(healthy, self.startup_timeout, "/api/health", every=0.2)
         self.client = httpx.Client(
             base_url=f"{self.url}/api", headers={"Authorization": f"Bearer {self.token}"}, timeout=60
         )
         return self
+
+    def api(self, method: str, path: str, body: dict | None = None) -> Any:
+        """One API call with the operator's token; the decoded JSON answer (an error status raises)."""
+        assert self.client is not None, "the server is not running"
+        response = self.client.request(method, path, json=body)
+        response.raise_for_status()
+        return response.json() if response.content else None
 
     def log(self) -> str:
         return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
@@ -95,17 +115,31 @@ class LiveServer:
             raise AssertionError(f"alan serve did not exit {timeout} s after signal {signum}:\n{self.log()}") from error
 
     def stop(self) -> None:
-        """Terminate the process if it is still running (test teardown)."""
+        """Terminate the process if it is still running."""
         if self.process is not None and self.process.poll() is None:
             self.signal(signal.SIGTERM)
 
+    def __enter__(self) -> LiveServer:
+        return self.start()
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.stop()
+
     def rss_bytes(self) -> int:
-        """The server process's resident set size (VmRSS from /proc)."""
+        """The server process's resident set size (VmRSS)."""
+        return 1024 * self._status_kib("VmRSS")
+
+    def peak_rss_mb(self) -> float:
+        """The server process's high-water resident set (VmHWM) in MiB."""
+        return self._status_kib("VmHWM") / 1024.0
+
+    def _status_kib(self, field: str) -> int:
+        # Linux only: /proc/<pid>/status gives these in KiB.
         assert self.process is not None
         for line in Path(f"/proc/{self.process.pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) * 1024
-        raise AssertionError("no VmRSS line in /proc status")
+            if line.startswith(f"{field}:"):
+                return int(line.split()[1])
+        raise AssertionError(f"no {field} line in /proc status")
 
     def listening_addresses(self) -> set[str]:
         """Local IPv4 addresses (dotted) the process has a listening TCP socket on, on ``port``."""
@@ -119,7 +153,7 @@ class LiveServer:
                 addresses.add(socket.inet_ntoa(bytes.fromhex(address)[::-1]))
         return addresses
 
-    def wait_for(self, predicate, timeout: float, what: str, every: float = 0.25):
+    def wait_for(self, predicate: Callable[[], T], timeout: float, what: str, every: float = 0.25) -> T:
         """Poll ``predicate`` until it returns something truthy; fail with ``what`` and the server's log."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:

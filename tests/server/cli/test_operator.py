@@ -1,0 +1,25 @@
+"""``alan operator``: tokens made on the command line work."""
+
+from __future__ import annotations
+
+from fastapi.testclient import TestClient
+
+from server.app import create_app
+from server.cli import main
+
+
+def test_operator_add_prints_a_token_that_authenticates(cli_settings, capsys):
+    settings = cli_settings
+    assert main(["operator", "add", "alice"]) == 0
+    added = capsys.readouterr()
+    token = added.out.strip()
+    assert len(token) >= 40 and token not in added.err
+    assert main(["operator", "add", "alice"]) == 1
+    assert "already exists" in capsys.readouterr().err
+    with TestClient(create_app(settings)) as client:
+        me = client.get("/api/operators/me", headers={"Authorization": f"Bearer {token}"})
+        assert me.status_code == 200 and me.json()["name"] == "alice"
+    assert not settings.token_path.exists(), "the first-start token is only made when there is no operator yet"
+    assert main(["operator", "list"]) == 0
+    listed = capsys.readouterr().out
+    assert "alice" in listed and token not in listed
