@@ -66,3 +66,70 @@ def install_segmenter(segmenter_checkpoint):
         return target
 
     return install
+
+
+def _tiny_goal_segmenter(env, data_dir) -> None:
+    """Train a tiny m_phi on a few rendered frames (ground-truth robot masks) and put it where the lab
+    looks, so neither the loop nor reaching trains the full one."""
+    import numpy as np
+
+    from core.change.checkpoints import model_path
+    from core.change.segmenter import SegmenterConfig, save_segmenter
+    from core.change.training import TrainConfig, train_segmenter
+
+    rng = np.random.default_rng(0)
+    frames, masks = [], []
+    env.reset(seed=0)
+    for _ in range(12):
+        env.randomize_arm(rng, near_objects=bool(rng.integers(2)))
+        frames.append(env.render_camera(env.policy_camera, size=32)["rgb"])
+        masks.append(env.robot_mask(size=32))
+    config = TrainConfig(network=SegmenterConfig(resolution=32, channels=(8, 16, 16)), epochs=2,
+                         batch_size=6)
+    model, _ = train_segmenter(np.stack(frames), np.stack(masks), config)
+    save_segmenter(model, model_path(data_dir), {"command": "tests/core/goals"})
+
+
+@pytest.fixture(scope="session")
+def explored_run(tmp_path_factory):
+    """A finished smoke-preset ``alan`` run on the cabinet in a data directory of its own, explored once for
+    the goal-reaching tests of core, the services and the CLI: (data directory, run id, the kitchen it ran in)."""
+    from core.explore import explore_config, run_exploration
+    from core.kitchen import AlanKitchenEnv
+    from storage import crud
+    from storage.db import make_engine, session_factory, upgrade
+    from storage.store import TrajectoryStore
+
+    data_dir = tmp_path_factory.mktemp("explored")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("ALAN_TORCH_THREADS", "1")
+        config = explore_config("smoke", "kitchen1", "cabinet", "alan", seed=0)
+        env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=config.env.image_size,
+                             episode_length=config.env.episode_length, reset_mode=config.env.reset_mode)
+        _tiny_goal_segmenter(env, data_dir)
+        engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+        upgrade(engine)
+        with session_factory(engine)() as session:
+            run_id = crud.create_run(session, kitchen="kitchen1", target="cabinet", method="alan", preset="smoke",
+                                     config=config.to_dict()).id
+        run_exploration(config, TrajectoryStore(engine), run_id, data_dir=data_dir, env=env)
+        engine.dispose()
+    yield data_dir, run_id, env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def explored(explored_run, tmp_path_factory):
+    """The explored run, in a copy of its data directory for one test module (whose goals and trials
+    stay its own): (engine, store, run id, env, data directory)."""
+    import shutil
+
+    from storage.db import make_engine
+    from storage.store import TrajectoryStore
+
+    source, run_id, env = explored_run
+    data_dir = tmp_path_factory.mktemp("explored-copy")
+    shutil.copytree(source, data_dir, dirs_exist_ok=True)
+    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+    yield engine, TrajectoryStore(engine), run_id, env, data_dir
+    engine.dispose()
