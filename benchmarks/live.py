@@ -27,9 +27,10 @@ def free_port() -> int:
 
 
 class LiveServer:
-    """One ``alan serve`` process over ``data_dir`` (the Viser view only with ``viser=True``); ``start``
-    again after a stop or a kill reuses the data directory (a restart). ``client`` is an httpx client
-    of the API with the first operator's token. Use it as a context manager to start and stop it."""
+    """One ``alan serve`` process over ``data_dir``, its Viser view started only with ``viser=True`` (its
+    port is named either way: the dashboard links to it). ``start`` again after a stop or a kill reuses
+    the data directory (a restart). ``client`` is an httpx client of the API with the first operator's
+    token. Use it as a context manager to start and stop it."""
 
     def __init__(self, data_dir: Path, workers: int = 1, viser: bool = False,
                  startup_timeout: float = STARTUP_SECONDS) -> None:
@@ -37,7 +38,8 @@ class LiveServer:
         self.workers = workers
         self.startup_timeout = startup_timeout
         self.port = free_port()
-        self.viser_port = free_port() if viser else None
+        self.viser = viser
+        self.viser_port = free_port()
         self.process: subprocess.Popen | None = None
         self.client: httpx.Client | None = None
         self.starts = 0
@@ -48,7 +50,6 @@ class LiveServer:
 
     @property
     def viser_url(self) -> str:
-        assert self.viser_port is not None, "started without the Viser view"
         return f"http://127.0.0.1:{self.viser_port}"
 
     @property
@@ -63,11 +64,11 @@ class LiveServer:
         """Start the process and wait until ``/api/health`` answers 200."""
         assert self.process is None or self.process.poll() is not None, "the server is already running"
         self.starts += 1
-        view = ["--no-viser"] if self.viser_port is None else ["--viser-port", str(self.viser_port)]
+        view = ["--viser-port", str(self.viser_port)] + ([] if self.viser else ["--no-viser"])
         env = {
             "MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "egl", **os.environ,
             "ALAN_DATA": str(self.data_dir), "ALAN_TORCH_THREADS": "1", "ALAN_WORKERS": str(self.workers),
-            "ALAN_VISER": "0" if self.viser_port is None else "1",
+            "ALAN_VISER": "1" if self.viser else "0",
         }
         env.pop("ALAN_DB_URL", None)
         env.pop("ALAN_HOST", None)
