@@ -19,7 +19,7 @@ from core.explore.presets import ExploreConfig
 from core.explore.rollout import Labeller, RandomActor, collect_trajectory
 from core.explore.trainer import Schedule, Trainer, restore_rng_state, rng_state
 from core.runtime import configure_threads, select_device
-from core.types import Cancelled, ProgressCallback, ReplaySink, ReplaySource
+from core.types import Cancelled, Phase, ProgressCallback, ReplaySink, ReplaySource
 
 
 class ExplorationStore(ReplaySink, ReplaySource, Protocol):
@@ -95,9 +95,9 @@ class _Weights:
 
     def __init__(self) -> None:
         self.version = 0
-        self.weights: dict[str, Any] | None = None
+        self.weights: dict[str, dict[str, torch.Tensor]] | None = None
 
-    def publish(self, weights: dict[str, Any]) -> None:
+    def publish(self, weights: dict[str, dict[str, torch.Tensor]]) -> None:
         self.weights = weights
         self.version += 1
 
@@ -235,6 +235,7 @@ class Sampler:
     def _load_published(self) -> None:
         weights = self.run.weights
         if weights.version != self.acting_version:
+            assert weights.weights is not None, "a new version comes with its weights"
             with self.run.lock:
                 self.run.acting.load_weights(weights.weights)
                 self.acting_version = weights.version
@@ -244,7 +245,7 @@ class Sampler:
         run, config = self.run, self.run.config
         run.check_stop()
         run.schedule.raise_if_failed()
-        phase = "random" if index < config.schedule.random_trajectories else "explore"
+        phase: Phase = "random" if index < config.schedule.random_trajectories else "explore"
         reset_seed = trajectory_seed(config.seed, index) if index == self.start else None
         if phase == "explore":
             self._wait_for_trainer()
