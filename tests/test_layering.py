@@ -1,8 +1,11 @@
-"""The layering of the packages, read from their source: no import cycles, and core imports neither server nor storage."""
+"""The layering of the packages, read from their source: no import cycles; core imports neither server nor
+storage, storage imports no server, and the server's services import none of their callers."""
 
 from __future__ import annotations
 
 from pathlib import Path
+
+import pytest
 
 from tests.import_graph import cycles, import_graph
 
@@ -18,6 +21,36 @@ def test_core_imports_neither_server_nor_storage():
     outside = sorted((module, target) for module, targets in graph.items() for target in targets
                      if target.partition(".")[0] in ("server", "storage"))
     assert outside == []
+
+
+def _edges(graph: dict[str, set[str]], sources: str | tuple[str, ...], targets: str | tuple[str, ...]) -> list:
+    """(module, imported) for every import from a module named ``sources*`` of one named ``targets*``."""
+    return sorted((module, target) for module, imported in graph.items() if module.startswith(sources)
+                  for target in imported if target.startswith(targets))
+
+
+def test_storage_has_no_import_cycles_and_imports_no_server():
+    graph = import_graph(ROOT, "storage")
+    assert cycles(graph) == []
+    assert _edges(graph, "storage", "server") == []
+
+
+@pytest.mark.xfail(strict=True, reason="the cycle server.jobs <-> server.lab (issue 19, being removed)")
+def test_server_has_no_import_cycles():
+    assert cycles(import_graph(ROOT, "server")) == []
+
+
+def test_the_routes_import_services_and_never_the_reverse():
+    """The services are shared by the routes, the CLI, the job kinds and the Viser view: they import none of them."""
+    graph = import_graph(ROOT, "server")
+    assert _edges(graph, "server.services", ("server.api", "server.cli", "server.job_kinds", "server.viser")) == []
+    assert _edges(graph, "server.api.routes.", "server.services."), "the routes call the services"
+
+
+@pytest.mark.xfail(strict=True, reason="server.job_kinds.reach and .reproduce import server.cli (issue 19, "
+                                       "moving into server/services/)")
+def test_the_job_kinds_do_not_import_the_cli():
+    assert _edges(import_graph(ROOT, "server"), "server.job_kinds", "server.cli") == []
 
 
 def test_the_graph_sees_every_kind_of_import(tmp_path):
