@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import socket
 import subprocess
@@ -13,6 +12,8 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import httpx
+
+from server.settings import child_environment
 
 ROOT = Path(__file__).resolve().parents[1]
 STARTUP_SECONDS = 120.0
@@ -65,13 +66,9 @@ class LiveServer:
         assert self.process is None or self.process.poll() is not None, "the server is already running"
         self.starts += 1
         view = ["--viser-port", str(self.viser_port)] + ([] if self.viser else ["--no-viser"])
-        env = {
-            "MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "egl", **os.environ,
-            "ALAN_DATA": str(self.data_dir), "ALAN_TORCH_THREADS": "1", "ALAN_WORKERS": str(self.workers),
-            "ALAN_VISER": "1" if self.viser else "0",
-        }
-        env.pop("ALAN_DB_URL", None)
-        env.pop("ALAN_HOST", None)
+        env = child_environment(self.data_dir, ALAN_TORCH_THREADS="1", ALAN_WORKERS=str(self.workers),
+                                ALAN_VISER="1" if self.viser else "0")
+        env.pop("ALAN_HOST", None)  # loopback only, whatever this process was told
         self.data_dir.mkdir(parents=True, exist_ok=True)
         with open(self.log_path, "wb") as log:  # the child keeps its own handle on it
             self.process = subprocess.Popen(

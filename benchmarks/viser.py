@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import socket
 import sys
 import tempfile
 import threading
@@ -17,11 +16,7 @@ from typing import Any
 
 import numpy as np
 
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
+from benchmarks.live import free_port
 
 
 def sampler_rate(data_dir: Path, with_view: bool, trajectories: int = 4, image_size: int = 128) -> dict[str, Any]:
@@ -38,7 +33,7 @@ def sampler_rate(data_dir: Path, with_view: bool, trajectories: int = 4, image_s
     from server.viser.view import ViserView
     from storage import crud
 
-    settings = Settings(data_dir=data_dir, viser_port=_free_port(), viser_enabled=with_view)
+    settings = Settings(data_dir=data_dir, viser_port=free_port(), viser_enabled=with_view)
     lab = Lab.open(settings)
     view = ViserView(settings, lab)
     result: dict[str, Any] = {}

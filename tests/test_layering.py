@@ -5,8 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
-
 from tests.import_graph import cycles, import_graph
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,15 +27,13 @@ def _edges(graph: dict[str, set[str]], sources: str | tuple[str, ...], targets: 
                   for target in imported if target.startswith(targets))
 
 
-def test_storage_has_no_import_cycles_and_imports_no_server():
-    graph = import_graph(ROOT, "storage")
-    assert cycles(graph) == []
-    assert _edges(graph, "storage", "server") == []
-
-
-@pytest.mark.xfail(strict=True, reason="the cycle server.jobs <-> server.lab (issue 19, being removed)")
-def test_server_has_no_import_cycles():
+def test_storage_and_server_have_no_import_cycles():
+    assert cycles(import_graph(ROOT, "storage")) == []
     assert cycles(import_graph(ROOT, "server")) == []
+
+
+def test_storage_imports_no_server():
+    assert _edges(import_graph(ROOT, "storage"), "storage", "server") == []
 
 
 def test_the_routes_import_services_and_never_the_reverse():
@@ -47,8 +43,6 @@ def test_the_routes_import_services_and_never_the_reverse():
     assert _edges(graph, "server.api.routes.", "server.services."), "the routes call the services"
 
 
-@pytest.mark.xfail(strict=True, reason="server.job_kinds.reach and .reproduce import server.cli (issue 19, "
-                                       "moving into server/services/)")
 def test_the_job_kinds_do_not_import_the_cli():
     assert _edges(import_graph(ROOT, "server"), "server.job_kinds", "server.cli") == []
 

@@ -44,4 +44,4 @@ def document_error_bodies(app: FastAPI) -> None:
                         refused["schema"] = either
         return schema
 
-    app.openapi = openapi
+    app.openapi = openapi  # type: ignore[method-assign]  # FastAPI's documented way to extend the schema

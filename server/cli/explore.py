@@ -6,9 +6,15 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from core.catalog import catalog
+
+if TYPE_CHECKING:
+    from sqlalchemy.orm import Session, sessionmaker
+
+    from core.explore import ExploreConfig
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -77,7 +83,8 @@ def _can_compile(device: str | None) -> bool:
     return can_compile(device or "cpu")
 
 
-def _run_to_explore(args: argparse.Namespace, data_dir: Any, sessions: Any) -> tuple[int, Any]:
+def _run_to_explore(args: argparse.Namespace, data_dir: Path, sessions: sessionmaker[Session]
+                    ) -> tuple[int, ExploreConfig]:
     """(run id, config): the run to resume with its saved config, or a new run from the preset."""
     from core.explore import explore_config
     from core.explore.checkpoint import load_config, run_dir

@@ -7,7 +7,10 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from sqlalchemy.orm import Session, sessionmaker
 
 FEATURE_CHOICES_HELP = "goal features phi: tcn (default, trained per kitchen), world_model, pixels, or a plugged-in one"
 
@@ -37,7 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=_handle)
 
 
-def _store_goal(sessions: Any, data_dir: Path, spec: str, run_id: int, seed: int) -> int:
+def _store_goal(sessions: sessionmaker[Session], data_dir: Path, spec: str, run_id: int, seed: int) -> int:
     """Store the goal named on the command line and return its id (a number is taken as an id)."""
     from core.explore.checkpoint import load_config, run_dir
     from server.services.goal_intake import capture, store_image
@@ -60,7 +63,7 @@ def _store_goal(sessions: Any, data_dir: Path, spec: str, run_id: int, seed: int
         return goal.id
 
 
-def _print_table(sessions: Any, as_json: bool) -> int:
+def _print_table(sessions: sessionmaker[Session], as_json: bool) -> int:
     from core.goals import format_table
     from server.services.reach import stored_table
 

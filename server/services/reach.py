@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import sqlalchemy as sa
@@ -19,6 +19,10 @@ from storage import crud
 from storage.db import session_factory
 from storage.models import Goal, GoalTrial, Run
 from storage.store import TrajectoryStore
+
+if TYPE_CHECKING:
+    from core.goals import GoalSpec, ReachConfig, RunContext, TrialResult
+    from core.goals.goal import GoalSource
 
 
 class StoreTrialSink:
@@ -36,7 +40,8 @@ class StoreTrialSink:
         self.total = total
         self.reach_run_id: int | None = None
 
-    def record(self, goal: Any, run: Any, result: Any) -> int:
+    def record(self, goal: GoalSpec, run: RunContext, result: TrialResult) -> int:
+        assert goal.goal_id is not None, "the goal is a stored one"
         if self.reach_run_id is None:
             self.reach_run_id = self._create_reach_run(goal, run)
         trajectory_id = self.store.append(self.reach_run_id, result.trial, result.trajectory)
@@ -53,7 +58,7 @@ class StoreTrialSink:
             with self.sessions() as session:
                 crud.update_run(session, self.reach_run_id, status=status)
 
-    def _create_reach_run(self, goal: Any, run: Any) -> int:
+    def _create_reach_run(self, goal: GoalSpec, run: RunContext) -> int:
         with self.sessions() as session:
             source = crud.get_run(session, run.run_id)
             reach = crud.create_run(
@@ -66,16 +71,16 @@ class StoreTrialSink:
             return reach.id
 
 
-def goal_spec_from_row(goal: Goal, size: int) -> Any:
+def goal_spec_from_row(goal: Goal, size: int) -> GoalSpec:
     """A stored Goal row -> ``core.goals.GoalSpec`` with its image at ``size`` x ``size``."""
     from core.goals import GoalSpec, decode_goal_image
 
     state = None if goal.object_state is None else np.asarray(goal.object_state, dtype=np.float32)
     return GoalSpec(image=decode_goal_image(goal.image_png, size), kitchen=goal.kitchen, target=goal.target,
-                    source=goal.source, object_state=state, goal_id=goal.id, name=goal.name)
+                    source=cast(GoalSource, goal.source), object_state=state, goal_id=goal.id, name=goal.name)
 
 
-def reach_stored_goal(engine: sa.Engine, data_dir: Path, goal_id: int, run_id: int, config: Any = None,
+def reach_stored_goal(engine: sa.Engine, data_dir: Path, goal_id: int, run_id: int, config: ReachConfig | None = None,
                       progress: ProgressCallback | None = None, should_stop: Callable[[], bool] | None = None,
                       device: str | None = None, replace: bool = False) -> dict[str, Any]:
     """Reach stored goal ``goal_id`` with run ``run_id`` (its folder under ``data_dir``): load both, run

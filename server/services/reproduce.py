@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeGuard
 
 import sqlalchemy as sa
 
@@ -25,6 +25,13 @@ from storage import crud
 from storage.crud import TrajectoryFilter
 from storage.db import session_factory
 from storage.store import TrajectoryStore
+
+if TYPE_CHECKING:
+    from sqlalchemy.orm import Session, sessionmaker
+
+    from core.kitchen import AlanKitchenEnv
+    from core.reproduce import ExplorationRecord, GoalTrialRecord, Manifest, ReproduceConfig
+    from core.reproduce.plan import RunEntry, RunKey
 
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 PARAMETERS = {"preset", "targets", "methods", "seeds", "trajectories", "features", "name"}
@@ -63,7 +70,7 @@ def reproduction_plan(params: dict[str, Any]) -> tuple[Any, str]:
     return config, name
 
 
-def run_reproduction(engine: sa.Engine, data_dir: Path, config: Any, out_dir: Path,
+def run_reproduction(engine: sa.Engine, data_dir: Path, config: ReproduceConfig, out_dir: Path,
                      progress: ProgressCallback | None = None, run_progress: ProgressCallback | None = None,
                      should_stop: Callable[[], bool] | None = None) -> dict[str, Any]:
     """Explore every run of ``config`` (a ``core.reproduce.ReproduceConfig``), reach each object's goal with
@@ -91,7 +98,7 @@ def run_reproduction(engine: sa.Engine, data_dir: Path, config: Any, out_dir: Pa
 class _Stages:
     """The two stages of a reproduction over its runs, with the manifest saved after each step."""
 
-    def __init__(self, engine: sa.Engine, data_dir: Path, config: Any, manifest: Any,
+    def __init__(self, engine: sa.Engine, data_dir: Path, config: ReproduceConfig, manifest: Manifest,
                  progress: ProgressCallback | None, run_progress: ProgressCallback | None,
                  should_stop: Callable[[], bool] | None) -> None:
         self.engine, self.data_dir, self.config, self.manifest = engine, data_dir, config, manifest
@@ -102,12 +109,16 @@ class _Stages:
         self.keys = config.keys()
         self.total, self.done = 2 * len(self.keys), 0
 
-    def finished(self, stage: str, key: Any, skipped: bool) -> None:
+    def finished(self, stage: str, key: RunKey, skipped: bool) -> None:
         self.done += 1
         self.emit({"kind": "reproduce", "stage": stage, "run": key.name, "skipped": skipped, "done": self.done,
                    "total": self.total})
 
-    def known(self, entry: Any) -> bool:
+    def _reporter(self, name: str) -> ProgressCallback:
+        """The current run's own events, passed on with its name."""
+        return lambda event: self.inner({**event, "run": name})
+
+    def known(self, entry: RunEntry | None) -> TypeGuard[RunEntry]:
         with self.sessions() as session:
             return entry is not None and crud.get_run(session, entry.run_id) is not None
 
@@ -115,7 +126,7 @@ class _Stages:
         """Explore each run to its total: a new run for a key the store does not know, a resume for one
         left stopped; one kitchen per shape, shared by the runs that fit it."""
         store = TrajectoryStore(self.engine)
-        envs: dict[tuple, Any] = {}
+        envs: dict[tuple, AlanKitchenEnv] = {}
         try:
             for key in self.keys:
                 entry = self.manifest.runs.get(key.name)
@@ -133,7 +144,7 @@ class _Stages:
             for env in envs.values():
                 env.close()
 
-    def _new_run(self, key: Any) -> Any:
+    def _new_run(self, key: RunKey) -> RunEntry:
         from core.explore import explore_config
         from core.reproduce.plan import RunEntry
 
@@ -142,7 +153,7 @@ class _Stages:
         with self.sessions() as session:
             return RunEntry(run_id=create_run(session, run_config.to_dict(), f"reproduce {key.name}").id)
 
-    def _explore(self, store: TrajectoryStore, key: Any, run_id: int, envs: dict[tuple, Any]) -> None:
+    def _explore(self, store: TrajectoryStore, key: RunKey, run_id: int, envs: dict[tuple, AlanKitchenEnv]) -> None:
         from core.kitchen import AlanKitchenEnv
 
         config = exploration.stored_config(self.sessions, run_id)
@@ -167,19 +178,21 @@ class _Stages:
                 continue
             if key.target not in self.manifest.goals:
                 with self.sessions() as session:
-                    size = crud.get_run(session, entry.run_id).config["env"]["image_size"]
+                    run = crud.get_run(session, entry.run_id)
+                    assert run is not None, f"the manifest's run {entry.run_id} is in the store"
+                    size = run.config["env"]["image_size"]
                 self.manifest.goals[key.target] = _goal_for(self.sessions, key.target, size)
                 self.manifest.save()
             reach = ReachConfig(features=self.config.features, seed=key.seed)
             reach_stored_goal(self.engine, self.data_dir, self.manifest.goals[key.target], entry.run_id, reach,
-                              progress=lambda event, key=key: self.inner({**event, "run": key.name}),
-                              should_stop=self.should_stop, device=self.config.device, replace=True)
+                              progress=self._reporter(key.name), should_stop=self.should_stop,
+                              device=self.config.device, replace=True)
             entry.reached = True
             self.manifest.save()
             self.finished("reach", key, skipped=False)
 
 
-def _goal_for(sessions: Any, target: str, image_size: int) -> int:
+def _goal_for(sessions: sessionmaker[Session], target: str, image_size: int) -> int:
     """Capture ``target``'s goal with the scripted expert (first seed that reaches it) and store it."""
     from core.reproduce import kitchen_of
 
@@ -194,7 +207,8 @@ def _goal_for(sessions: Any, target: str, image_size: int) -> int:
     raise RuntimeError(f"no goal for {target}: {'; '.join(failures)}")
 
 
-def _records(engine: sa.Engine, config: Any, manifest: Any) -> tuple[list, list]:
+def _records(engine: sa.Engine, config: ReproduceConfig, manifest: Manifest
+             ) -> tuple[list[ExplorationRecord], list[GoalTrialRecord]]:
     """The report's records of every run in the manifest, read back from the store."""
     from core.reproduce import ExplorationRecord, GoalTrialRecord
 
@@ -207,7 +221,7 @@ def _records(engine: sa.Engine, config: Any, manifest: Any) -> tuple[list, list]
             count = crud.count_trajectories(session, TrajectoryFilter(run_id=entry.run_id))
             for row in crud.list_trajectory_summaries(session, TrajectoryFilter(run_id=entry.run_id), limit=count):
                 exploration_records.append(ExplorationRecord(key.target, key.method, key.seed, entry.run_id,
-                                                             row.index, row.phase, bool(row.success)))
+                                                             row._mapping["index"], row.phase, bool(row.success)))
             goal_id = manifest.goals.get(key.target)
             if goal_id is None or not entry.reached:
                 continue

@@ -45,5 +45,7 @@ if context.is_offline_mode():
 elif connection is not None:
     run_migrations(connection)
 else:
-    with make_engine(context.config.get_main_option("sqlalchemy.url")).begin() as own_connection:
+    url = context.config.get_main_option("sqlalchemy.url")
+    assert url is not None, "storage.db.alembic_config names the database"
+    with make_engine(url).begin() as own_connection:
         run_migrations(own_connection)

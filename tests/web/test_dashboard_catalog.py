@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from benchmarks.live import LiveServer
 from core.catalog import catalog
-from tests.web.live import chromium, live_lab
+from tests.web.live import chromium
 
 pytestmark = pytest.mark.browser
 
@@ -14,7 +15,7 @@ OPTIONS = "(select) => [...select.options].map((option) => [option.value, option
 
 def test_the_dashboards_selects_show_the_catalogue(tmp_path):
     offered = catalog()
-    with live_lab(tmp_path / "data", viser=False) as lab, chromium() as browser:
+    with LiveServer(tmp_path / "data", viser=False) as lab, chromium() as browser:
         page = browser.new_page()
         errors: list[str] = []
         page.on("pageerror", lambda error: errors.append(str(error)))
