@@ -77,7 +77,7 @@ def goal_spec_from_row(goal: Goal, size: int) -> GoalSpec:
 
     state = None if goal.object_state is None else np.asarray(goal.object_state, dtype=np.float32)
     return GoalSpec(image=decode_goal_image(goal.image_png, size), kitchen=goal.kitchen, target=goal.target,
-                    source=cast(GoalSource, goal.source), object_state=state, goal_id=goal.id, name=goal.name)
+                    source=cast("GoalSource", goal.source), object_state=state, goal_id=goal.id, name=goal.name)
 
 
 def reach_stored_goal(engine: sa.Engine, data_dir: Path, goal_id: int, run_id: int, config: ReachConfig | None = None,
