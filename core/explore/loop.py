@@ -167,9 +167,11 @@ def _open_env(config: ExploreConfig, env: Any | None) -> tuple[Any, bool]:
             image_size=config.env.image_size,
             episode_length=config.env.episode_length,
             reset_mode=config.env.reset_mode,
+            controller=config.env.controller,
         )
-    given = (env.kitchen, env.target, env.image_size, env.episode_length, env.reset_mode)
-    wanted = (config.kitchen, config.target, config.env.image_size, config.env.episode_length, config.env.reset_mode)
+    given = (env.kitchen, env.target, env.image_size, env.episode_length, env.reset_mode, env.controller_config)
+    wanted = (config.kitchen, config.target, config.env.image_size, config.env.episode_length, config.env.reset_mode,
+              config.env.controller)
     assert given == wanted, f"the environment {given} does not match the config {wanted}"
     return env, owns_env
 

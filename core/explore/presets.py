@@ -10,6 +10,7 @@ from typing import Any, cast
 
 from core.change.metric import ChangeConfig
 from core.explore.methods import get_method
+from core.kitchen.controller import ControllerConfig
 from core.models.config import AWRConfig, EnsembleConfig, WorldModelConfig
 from core.planning.cem import CEMConfig
 from core.planning.objectives import ObjectiveWeights
@@ -22,6 +23,11 @@ class EnvConfig:
     image_size: int = 128
     episode_length: int = 20
     reset_mode: str = "prior"
+    gripper_deadband: float = 0.0  # ControllerConfig.gripper_deadband: how the gripper command a_6 is read
+
+    @property
+    def controller(self) -> ControllerConfig:
+        return ControllerConfig(gripper_deadband=self.gripper_deadband)
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,23 @@ class ControllerConfig:
     reset_iterations: int = 200
     posture_gain: float = 0.05  # pull towards a posture in the Jacobian's null space
     substeps: int = 50  # physics steps of 2 ms per action
+    # The gripper command a_6 closes above +deadband, opens below -deadband and holds in between
+    # (docs/science.md, "Gripper semantics"); 0 is the plain sign rule (a_6 > 0 closes, else opens).
+    gripper_deadband: float = 0.0
+
+    def __post_init__(self) -> None:
+        assert 0.0 <= self.gripper_deadband < 1.0, self.gripper_deadband
+
+
+def gripper_closed(command: float, closed: bool, deadband: float) -> bool:
+    """Whether the fingers are commanded shut after gripper command ``command`` when they were ``closed``."""
+    if deadband == 0.0:
+        return command > 0.0
+    if command > deadband:
+        return True
+    if command < -deadband:
+        return False
+    return closed
 
 
 def quat_to_mat(quat: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ from core.kitchen.controller import (
     DifferentialIK,
     axis_angle_to_mat,
     equivalent_rotations,
+    gripper_closed,
     rotation_error,
 )
 from core.kitchen.objects import SceneObjects
@@ -93,6 +94,7 @@ class AlanKitchenEnv(gym.Env):
         self._start_state = self.objects.object_state(self.data)
         self._events: dict[str, Any] = {"success": False, "event": None}
         self._reset_target = np.zeros(3)
+        self._gripper_closed = False
 
     # ----------------------------------------------------------------------------------- set-up
     def _settle_initial_scene(self) -> np.ndarray:
@@ -235,6 +237,7 @@ class AlanKitchenEnv(gym.Env):
                 self._detect_prior()
             self._reset_target, arm = self._prior_start(orientation)
         self.ik.posture = arm
+        self._gripper_closed = False
         self._t = 0
         self._start_state = self.objects.object_state(self.data)
         self._events = {"success": False, "event": None}
@@ -250,7 +253,9 @@ class AlanKitchenEnv(gym.Env):
         action = np.clip(np.asarray(action, dtype=np.float64).reshape(7), -1.0, 1.0)
         target_pos, target_rot = self.ik.target_from_action(self.data, action)
         self.data.ctrl[:7] = self.ik.solve(self.data.qpos, target_pos, target_rot)
-        self.data.ctrl[7:9] = 0.0 if action[6] > 0 else GRIPPER_OPEN
+        self._gripper_closed = gripper_closed(float(action[6]), self._gripper_closed,
+                                              self.controller_config.gripper_deadband)
+        self.data.ctrl[7:9] = 0.0 if self._gripper_closed else GRIPPER_OPEN
         mujoco.mj_step(self.model, self.data, nstep=self.controller_config.substeps)
         if not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
             # The solver diverged: put the whole kitchen back and count it as an intervention.
@@ -295,6 +300,11 @@ class AlanKitchenEnv(gym.Env):
             "reset_target": self._reset_target.astype(np.float32),
             "t": self._t,
         }
+
+    @property
+    def gripper_is_closed(self) -> bool:
+        """Whether the fingers are commanded shut (the gripper command's state, ``ControllerConfig.gripper_deadband``)."""
+        return self._gripper_closed
 
     @property
     def reset_target(self) -> np.ndarray:

@@ -34,12 +34,15 @@ class CEMConfig:
     action_high: float = 1.0
     bfloat16: bool | None = None
     compile: bool = False
+    shared_noise: bool = False
+    execute: str = "best"
 
     def __post_init__(self) -> None:
         assert 1 <= self.elites <= self.candidates, (self.elites, self.candidates)
         assert self.horizon >= 1 and self.iterations >= 1, (self.horizon, self.iterations)
         assert 0.0 <= self.momentum < 1.0, self.momentum
         assert 0.0 < self.min_std <= self.max_std, (self.min_std, self.max_std)
+        assert self.execute in ("best", "mean"), self.execute
 
     @property
     def evaluations(self) -> int:
@@ -99,8 +102,9 @@ def plan(score_fn: ScoreFn, config: CEMConfig, mean: torch.Tensor, std: torch.Te
         mean = config.momentum * mean + (1.0 - config.momentum) * elites.mean(1)
         std = (config.momentum * std + (1.0 - config.momentum) * elite_std).clamp(config.min_std, config.max_std)
 
-    # Select action: the best sequence scored; its first action is executed, then we replan.
-    return CEMResult(actions=best_actions.clone(), mean=mean, std=std, score=best_score)
+    # Select action: the best sequence scored, or the refitted mean; its first action is executed, then we replan.
+    chosen = best_actions if config.execute == "best" else mean
+    return CEMResult(actions=chosen.clone(), mean=mean, std=std, score=best_score)
 
 
 @torch.no_grad()

@@ -55,7 +55,7 @@ class Imagination:
 
     def __init__(self, world_model: WorldModel, change_ensemble: ChangeEnsemble | None = None,
                  latent_ensemble: LatentEnsemble | None = None, bfloat16: bool = False,
-                 compile: bool = False) -> None:
+                 compile: bool = False, shared_noise: bool = False) -> None:
         self.world_model = world_model
         self.change_ensemble = change_ensemble
         self.latent_ensemble = latent_ensemble
@@ -65,6 +65,7 @@ class Imagination:
             raise RuntimeError("CEMConfig.compile needs a C++ compiler for torch.compile on CPU (g++ was not found); "
                                "install one or plan without compiling")
         self.compiled = compile
+        self.shared_noise = shared_noise
         self.refresh()
 
     @torch.no_grad()
@@ -94,7 +95,8 @@ class Imagination:
         if "latent_disagreement" in terms:
             assert self.latent_members is not None, "latent disagreement needs the latent ensemble"
         if uniform is None:
-            uniform = torch.rand(horizon, count, groups, device=self.device)
+            draws = 1 if self.shared_noise else count
+            uniform = torch.rand(horizon, draws, groups, device=self.device).expand(horizon, count, groups)
         assert uniform.shape == (horizon, count, groups), (uniform.shape, actions.shape)
         start = start.to(self.device)
         with torch.no_grad():

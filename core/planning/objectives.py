@@ -31,18 +31,20 @@ class Precision:
 
     bfloat16: bool = False
     compile: bool = False
+    shared_noise: bool = False
 
     @classmethod
     def of(cls, config: CEMConfig) -> Precision:
         """A planner config's choice; its ``bfloat16=None`` means wherever bfloat16 GEMMs are fast."""
-        return cls(bfloat16=fast_bfloat16() if config.bfloat16 is None else config.bfloat16, compile=config.compile)
+        return cls(bfloat16=fast_bfloat16() if config.bfloat16 is None else config.bfloat16, compile=config.compile,
+                   shared_noise=config.shared_noise)
 
 
 def _imagination(world_model: WorldModel, change_ensemble: ChangeEnsemble | None = None,
                  latent_ensemble: LatentEnsemble | None = None, precision: Precision | None = None) -> Imagination:
     precision = precision or Precision()
     return Imagination(world_model, change_ensemble, latent_ensemble, bfloat16=precision.bfloat16,
-                       compile=precision.compile)
+                       compile=precision.compile, shared_noise=precision.shared_noise)
 
 
 def environment_change(world_model: WorldModel, start: RSSMState, precision: Precision | None = None) -> ScoreFn:
