@@ -50,16 +50,6 @@ class Outcome:
     seconds: float
 
 
-def target_motion(env: Any, object_states: np.ndarray) -> float:
-    """The target's largest change of state over a trajectory's (T+1, K) object states."""
-    from benchmarks.science import object_motion
-
-    index = env.objects.labels.index(env.target)
-    kind = env.objects.layouts[index].kind
-    states = [env.objects.split(state)[env.target] for state in object_states]
-    return max(object_motion(kind, states[0], state) for state in states)
-
-
 def train_agent(config: Any, store: Any, run_id: int, updates: int, rng: np.random.Generator,
                 device: torch.device, progress: Callable[[str], None]) -> Any:
     """The trainer's schedule run synchronously: ``updates`` network updates, AWR every ``awr_every``."""
@@ -102,7 +92,7 @@ def evaluate(config: Any, trained: Any, env: Any, labeller: Callable, actors: Se
                 actor = agent.actor(generator, lambda: None)
             began = time.perf_counter()
             trajectory, _ = collect_trajectory(env, actor, labeller, "explore", seed=start)
-            outcomes.append(Outcome(name, start, target_motion(env, trajectory.object_state),
+            outcomes.append(Outcome(name, start, env.objects.max_motion(env.target, trajectory.object_state),
                                     bool(trajectory.success), float(trajectory.change_sum.sum()),
                                     time.perf_counter() - began))
         rows = [outcome for outcome in outcomes if outcome.actor == name]

@@ -17,7 +17,6 @@ import numpy as np
 
 from core.kitchen import KITCHENS, AlanKitchenEnv
 from core.kitchen.controller import ControllerConfig
-from core.kitchen.objects import subtree_bodies
 
 
 @dataclass(frozen=True)
@@ -37,27 +36,6 @@ class SettingStats:
     median_hold: float  # median over trajectories of the longest run of steps closed while touching the target
 
 
-def target_geoms(env: AlanKitchenEnv, target: str) -> set[int]:
-    """Every geom of the target's bodies, collision-only ones included (the stock doors collide through group 4)."""
-    index = env.objects.labels.index(target)
-    bodies = subtree_bodies(env.model, env.model.body(env.objects.layouts[index].body).id)
-    return {g for g in range(env.model.ngeom) if env.model.geom_bodyid[g] in bodies}
-
-
-def touches(env: AlanKitchenEnv, target_geoms: set[int], robot_geoms: set[int]) -> bool:
-    """True when a robot geom is in contact with one of ``target_geoms`` now."""
-    contacts = env.data.contact[:env.data.ncon]
-    return any((int(a) in robot_geoms and int(b) in target_geoms) or (int(b) in robot_geoms and int(a) in target_geoms)
-               for a, b in zip(contacts.geom1, contacts.geom2, strict=True))
-
-
-def object_motion(kind: str, start: np.ndarray, now: np.ndarray) -> float:
-    """A door's angle or panel's travel, or a free body's displacement in metres."""
-    if kind in ("hinge", "slide"):
-        return float(abs(now[0] - start[0]))
-    return float(np.linalg.norm(now[:3] - start[:3]))
-
-
 def measure(kitchen: str, target: str, trajectories: int, seed: int = 0, episode_length: int = 20,
             gripper_bias: float = 0.0, gripper_deadband: float | None = None) -> SettingStats:
     """Roll ``trajectories`` random trajectories in one setting and summarise them; ``gripper_deadband``
@@ -67,9 +45,6 @@ def measure(kitchen: str, target: str, trajectories: int, seed: int = 0, episode
         controller = replace(controller, gripper_deadband=gripper_deadband)
     env = AlanKitchenEnv(kitchen, target, image_size=64, episode_length=episode_length, controller=controller)
     rng = np.random.default_rng(seed)
-    index = env.objects.labels.index(target)
-    kind = env.objects.layouts[index].kind
-    geoms, robot_geoms = target_geoms(env, target), set(env.objects.robot_geoms.tolist())
     successes, contacts, closest, motions, starts, holds = 0, 0, [], [], [], []
     events: dict[str, int] = {}
     env.reset(seed=seed)
@@ -85,12 +60,12 @@ def measure(kitchen: str, target: str, trajectories: int, seed: int = 0, episode
             action = rng.uniform(-1.0, 1.0, size=7)
             action[6] = np.clip(action[6] + gripper_bias, -1.0, 1.0)
             info = env.advance(action)
-            touching = touches(env, geoms, robot_geoms)
+            touching = env.objects.in_contact(env.data, target)
             touched = touched or touching
             hold = hold + 1 if touching and env.gripper_is_closed else 0
             longest_hold = max(longest_hold, hold)
             near = min(near, float(np.linalg.norm(env.ee_position() - env.part_position(target))))
-            moved = max(moved, object_motion(kind, start, env.objects.split(info["object_state"])[target]))
+            moved = max(moved, env.objects.motion(target, start, env.objects.split(info["object_state"])[target]))
         if info["events"]["success"]:
             successes += 1
             events[info["events"]["event"]] = events.get(info["events"]["event"], 0) + 1

@@ -296,6 +296,8 @@ class AlanKitchenEnv(gym.Env):
             "proprio": self.proprio(),
             "object_state": self.objects.object_state(self.data),
             "events": dict(self._events),
+            "contact": self.objects.in_contact(self.data, self.target),
+            "gripper_closed": self._gripper_closed,
             "interventions": int(self.interventions),
             "reset_target": self._reset_target.astype(np.float32),
             "t": self._t,

@@ -29,6 +29,7 @@ class SceneObjects:
         self.qpos_slices: list[slice] = []
         self.dof_slices: list[slice] = []
         self.geoms: dict[str, np.ndarray] = {}
+        self.contact_geoms: dict[str, np.ndarray] = {}  # every geom, collision-only ones included (group 4 doors)
         self.prior_geoms: dict[str, np.ndarray] = {}
         for item in self.layouts:
             joint = model.joint(item.joint)
@@ -39,11 +40,13 @@ class SceneObjects:
             bodies = subtree_bodies(model, model.body(item.body).id)
             geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies and model.geom_group[g] < 3]
             self.geoms[item.label] = np.array(geoms)
+            self.contact_geoms[item.label] = np.array([g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies])
             parts = [g for g in geoms if model.geom(g).name in item.prior_geoms]
             assert parts, f"{item.label}: no geoms named {item.prior_geoms}"
             self.prior_geoms[item.label] = np.array(parts)
         robot_bodies = subtree_bodies(model, model.body(scene.ROBOT_ROOT).id)
         self.robot_geoms = np.array([g for g in range(model.ngeom) if model.geom_bodyid[g] in robot_bodies])
+        self._robot_set = set(self.robot_geoms.tolist())
         self.state_size = sum(item.state_size for item in self.layouts)
 
     def object_state(self, data: mujoco.MjData) -> np.ndarray:
@@ -58,6 +61,25 @@ class SceneObjects:
             parts[item.label] = object_state[start:start + item.state_size]
             start += item.state_size
         return parts
+
+    def motion(self, label: str, start: np.ndarray, now: np.ndarray) -> float:
+        """How far one object's state (``split``'s part) moved from ``start``: a door's angle or a panel's
+        travel, or a free body's displacement in metres."""
+        if self.layouts[self.labels.index(label)].kind in ("hinge", "slide"):
+            return float(abs(now[0] - start[0]))
+        return float(np.linalg.norm(now[:3] - start[:3]))
+
+    def max_motion(self, label: str, object_states: np.ndarray) -> float:
+        """The largest ``motion`` of ``label`` over a trajectory's (T+1, K) object states from its first."""
+        states = [self.split(state)[label] for state in object_states]
+        return max(self.motion(label, states[0], state) for state in states)
+
+    def in_contact(self, data: mujoco.MjData, label: str) -> bool:
+        """Whether a robot geom touches one of the object's geoms now."""
+        contacts = data.contact[:data.ncon]
+        robot, target = self._robot_set, set(self.contact_geoms[label].tolist())
+        return any((int(a) in robot and int(b) in target) or (int(b) in robot and int(a) in target)
+                   for a, b in zip(contacts.geom1, contacts.geom2, strict=True))
 
     def restore(self, data: mujoco.MjData, label: str, initial_qpos: np.ndarray) -> None:
         """Put one object back where the scene started it, at rest."""

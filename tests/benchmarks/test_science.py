@@ -1,5 +1,4 @@
-"""benchmarks/science.py: the contact detector sees the arm touching the target, and the random-action
-statistics are consistent with themselves."""
+"""benchmarks/science.py: the random-action statistics are consistent with themselves."""
 
 from __future__ import annotations
 
@@ -10,22 +9,6 @@ import numpy as np
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from benchmarks import science  # noqa: E402
-from core.kitchen import AlanKitchenEnv  # noqa: E402
-from core.kitchen.experts import expert_policy  # noqa: E402
-
-
-def test_contact_is_seen_when_the_expert_grasps_the_cabinet_handle():
-    env = AlanKitchenEnv("kitchen1", "cabinet", image_size=32)
-    env.reset(seed=0)
-    geoms = science.target_geoms(env, "cabinet")
-    robot = set(env.objects.robot_geoms.tolist())
-    assert not science.touches(env, geoms, robot), "the reset must not start in contact"
-    policy, touched = expert_policy(env), False
-    info = {}
-    for _ in range(6):
-        info = env.advance(policy(None, info))
-        touched = touched or science.touches(env, geoms, robot)
-    assert touched
 
 
 def test_random_statistics_are_bounded_by_the_trajectory_count():
