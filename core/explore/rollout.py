@@ -70,6 +70,7 @@ def collect_trajectory(
     actions, predicted = [], []
     events: dict[str, Any] = {"success": False, "event": None, "step": None}
     act_seconds = env_seconds = 0.0
+    contact_steps = hold = longest_hold = 0
     actor.begin(observation, info)
     truncated = False
     while not truncated:
@@ -87,6 +88,9 @@ def collect_trajectory(
         object_state.append(info["object_state"])
         actions.append(action)
         predicted.append(np.nan if reward is None else reward)
+        contact_steps += int(info["contact"])
+        hold = hold + 1 if info["contact"] and info["gripper_closed"] else 0
+        longest_hold = max(longest_hold, hold)
         verdict = info["events"]
         if verdict["success"] and not events["success"]:
             events = {"success": True, "event": verdict["event"], "step": len(actions)}
@@ -112,6 +116,10 @@ def collect_trajectory(
             "interventions_total": int(info["interventions"]),
             "reset_target": np.asarray(info["reset_target"]).tolist(),
             "reset_seed": seed,
+            # What the simulator says happened to the target (instrumentation, never seen by a method).
+            "contact_steps": contact_steps,
+            "grasp_hold": longest_hold,
+            "target_motion": env.objects.max_motion(env.target, np.stack(object_state)),
         },
     )
     return trajectory, RolloutTimings(act=act_seconds, env=env_seconds, label=label_seconds)
