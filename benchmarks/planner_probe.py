@@ -69,6 +69,7 @@ def train_agent(config: Any, store: Any, run_id: int, updates: int, rng: np.rand
 def evaluate(config: Any, trained: Any, env: Any, labeller: Callable, actors: Sequence[str],
              starts: Sequence[int], device: torch.device, progress: Callable[[str], None]) -> list[Outcome]:
     """Every actor from every start state; planners share ``trained``'s weights."""
+    from core.explore.actors import method_actor
     from core.explore.agent import ExplorationAgent
     from core.explore.rollout import RandomActor, collect_trajectory
 
@@ -89,7 +90,7 @@ def evaluate(config: Any, trained: Any, env: Any, labeller: Callable, actors: Se
                 actor = RandomActor(env.action_space.shape[0], np.random.default_rng(sequence), lambda: None)
             else:
                 generator = torch.Generator(device=device).manual_seed(int(sequence.generate_state(1)[0]))
-                actor = agent.actor(generator, lambda: None)
+                actor = method_actor(agent, generator, lambda: None)
             began = time.perf_counter()
             trajectory, _ = collect_trajectory(env, actor, labeller, "explore", seed=start)
             outcomes.append(Outcome(name, start, env.objects.max_motion(env.target, trajectory.object_state),

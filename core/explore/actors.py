@@ -12,7 +12,7 @@ import torch
 from core.explore.agent import ExplorationAgent
 from core.models.rssm import RSSMState
 from core.planning import objectives
-from core.planning.cem import ScoreFn, plan, shift
+from core.planning.cem import plan, shift
 
 
 class _FilteredActor:
@@ -29,6 +29,7 @@ class _FilteredActor:
         # Thread CPU time as well as wall time: on a shared machine it is the figure that holds up
         # (with one torch thread it equals the wall time of an idle machine).
         self.cpu_seconds: list[float] = []
+        self.predicted_change = 0.0  # cells the world model expects changed, summed over the trajectory
 
     def _frame(self, observation: np.ndarray) -> torch.Tensor:
         return torch.from_numpy(np.ascontiguousarray(observation)).to(self.agent.device)[None]
@@ -40,6 +41,7 @@ class _FilteredActor:
         zero = torch.zeros(1, self.world_model.config.action_dim, device=self.agent.device)
         self.state = self.world_model.obs_step(self.world_model.initial(1), zero, self._frame(observation))
         self.last_action = None
+        self.predicted_change = 0.0
 
     @torch.no_grad()
     def _advance(self, observation: np.ndarray) -> RSSMState:
@@ -52,7 +54,15 @@ class _FilteredActor:
         self.last_action = action
         self.seconds.append(time.perf_counter() - started[0])
         self.cpu_seconds.append(time.thread_time() - started[1])
+        # What the model expects c_{t+1} to hold after this action (instrumentation: predicted against
+        # realised change per trajectory), from the prior one step ahead of the filtered state.
+        assert self.state is not None
+        expected = self.world_model.change(self.world_model.imagine_step(self.state, action[None]))
+        self.predicted_change += float(expected.sum())
         return action.cpu().numpy().astype(np.float32)
+
+    def _prediction_metrics(self) -> dict[str, float]:
+        return {"explore/predicted_change_sum": self.predicted_change}
 
 
 class PolicyActor(_FilteredActor):
@@ -72,6 +82,7 @@ class PolicyActor(_FilteredActor):
         return {
             "time/policy_ms_per_action": 1000.0 * float(np.mean(self.seconds)),
             "time/policy_cpu_ms_per_action": 1000.0 * float(np.mean(self.cpu_seconds)),
+            **self._prediction_metrics(),
         }
 
 
@@ -87,6 +98,7 @@ class PlanningActor(_FilteredActor):
         self.cem = agent.config.planner.cem
         self.previous_mean: torch.Tensor | None = None
         self.scores: list[float] = []
+        self.spreads: dict[str, list[float]] = {}
 
     def begin(self, observation: np.ndarray, info: dict[str, Any]) -> None:
         super().begin(observation, info)
@@ -97,7 +109,16 @@ class PlanningActor(_FilteredActor):
         self.check_stop()
         started = time.perf_counter(), time.thread_time()
         state = self._advance(observation)
-        result = plan(self._score_fn(state), self.cem, self._initial_mean(state), generator=self.generator)
+        # The trajectory ends after episode_length actions: imagined steps past it count for nothing.
+        steps_left = self.agent.config.env.episode_length - int(info.get("t", 0))
+        objective = self._objective(state, max(1, steps_left))
+        mean = self._initial_mean(state)
+        proposals = None
+        if self.agent.method.awr_init and self.previous_mean is not None:
+            proposals = shift(self.previous_mean)[:, None]  # the last plan stays a candidate
+        result = plan(objective, self.cem, mean, generator=self.generator, proposals=proposals)
+        for name, spread in objective.spreads().items():
+            self.spreads.setdefault(name, []).append(spread)
         self.previous_mean = result.mean
         self.scores.append(result.score)
         return self._executed(result.actions[0], started), result.score
@@ -110,16 +131,17 @@ class PlanningActor(_FilteredActor):
             return shift(self.previous_mean)
         return torch.zeros(shape, device=self.agent.device)
 
-    def _score_fn(self, state: RSSMState) -> ScoreFn:
+    def _objective(self, state: RSSMState, steps: int) -> objectives.Objective:
         method, networks = self.agent.method, self.agent.networks
         weights = self.agent.config.planner.weights
         precision = objectives.Precision.of(self.cem)
         if method.objective == "change":
-            return objectives.environment_change(self.world_model, state, precision)
+            return objectives.environment_change(self.world_model, state, precision, steps)
         if method.objective == "change+disagreement":
-            return objectives.alan(self.world_model, networks["change_ensemble"], state, weights, precision)
+            return objectives.alan(self.world_model, networks["change_ensemble"], state, weights, precision, steps)
         assert method.objective == "latent_disagreement", method.objective
-        return objectives.latent_disagreement(self.world_model, networks["latent_ensemble"], state, weights, precision)
+        return objectives.latent_disagreement(self.world_model, networks["latent_ensemble"], state, weights,
+                                              precision, steps)
 
     def metrics(self) -> dict[str, float]:
         if not self.seconds:
@@ -129,6 +151,9 @@ class PlanningActor(_FilteredActor):
             "plan/score_first": self.scores[0],
             "time/plan_ms_per_action": 1000.0 * float(np.mean(self.seconds)),
             "time/plan_cpu_ms_per_action": 1000.0 * float(np.mean(self.cpu_seconds)),
+            # How far apart the candidates' terms were, per plan (the last CEM iteration), averaged.
+            **{f"plan/spread_{name}": float(np.mean(values)) for name, values in self.spreads.items()},
+            **self._prediction_metrics(),
         }
 
 

@@ -225,6 +225,7 @@ class Sampler:
         self.seconds: list[float] = []  # per explored trajectory
         self.acting_version = 0
         self.interventions_total = 0
+        self.change_pairs: list[tuple[float, float]] = []  # (predicted, realised) Σc of this session's trajectories
 
     def _wait_for_trainer(self) -> None:
         """The planner needs a trained model; in synchronous mode keep the exact update ratio."""
@@ -271,14 +272,30 @@ class Sampler:
             "explore/success": float(trajectory.success),
             "explore/successes": float(self.successes),
             "explore/interventions": float(trajectory.info["interventions"]),
+            "explore/target_motion": float(trajectory.info["target_motion"]),
+            "explore/contact_steps": float(trajectory.info["contact_steps"]),
+            "explore/grasp_hold": float(trajectory.info["grasp_hold"]),
             "time/trajectory_s": elapsed,
             **timings.as_metrics(trajectory.length),
             **actor.metrics(),
         }
+        if "explore/predicted_change_sum" in trajectory_metrics:
+            self.change_pairs.append((trajectory_metrics["explore/predicted_change_sum"],
+                                      trajectory_metrics["explore/change_sum"]))
+            if len(self.change_pairs) >= 3:
+                trajectory_metrics["explore/change_prediction_corr"] = _correlation(self.change_pairs[-25:])
         run.write_metrics(index + 1, trajectory_metrics)
         run.emit({"kind": "trajectory", "done": index + 1, "total": run.total, "index": index, "phase": phase,
                   "success": trajectory.success, "event": trajectory.events.get("event"),
                   "metrics": trajectory_metrics})
+
+
+def _correlation(pairs: list[tuple[float, float]]) -> float:
+    """Pearson's r of (predicted, realised) pairs; 0 where either side does not vary."""
+    predicted, realised = np.asarray(pairs, dtype=np.float64).T
+    if predicted.std() == 0.0 or realised.std() == 0.0:
+        return 0.0
+    return float(np.corrcoef(predicted, realised)[0, 1])
 
 
 def _summary(run: _Run, sampler: Sampler) -> dict[str, Any]:

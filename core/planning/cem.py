@@ -67,11 +67,12 @@ def shift(mean: torch.Tensor, fill: float = 0.0) -> torch.Tensor:
 
 @torch.no_grad()
 def plan(score_fn: ScoreFn, config: CEMConfig, mean: torch.Tensor, std: torch.Tensor | None = None,
-         generator: torch.Generator | None = None) -> CEMResult:
+         generator: torch.Generator | None = None, proposals: torch.Tensor | None = None) -> CEMResult:
     """Maximise ``score_fn`` over action sequences (H, A) starting from N(mean, std).
 
     ``mean`` is the warm start (the previous solution shifted, or the AWR policy's imagined actions);
-    it is also scored itself as one of the first iteration's candidates, so a good proposal is kept.
+    it is also scored itself as one of the first iteration's candidates, so a good proposal is kept,
+    and so are ``proposals`` (H, P, A), further sequences worth scoring (the previous plan, shifted).
     """
     horizon, action_dim = mean.shape
     assert horizon == config.horizon, (mean.shape, config.horizon)
@@ -87,6 +88,9 @@ def plan(score_fn: ScoreFn, config: CEMConfig, mean: torch.Tensor, std: torch.Te
         candidates = (mean.unsqueeze(1) + std.unsqueeze(1) * noise).clamp(config.action_low, config.action_high)
         if iteration == 0:
             candidates[:, 0] = mean
+            if proposals is not None:
+                assert proposals.shape[0] == horizon and proposals.shape[1] < config.candidates, proposals.shape
+                candidates[:, 1:1 + proposals.shape[1]] = proposals.clamp(config.action_low, config.action_high)
 
         # Score
         scores = score_fn(candidates)

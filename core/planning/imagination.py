@@ -79,10 +79,13 @@ class Imagination:
         self.latent_members = None if self.latent_ensemble is None else self.latent_ensemble.packed(self.dtype)
 
     def terms(self, start: RSSMState, actions: torch.Tensor, terms: tuple[str, ...],
-              uniform: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+              uniform: torch.Tensor | None = None, steps: int | None = None) -> dict[str, torch.Tensor]:
         """Roll candidates actions (H, N, A) out from ``start`` (1,) -> the requested terms, each (N,).
 
-        ``uniform`` (H, N, G) in [0, 1) fixes the categorical samples (tests); by default they are drawn.
+        ``uniform`` (H, N, G) in [0, 1) fixes the categorical samples (tests); by default they are drawn,
+        one draw per candidate, or one shared by every candidate (``shared_noise``: candidates are then
+        ranked on the same imagined future, not on their luck). ``steps`` counts only the first
+        ``steps`` imagined steps (the trajectory ends there: change is measured against its first frame).
         """
         unknown = set(terms) - set(TERMS)
         assert not unknown and terms, (terms, TERMS)
@@ -98,17 +101,22 @@ class Imagination:
             draws = 1 if self.shared_noise else count
             uniform = torch.rand(horizon, draws, groups, device=self.device).expand(horizon, count, groups)
         assert uniform.shape == (horizon, count, groups), (uniform.shape, actions.shape)
+        counted = torch.ones(horizon, device=self.device)
+        if steps is not None:
+            assert steps >= 1, steps
+            counted[steps:] = 0.0
         start = start.to(self.device)
         with torch.no_grad():
             first_pooled = self.model.pooled_change(start.deter.to(self.dtype), start.stoch.to(self.dtype))
             rollout = _compiled_rollout() if self.compiled else _rollout
             values = rollout(self, start.deter.to(self.dtype), start.stoch.to(self.dtype), first_pooled,
-                             actions.to(self.device, self.dtype), uniform.to(self.device), tuple(terms))
+                             actions.to(self.device, self.dtype), uniform.to(self.device), counted, tuple(terms))
         return dict(zip(terms, values, strict=True))
 
 
 def _rollout(self: Imagination, deter: torch.Tensor, stoch: torch.Tensor, first_pooled: torch.Tensor,
-             actions: torch.Tensor, uniform: torch.Tensor, terms: tuple[str, ...]) -> list[torch.Tensor]:
+             actions: torch.Tensor, uniform: torch.Tensor, counted: torch.Tensor,
+             terms: tuple[str, ...]) -> list[torch.Tensor]:
     horizon, count, _ = actions.shape
     deter, stoch = deter.expand(count, -1), stoch.expand(count, -1)
     pooled = first_pooled.expand(count, -1)
@@ -117,16 +125,16 @@ def _rollout(self: Imagination, deter: torch.Tensor, stoch: torch.Tensor, first_
     for t in range(horizon):
         action = actions[t]
         if "latent_disagreement" in terms:
-            sums["latent_disagreement"] += self.latent_members.disagreement(deter, stoch, action)
+            sums["latent_disagreement"] += counted[t] * self.latent_members.disagreement(deter, stoch, action)
         taken = (pooled, stoch, action)
         deter, stoch = self.model.imagine_step(deter, stoch, action, uniform[t])
         if want_change:
             if "change_disagreement" in terms:
                 # Eq. (disag_rew): Var_k p_psi(c_{t+1} | c_t, s_t, a_t), on the step just taken.
-                sums["change_disagreement"] += self.change_members.disagreement(*taken)
+                sums["change_disagreement"] += counted[t] * self.change_members.disagreement(*taken)
             pooled = self.model.pooled_change(deter, stoch)
             if "change" in terms:
-                sums["change"] += pooled.float().mean(-1)
+                sums["change"] += counted[t] * pooled.float().mean(-1)
     return [sums[name] for name in terms]
 
 

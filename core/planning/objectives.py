@@ -9,7 +9,7 @@ import torch
 from core.models.ensembles import ChangeEnsemble, LatentEnsemble
 from core.models.rssm import RSSMState
 from core.models.world_model import WorldModel
-from core.planning.cem import CEMConfig, ScoreFn
+from core.planning.cem import CEMConfig
 from core.planning.imagination import Imagination, fast_bfloat16
 
 
@@ -21,6 +21,7 @@ class ObjectiveWeights:
     change: float = 1.0
     change_disagreement: float = 10.0
     latent_disagreement: float = 1.0
+    normalize: bool = False
 
 
 @dataclass(frozen=True)
@@ -47,52 +48,66 @@ def _imagination(world_model: WorldModel, change_ensemble: ChangeEnsemble | None
                        compile=precision.compile, shared_noise=precision.shared_noise)
 
 
-def environment_change(world_model: WorldModel, start: RSSMState, precision: Precision | None = None) -> ScoreFn:
+class Objective:
+    """A CEM score function: one imagined rollout per call, its terms weighted and added.
+
+    With ``normalize`` each term is first standardised across the candidates of the call (zero mean,
+    unit spread), so the weights say how much each term counts in the ranking whatever its scale.
+    ``last_terms`` keeps the raw terms of the latest call, for the planner's instrumentation.
+    """
+
+    def __init__(self, imagination: Imagination, start: RSSMState, weights: dict[str, float],
+                 steps: int | None = None, normalize: bool = False) -> None:
+        self.imagination, self.start, self.weights = imagination, start, weights
+        self.steps, self.normalize = steps, normalize
+        self.last_terms: dict[str, torch.Tensor] = {}
+
+    def __call__(self, actions: torch.Tensor) -> torch.Tensor:
+        terms = self.imagination.terms(self.start, actions, tuple(self.weights), steps=self.steps)
+        self.last_terms = terms
+        total = torch.zeros(actions.shape[1], device=actions.device)
+        for name, weight in self.weights.items():
+            term = terms[name].float()
+            if self.normalize:
+                term = (term - term.mean()) / (term.std() + 1e-8)
+            total = total + weight * term
+        return total
+
+    def spreads(self) -> dict[str, float]:
+        """Each raw term's standard deviation across the latest call's candidates."""
+        return {name: float(term.float().std()) for name, term in self.last_terms.items()}
+
+
+def environment_change(world_model: WorldModel, start: RSSMState, precision: Precision | None = None,
+                       steps: int | None = None) -> Objective:
     """Eq. (max_ec): the sum over the imagined rollout of predicted change r_theta(c_{t+1} | s_{t+1})."""
-    imagination = _imagination(world_model, precision=precision)
-
-    def score(actions: torch.Tensor) -> torch.Tensor:
-        return imagination.terms(start, actions, ("change",))["change"]
-
-    return score
+    return Objective(_imagination(world_model, precision=precision), start, {"change": 1.0}, steps)
 
 
 def change_disagreement(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState,
-                        precision: Precision | None = None) -> ScoreFn:
+                        precision: Precision | None = None, steps: int | None = None) -> Objective:
     """Eq. (disag_rew) alone: change-space ensemble variance along the imagined rollout."""
-    imagination = _imagination(world_model, ensemble, precision=precision)
-
-    def score(actions: torch.Tensor) -> torch.Tensor:
-        return imagination.terms(start, actions, ("change_disagreement",))["change_disagreement"]
-
-    return score
+    return Objective(_imagination(world_model, ensemble, precision=precision), start,
+                     {"change_disagreement": 1.0}, steps)
 
 
 def alan(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState,
-         weights: ObjectiveWeights = ObjectiveWeights(), precision: Precision | None = None) -> ScoreFn:
+         weights: ObjectiveWeights = ObjectiveWeights(), precision: Precision | None = None,
+         steps: int | None = None) -> Objective:
     """ALAN: environment change plus change-space disagreement, from one shared rollout."""
-    imagination = _imagination(world_model, ensemble, precision=precision)
-
-    def score(actions: torch.Tensor) -> torch.Tensor:
-        terms = imagination.terms(start, actions, ("change", "change_disagreement"))
-        return weights.change * terms["change"] + weights.change_disagreement * terms["change_disagreement"]
-
-    return score
+    return Objective(_imagination(world_model, ensemble, precision=precision), start,
+                     {"change": weights.change, "change_disagreement": weights.change_disagreement}, steps,
+                     weights.normalize)
 
 
 def latent_disagreement(world_model: WorldModel, ensemble: LatentEnsemble, start: RSSMState,
-                        weights: ObjectiveWeights = ObjectiveWeights(), precision: Precision | None = None) -> ScoreFn:
+                        weights: ObjectiveWeights = ObjectiveWeights(), precision: Precision | None = None,
+                        steps: int | None = None) -> Objective:
     """LEXA's explorer objective (Plan2Explore): latent ensemble variance along the imagined rollout.
 
     LEXA itself trains an explorer actor-critic in imagination on this reward; here the same reward is
     maximised by CEM through the same world model as the other methods, so the comparison isolates
     the objective (latent vs change-space disagreement) rather than the optimiser.
     """
-
-    imagination = _imagination(world_model, latent_ensemble=ensemble, precision=precision)
-
-    def score(actions: torch.Tensor) -> torch.Tensor:
-        terms = imagination.terms(start, actions, ("latent_disagreement",))
-        return weights.latent_disagreement * terms["latent_disagreement"]
-
-    return score
+    return Objective(_imagination(world_model, latent_ensemble=ensemble, precision=precision), start,
+                     {"latent_disagreement": weights.latent_disagreement}, steps)
