@@ -34,6 +34,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "cem_shared": {"shared_noise": True},
     "cem_mean": {"execute": "mean"},
     "cem_shared_mean": {"shared_noise": True, "execute": "mean"},
+    "cem_shared_mean_256x3": {"shared_noise": True, "execute": "mean", "candidates": 256, "iterations": 3,
+                              "elites": 32},
 }
 """Planner variants: overrides of the run's ``CEMConfig``; ``random`` and ``policy`` (AWR alone) are actors too."""
 
@@ -48,6 +50,7 @@ class Outcome:
     success: bool
     change_sum: float
     seconds: float
+    metrics: dict[str, float]
 
 
 def train_agent(config: Any, store: Any, run_id: int, updates: int, rng: np.random.Generator,
@@ -95,7 +98,7 @@ def evaluate(config: Any, trained: Any, env: Any, labeller: Callable, actors: Se
             trajectory, _ = collect_trajectory(env, actor, labeller, "explore", seed=start)
             outcomes.append(Outcome(name, start, env.objects.max_motion(env.target, trajectory.object_state),
                                     bool(trajectory.success), float(trajectory.change_sum.sum()),
-                                    time.perf_counter() - began))
+                                    time.perf_counter() - began, actor.metrics()))
         rows = [outcome for outcome in outcomes if outcome.actor == name]
         progress(f"{name}: motion {np.mean([r.motion for r in rows]):.3f}, successes {sum(r.success for r in rows)}, "
                  f"change {np.mean([r.change_sum for r in rows]):.1f}")
@@ -160,7 +163,9 @@ def summarise(result: dict[str, Any]) -> dict[str, dict[str, float]]:
     table: dict[str, dict[str, float]] = {}
     for name in dict.fromkeys(row["actor"] for row in result["outcomes"]):
         rows = [row for row in result["outcomes"] if row["actor"] == name]
-        table[name] = {"motion": float(np.mean([row["motion"] for row in rows])),
+        spreads = sorted({key for row in rows for key in row["metrics"] if key.startswith("plan/spread_")})
+        table[name] = {**{key: float(np.mean([row["metrics"][key] for row in rows])) for key in spreads},
+                       "motion": float(np.mean([row["motion"] for row in rows])),
                        "successes": float(sum(row["success"] for row in rows)),
                        "change_sum": float(np.mean([row["change_sum"] for row in rows])),
                        "seconds": float(np.mean([row["seconds"] for row in rows])), "trajectories": len(rows)}

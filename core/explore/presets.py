@@ -85,7 +85,8 @@ class ExploreConfig:
     env: EnvConfig = field(default_factory=EnvConfig)
     schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
-    world_model: WorldModelConfig = field(default_factory=WorldModelConfig)
+    # The paper observes 128x128 RGB: the world model's encoder sees the frames at full size (paper preset).
+    world_model: WorldModelConfig = field(default_factory=lambda: WorldModelConfig(obs_size=128))
     ensemble: EnsembleConfig = field(default_factory=EnsembleConfig)
     awr: AWRConfig = field(default_factory=AWRConfig)
     change: ChangeConfig = field(default_factory=ChangeConfig)

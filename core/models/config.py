@@ -62,15 +62,9 @@ class WorldModelConfig:
     @classmethod
     def small(cls, **overrides) -> WorldModelConfig:
         """The defaults, sized for two CPU cores: 64x64 in, 32x32 out, narrow convolutions, a 128-wide
-        GRU; the sizes (and what each choice cost) are measured in benchmarks/models.py."""
+        GRU; the sizes (and what each choice cost) are measured in benchmarks/models.py. The ``paper``
+        preset uses the same widths on 128x128 frames."""
         return cls(**overrides)
-
-    @classmethod
-    def paper(cls, **overrides) -> WorldModelConfig:
-        """The paper's scale (DreamerV2-like widths); 64x64 in and out, meant for a GPU."""
-        values = dict(obs_size=64, decode_size=64, conv_depth=32, embed_dim=512, deter_dim=256, stoch_groups=32,
-                      stoch_classes=16, hidden_dim=256, change_hidden=256)
-        return cls(**{**values, **overrides})
 
 
 @dataclass(frozen=True)

@@ -104,6 +104,12 @@ def test_operator_flow_through_the_dashboard(explorable_data):
             " return d && d.some((t) => t.mode === 'lines' && Math.max(...t.y) >= 1); })()",
             timeout=30_000,
         )
+        # The simulator's account of each trajectory: target displacement, contact, grasp held, two points each.
+        page.wait_for_function(
+            "(() => { const d = document.getElementById('chart-interaction').data;"
+            " return d && d.length === 3 && d.every((t) => t.x.length === 2); })()",
+            timeout=30_000,
+        )
 
         # A goal image, uploaded through the form, is stored, validated and listed.
         page.click("nav a[data-page=goals]")

@@ -31,6 +31,17 @@ function bandTraces(name, colour, mean, std, legendgroup, showlegend) {
   ];
 }
 
+/** Metric points [{name, step, value}] -> Map name -> {x: steps, y: values}. */
+export function metricSeries(points) {
+  const byName = new Map();
+  for (const point of points) {
+    if (!byName.has(point.name)) byName.set(point.name, { x: [], y: [] });
+    byName.get(point.name).x.push(point.step);
+    byName.get(point.name).y.push(point.value);
+  }
+  return byName;
+}
+
 function plot(id, traces, layout) {
   const target = document.getElementById(id);
   if (!window.Plotly) {
@@ -83,7 +94,11 @@ export class ExplorePage {
     const runs = this.runs.filter((run) => ids.includes(run.id));
     const curves = await get(`/metrics/successes${query({ run_id: ids, source: this.source.value })}`);
     this.plotSuccesses(runs, curves);
-    await Promise.all([this.plotChange(runs), this.plotTraining(runs)]);
+    const metrics = new Map(await Promise.all(runs.map(async (run) => [run.id, metricSeries(await get(`/metrics/runs/${run.id}`))])));
+    this.plotInteraction(runs, metrics);
+    this.plotPrediction(runs, metrics);
+    await this.plotChange(runs);
+    this.plotTraining(runs, metrics);
   }
 
   /** One panel per object; per method the seeds' mean with a ±1 std band. */
@@ -132,18 +147,72 @@ export class ExplorePage {
     plot("chart-change", traces, { xaxis: { title: { text: "trajectory" } }, yaxis: { title: { text: "change norm" } } });
   }
 
-  /** Every recorded metric of the chosen runs, one line per (run, metric name). */
-  async plotTraining(runs) {
+  /** Per trajectory, from the simulator (no method sees these): the target's largest displacement,
+   * the steps the arm touched it and the longest grasp held on it. */
+  plotInteraction(runs, metrics) {
+    const panels = [
+      ["explore/target_motion", "target displacement (rad or m)"],
+      ["explore/contact_steps", "steps in contact"],
+      ["explore/grasp_hold", "longest grasp held (steps)"],
+    ];
+    const traces = [];
+    const layout = { grid: { rows: 1, columns: panels.length, pattern: "independent" }, annotations: [] };
+    panels.forEach(([name, title], column) => {
+      const axis = column === 0 ? "" : String(column + 1);
+      for (const run of runs) {
+        const series = metrics.get(run.id).get(name);
+        if (!series) continue;
+        traces.push({ ...series, name: runLabel(run), legendgroup: String(run.id), showlegend: column === 0,
+          mode: "markers", type: "scatter", marker: { color: METHOD_COLOURS[run.method], size: 5 },
+          xaxis: `x${axis}`, yaxis: `y${axis}` });
+      }
+      layout[`xaxis${axis}`] = { title: { text: "trajectories stored" } };
+      layout[`yaxis${axis}`] = { rangemode: "tozero" };
+      layout.annotations.push({ text: title, xref: `x${axis} domain`, yref: `y${axis} domain`, x: 0.5, y: 1.12, showarrow: false });
+    });
+    plot("chart-interaction", traces, layout);
+  }
+
+  /** Left: the model's predicted Σc of each planned trajectory against the realised one, and their
+   * correlation over the last 25 as training goes on. Right: the spread of each objective term across
+   * CEM's candidates, per plan, averaged over the trajectory. */
+  plotPrediction(runs, metrics) {
     const traces = [];
     for (const run of runs) {
-      const metrics = await get(`/metrics/runs/${run.id}`);
-      const byName = new Map();
-      for (const point of metrics) {
-        if (!byName.has(point.name)) byName.set(point.name, { x: [], y: [] });
-        byName.get(point.name).x.push(point.step);
-        byName.get(point.name).y.push(point.value);
+      const series = metrics.get(run.id);
+      const predicted = series.get("explore/predicted_change_sum");
+      const realised = series.get("explore/change_sum");
+      if (predicted && realised) {
+        const byStep = new Map(realised.x.map((step, i) => [step, realised.y[i]]));
+        const steps = predicted.x.filter((step) => byStep.has(step));
+        traces.push({ x: steps.map((step) => predicted.y[predicted.x.indexOf(step)]), y: steps.map((step) => byStep.get(step)),
+          text: steps.map((step) => `trajectory ${step}`), name: `${runLabel(run)} Σc`, mode: "markers", type: "scatter",
+          marker: { color: METHOD_COLOURS[run.method], size: 5 } });
       }
-      for (const [name, series] of byName) {
+      const correlation = series.get("explore/change_prediction_corr");
+      if (correlation) {
+        traces.push({ ...correlation, name: `${runLabel(run)} r`, mode: "lines", type: "scatter", xaxis: "x2", yaxis: "y2",
+          line: { color: METHOD_COLOURS[run.method] } });
+      }
+      for (const [name, values] of series) {
+        if (!name.startsWith("plan/spread_")) continue;
+        traces.push({ ...values, name: `${runLabel(run)} ${name.slice("plan/spread_".length)}`, mode: "lines", type: "scatter",
+          xaxis: "x3", yaxis: "y3", line: { dash: name.endsWith("disagreement") ? "dot" : "solid", color: METHOD_COLOURS[run.method] } });
+      }
+    }
+    plot("chart-prediction", traces, {
+      grid: { rows: 1, columns: 3, pattern: "independent" },
+      xaxis: { title: { text: "predicted Σc" } }, yaxis: { title: { text: "realised Σc" } },
+      xaxis2: { title: { text: "trajectories stored" } }, yaxis2: { title: { text: "correlation (last 25)" }, range: [-1, 1] },
+      xaxis3: { title: { text: "trajectories stored" } }, yaxis3: { title: { text: "term spread" }, type: "log" },
+    });
+  }
+
+  /** Every recorded metric of the chosen runs, one line per (run, metric name). */
+  plotTraining(runs, metrics) {
+    const traces = [];
+    for (const run of runs) {
+      for (const [name, series] of metrics.get(run.id)) {
         traces.push({ ...series, name: `#${run.id} ${name}`, type: "scatter", mode: "lines" });
       }
     }

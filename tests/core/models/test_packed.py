@@ -16,9 +16,15 @@ from core.models import (
     WorldModel,
     WorldModelConfig,
 )
+from core.explore import resolve
 from core.models.networks import PackedMLP, mlp
 
-PRESETS = {"tiny": WorldModelConfig.tiny, "small": WorldModelConfig.small, "paper": WorldModelConfig.paper}
+PRESETS = {
+    **{name: resolve(name).world_model for name in ("smoke", "small", "paper")},
+    # Wider than any preset (DreamerV2-like widths), so the packing is not held at one width only.
+    "wide": WorldModelConfig(embed_dim=512, deter_dim=256, stoch_groups=32, stoch_classes=16, hidden_dim=256,
+                             change_hidden=256),
+}
 
 
 def _perturbed(module: nn.Module, seed: int) -> nn.Module:
@@ -32,7 +38,7 @@ def _perturbed(module: nn.Module, seed: int) -> nn.Module:
 
 @pytest.fixture(scope="module", params=sorted(PRESETS))
 def networks(request):
-    config = PRESETS[request.param]()
+    config = PRESETS[request.param]
     torch.manual_seed(0)
     model = _perturbed(WorldModel(config), 1)
     ensemble = EnsembleConfig()
