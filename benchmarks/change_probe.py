@@ -15,6 +15,7 @@ import argparse
 import json
 import sys
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -24,6 +25,7 @@ from core.change.ground_truth import Episode, TruthConfig, changed_objects, trut
 from core.change.metric import ChangeConfig, change_images
 from core.kitchen import AlanKitchenEnv, layout
 from core.kitchen.experts import expert_policy
+from server.settings import Settings
 
 
 @dataclass
@@ -69,9 +71,10 @@ def _motion(episode: Episode, target: str) -> float:
     return float(np.linalg.norm(states[:, :3] - states[0, :3], axis=-1).max())
 
 
-def probe(kitchen: str, target: str, experts: int, randoms: int, seed: int, config: ChangeConfig) -> dict[str, dict]:
+def probe(kitchen: str, target: str, experts: int, randoms: int, seed: int, config: ChangeConfig,
+          data_dir: Path) -> dict[str, dict]:
     env = AlanKitchenEnv(kitchen, target, image_size=128, episode_length=20)
-    segmenter = load_segmenter()
+    segmenter = load_segmenter(data_dir)
     rng = np.random.default_rng(seed)
     groups = {"expert_success": Group(), "random_success": Group(), "random_target_moved": Group(),
               "random_nothing_moved": Group(), "random_other_moved": Group()}
@@ -120,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     result = {"change_config": asdict(config), "settings": {}}
     for setting in args.targets:
         kitchen, target = setting.split("/")
-        rows = probe(kitchen, target, args.experts, args.randoms, args.seed, config)
+        rows = probe(kitchen, target, args.experts, args.randoms, args.seed, config, Settings.from_env().data_dir)
         result["settings"][setting] = rows
         if not args.json:
             for name, row in rows.items():

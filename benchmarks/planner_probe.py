@@ -106,10 +106,12 @@ def evaluate(config: Any, trained: Any, env: Any, labeller: Callable, actors: Se
 
 
 def probe(kitchen: str, target: str, seed: int, random_trajectories: int, updates: int, starts: int,
-          actors: Sequence[str], preset: str = "paper", method: str = "alan", work_dir: Path | None = None,
+          actors: Sequence[str], data_dir: Path, preset: str = "paper", method: str = "alan",
+          work_dir: Path | None = None,
           overrides: dict[str, Any] | None = None, progress: Callable[[str], None] = lambda message: None,
           segmenter: Any = None) -> dict[str, Any]:
-    """Collect, train, evaluate; returns the config used and every outcome."""
+    """Collect, train, evaluate; returns the config used and every outcome. ``data_dir`` is the lab's
+    (its segmenter, else the shipped one, labels the trajectories)."""
     from core.change import change_images
     from core.change.checkpoints import load_segmenter
     from core.explore import resolve
@@ -124,7 +126,7 @@ def probe(kitchen: str, target: str, seed: int, random_trajectories: int, update
     config = resolve(preset, kitchen=kitchen, target=target, method=method, seed=seed, **(overrides or {}))
     device = select_device(config.device)
     torch.manual_seed(seed)
-    segmenter = segmenter or load_segmenter(device=device)
+    segmenter = segmenter or load_segmenter(data_dir, device=device)
 
     def labeller(frames: np.ndarray) -> np.ndarray:
         return change_images(frames, segmenter, config.change, reference="first")
@@ -186,8 +188,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     kitchen, target = args.setting.split("/")
+    from server.settings import Settings
+
     result = probe(kitchen, target, args.seed, args.random_trajectories, args.updates, args.starts, args.actors,
-                   args.preset, args.method, overrides=json.loads(args.override),
+                   Settings.from_env().data_dir, args.preset, args.method, overrides=json.loads(args.override),
                    progress=lambda message: print(message, file=sys.stderr, flush=True))
     result["summary"] = summarise(result)
     if args.json:

@@ -44,7 +44,8 @@ def load_run_context(run_id: int, source: ReplaySource, *, data_dir: Path, devic
         from core.kitchen import AlanKitchenEnv
 
         return AlanKitchenEnv(kitchen=config.kitchen, target=config.target, image_size=config.env.image_size,
-                              episode_length=config.env.episode_length, reset_mode=config.env.reset_mode)
+                              episode_length=config.env.episode_length, reset_mode=config.env.reset_mode,
+                              controller=config.env.controller)
 
     trajectories = [(index, source.load(run_id, index)) for index in range(source.count(run_id))]
     return RunContext(

@@ -158,11 +158,11 @@ class _Stages:
 
         config = exploration.stored_config(self.sessions, run_id)
         shape = (config.kitchen, config.target, config.env.image_size, config.env.episode_length,
-                 config.env.reset_mode)
+                 config.env.reset_mode, config.env.controller)
         if shape not in envs:
             envs[shape] = AlanKitchenEnv(kitchen=config.kitchen, target=config.target,
                                          image_size=config.env.image_size, episode_length=config.env.episode_length,
-                                         reset_mode=config.env.reset_mode)
+                                         reset_mode=config.env.reset_mode, controller=config.env.controller)
         exploration.explore_run(self.sessions, store, self.data_dir, run_id, config,
                                 progress=lambda event: self.inner({**event, "run": key.name, "run_id": run_id}),
                                 should_stop=self.should_stop, env=envs[shape])

@@ -36,7 +36,8 @@ def test_alan_planning_moves_the_target_more_than_random_actions(tmp_path):
         "planner": {"cem": {"candidates": 128, "horizon": 5, "iterations": 3, "elites": 16}},
     }
     result = probe("kitchen2", "pot", seed=3, random_trajectories=12, updates=300, starts=STARTS,
-                   actors=["random", "cem_shared_mean"], preset="smoke", method="alan", work_dir=tmp_path,
+                   actors=["random", "cem_shared_mean"], data_dir=tmp_path, preset="smoke", method="alan",
+                   work_dir=tmp_path,
                    overrides=overrides)
     motion = {name: np.array([row["motion"] for row in result["outcomes"] if row["actor"] == name])
               for name in ("random", "cem_shared_mean")}
