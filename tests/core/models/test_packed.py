@@ -8,6 +8,7 @@ import pytest
 import torch
 from torch import nn
 
+from core.explore import resolve
 from core.models import (
     ChangeEnsemble,
     EnsembleConfig,
@@ -16,7 +17,6 @@ from core.models import (
     WorldModel,
     WorldModelConfig,
 )
-from core.explore import resolve
 from core.models.networks import PackedMLP, mlp
 
 PRESETS = {
