@@ -7,7 +7,14 @@ from plain records (``write_report``: the figure PNG, the goal table in Markdown
 """
 
 from core.reproduce.plan import Manifest, ReproduceConfig, RunKey, kitchen_of
-from core.reproduce.report import ExplorationRecord, GoalTrialRecord, exploration_curves, write_report
+from core.reproduce.report import (
+    ExplorationRecord,
+    GoalTrialRecord,
+    RunResult,
+    exploration_curves,
+    merge_results,
+    write_report,
+)
 
 __all__ = [
     "ExplorationRecord",
@@ -15,7 +22,9 @@ __all__ = [
     "Manifest",
     "ReproduceConfig",
     "RunKey",
+    "RunResult",
     "exploration_curves",
     "kitchen_of",
+    "merge_results",
     "write_report",
 ]

@@ -42,8 +42,8 @@ class RunKey:
 @dataclass(frozen=True)
 class ReproduceConfig:
     """What to reproduce: every target x method x seed explored at ``preset`` (``trajectories`` total per
-    run, the preset's otherwise), then each run reaches its object's captured goal (top 2 x 5 trials,
-    goal features ``features``)."""
+    run, the preset's otherwise), then, with ``reach``, each run reaches its object's captured goal (top
+    2 x 5 trials, goal features ``features``)."""
 
     preset: str = "small"
     targets: tuple[str, ...] = ("cabinet", "knife")
@@ -52,6 +52,7 @@ class ReproduceConfig:
     trajectories: int | None = None
     features: str = "tcn"
     device: str | None = None
+    reach: bool = True
 
     def __post_init__(self) -> None:
         for target in self.targets:
@@ -79,6 +80,7 @@ class RunEntry:
     run_id: int
     explored: bool = False
     reached: bool = False
+    wall_s: float = 0.0  # exploration's wall time, summed over the sessions that explored the run
 
 
 @dataclass

@@ -130,6 +130,48 @@ def plot_exploration(curves: Sequence[Curve], path: Path, title: str = "") -> No
     plt.close(figure)
 
 
+RESULT_COLUMNS = ("kitchen", "target", "method", "seed", "preset", "explored", "successes", "wall_s")
+"""``docs/results/exploration.csv``: one row per finished exploration run (DESIGN.md's contract)."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One finished exploration run: oracle successes among its ``explored`` (non-random) trajectories."""
+
+    kitchen: str
+    target: str
+    method: str
+    seed: int
+    preset: str
+    explored: int
+    successes: int
+    wall_s: float
+
+
+def merge_results(path: Path, results: Sequence[RunResult]) -> None:
+    """Write ``results`` into the CSV at ``path``, replacing rows of the same (kitchen, target, method,
+    seed, preset) and keeping every other row, so reproductions add to one results file."""
+    path = Path(path)
+    rows: dict[tuple[str, ...], dict[str, str]] = {}
+    if path.exists():
+        with open(path, newline="") as handle:
+            for row in csv.DictReader(handle):
+                assert tuple(row) == RESULT_COLUMNS, (path, tuple(row))
+                rows[tuple(row[name] for name in RESULT_COLUMNS[:5])] = row
+    for result in results:
+        row = {name: str(value) for name, value in dataclasses.asdict(result).items()}
+        row["wall_s"] = f"{result.wall_s:.0f}"
+        rows[tuple(row[name] for name in RESULT_COLUMNS[:5])] = row
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ordered = sorted(rows.values(), key=lambda row: (row["preset"], _rank(row["target"], TARGET_ORDER),
+                                                     _rank(row["method"], METHOD_ORDER), int(row["seed"])))
+    _write_csv(path, RESULT_COLUMNS, [[row[name] for name in RESULT_COLUMNS] for row in ordered])
+
+
+def _rank(name: str, order: Sequence[str]) -> int:
+    return order.index(name) if name in order else len(order)
+
+
 def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
     with open(path, "w", newline="") as handle:
         writer = csv.writer(handle)

@@ -34,6 +34,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--trajectories", type=int, default=None, help="total trajectories per run (preset's)")
     parser.add_argument("--features", default="tcn", help="goal features phi for reaching (tcn, world_model, pixels)")
     parser.add_argument("--device", default=None, help="torch device (CUDA when present, CPU otherwise)")
+    parser.add_argument("--no-reach", dest="reach", action="store_false",
+                        help="explore only: no goal reaching, no goal table")
+    parser.add_argument("--results", type=Path, default=None,
+                        help="a results CSV (docs/results/exploration.csv) that gets one row per explored run, "
+                        "from the store, as each run finishes; rows of other runs are kept")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.set_defaults(handler=_handle)
 
@@ -44,7 +49,7 @@ def _config(args: argparse.Namespace) -> Any:
     try:
         return ReproduceConfig(preset=args.preset, targets=tuple(args.targets), methods=tuple(args.methods),
                                seeds=args.seeds, trajectories=args.trajectories, features=args.features,
-                               device=args.device)
+                               device=args.device, reach=args.reach)
     except (AssertionError, KeyError) as error:
         raise SystemExit(f"alan reproduce: {error}") from error
 
@@ -97,9 +102,10 @@ def _handle(args: argparse.Namespace) -> int:
     configure_threads()
     settings = Settings.from_env()
     engine = open_database(settings)
-    bars = _Bars(2 * len(config.keys()))
+    bars = _Bars((2 if config.reach else 1) * len(config.keys()))
     try:
-        summary = run_reproduction(engine, settings.data_dir, config, Path(args.out), bars.stage, bars.run)
+        summary = run_reproduction(engine, settings.data_dir, config, Path(args.out), bars.stage, bars.run,
+                                   results=args.results)
     except (Cancelled, KeyboardInterrupt):
         print("reproduction stopped; run the same command again to continue", file=sys.stderr)
         return 130

@@ -9,6 +9,7 @@ needs them.
 from __future__ import annotations
 
 import re
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeGuard
@@ -30,7 +31,7 @@ if TYPE_CHECKING:
     from sqlalchemy.orm import Session, sessionmaker
 
     from core.kitchen import AlanKitchenEnv
-    from core.reproduce import ExplorationRecord, GoalTrialRecord, Manifest, ReproduceConfig
+    from core.reproduce import ExplorationRecord, GoalTrialRecord, Manifest, ReproduceConfig, RunResult
     from core.reproduce.plan import RunEntry, RunKey
 
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
@@ -72,9 +73,12 @@ def reproduction_plan(params: dict[str, Any]) -> tuple[Any, str]:
 
 def run_reproduction(engine: sa.Engine, data_dir: Path, config: ReproduceConfig, out_dir: Path,
                      progress: ProgressCallback | None = None, run_progress: ProgressCallback | None = None,
-                     should_stop: Callable[[], bool] | None = None) -> dict[str, Any]:
+                     should_stop: Callable[[], bool] | None = None,
+                     results: Path | None = None) -> dict[str, Any]:
     """Explore every run of ``config`` (a ``core.reproduce.ReproduceConfig``), reach each object's goal with
-    each run, and write the report into ``out_dir``; what the manifest marks finished is skipped.
+    each run (unless ``config.reach`` is off), and write the report into ``out_dir``; what the manifest
+    marks finished is skipped. ``results`` names a CSV (``docs/results/exploration.csv``) that gets one
+    row per explored run, read from the store, as soon as the run finishes (``core.reproduce.merge_results``).
 
     ``progress`` gets {"kind": "reproduce", "stage", "run", "done", "total"} per finished stage of a run
     (exploration, then reaching: two units per run); ``run_progress`` gets the current run's own events
@@ -83,10 +87,12 @@ def run_reproduction(engine: sa.Engine, data_dir: Path, config: ReproduceConfig,
     from core.reproduce import Manifest, write_report
 
     out_dir = Path(out_dir)
-    stages = _Stages(engine, data_dir, config, Manifest.open(out_dir, config), progress, run_progress, should_stop)
+    stages = _Stages(engine, data_dir, config, Manifest.open(out_dir, config), progress, run_progress, should_stop,
+                     results)
     stages.emit({"kind": "reproduce", "stage": "start", "done": 0, "total": stages.total})
     stages.explore_all()
-    stages.reach_all()
+    if config.reach:
+        stages.reach_all()
     exploration_records, trials = _records(engine, config, stages.manifest)
     paths = write_report(out_dir, exploration_records, trials, title=f"ALAN Lab reproduction, preset {config.preset}")
     stages.emit({"kind": "reproduce", "stage": "report", "done": stages.total, "total": stages.total})
@@ -100,14 +106,15 @@ class _Stages:
 
     def __init__(self, engine: sa.Engine, data_dir: Path, config: ReproduceConfig, manifest: Manifest,
                  progress: ProgressCallback | None, run_progress: ProgressCallback | None,
-                 should_stop: Callable[[], bool] | None) -> None:
+                 should_stop: Callable[[], bool] | None, results: Path | None = None) -> None:
         self.engine, self.data_dir, self.config, self.manifest = engine, data_dir, config, manifest
+        self.results = results
         self.emit = progress or (lambda event: None)
         self.inner = run_progress or (lambda event: None)
         self.should_stop = should_stop
         self.sessions = session_factory(engine)
         self.keys = config.keys()
-        self.total, self.done = 2 * len(self.keys), 0
+        self.total, self.done = (2 if config.reach else 1) * len(self.keys), 0
 
     def finished(self, stage: str, key: RunKey, skipped: bool) -> None:
         self.done += 1
@@ -136,9 +143,18 @@ class _Stages:
                 if not self.known(entry):
                     entry = self.manifest.runs[key.name] = self._new_run(key)
                     self.manifest.save()
-                self._explore(store, key, entry.run_id, envs)
+                started = time.perf_counter()
+                try:
+                    self._explore(store, key, entry.run_id, envs)
+                finally:
+                    entry.wall_s += time.perf_counter() - started
+                    self.manifest.save()
                 entry.explored = True
                 self.manifest.save()
+                if self.results is not None:
+                    from core.reproduce import merge_results
+
+                    merge_results(self.results, [_result(self.sessions, entry)])
                 self.finished("explore", key, skipped=False)
         finally:
             for env in envs.values():
@@ -205,6 +221,19 @@ def _goal_for(sessions: sessionmaker[Session], target: str, image_size: int) -> 
         except Unprocessable as error:
             failures.append(error.detail)
     raise RuntimeError(f"no goal for {target}: {'; '.join(failures)}")
+
+
+def _result(sessions: sessionmaker[Session], entry: RunEntry) -> RunResult:
+    """One results row of a finished run, from the store: its explored trajectories and their oracle successes."""
+    from core.reproduce import RunResult
+
+    with sessions() as session:
+        run = crud.get_run(session, entry.run_id)
+        assert run is not None, entry.run_id
+        explored = crud.count_trajectories(session, TrajectoryFilter(run_id=entry.run_id, phase="explore"))
+        successes = crud.count_trajectories(session, TrajectoryFilter(run_id=entry.run_id, phase="explore",
+                                                                      success=True))
+        return RunResult(run.kitchen, run.target, run.method, run.seed, run.preset, explored, successes, entry.wall_s)
 
 
 def _records(engine: sa.Engine, config: ReproduceConfig, manifest: Manifest

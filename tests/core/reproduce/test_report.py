@@ -92,3 +92,18 @@ def test_config_orders_runs_and_rejects_unknown_names():
         ReproduceConfig(targets=("sink",))
     with pytest.raises(AssertionError):
         ReproduceConfig(methods=("plan2explore",))
+
+
+def test_results_rows_merge_by_run_identity_and_keep_the_others(tmp_path):
+    from core.reproduce import RunResult, merge_results
+    from core.reproduce.report import RESULT_COLUMNS
+
+    path = tmp_path / "results" / "exploration.csv"
+    merge_results(path, [RunResult("kitchen1", "knife", "random", 0, "paper", 125, 1, 401.6),
+                         RunResult("kitchen1", "cabinet", "alan", 1, "paper", 60, 2, 300.0)])
+    merge_results(path, [RunResult("kitchen1", "cabinet", "alan", 1, "paper", 125, 5, 700.4)])
+    with open(path) as handle:
+        rows = list(csv.reader(handle))
+    assert tuple(rows[0]) == RESULT_COLUMNS
+    assert rows[1:] == [["kitchen1", "cabinet", "alan", "1", "paper", "125", "5", "700"],
+                        ["kitchen1", "knife", "random", "0", "paper", "125", "1", "402"]]

@@ -90,6 +90,28 @@ def test_reproduce_writes_the_report_resumes_a_stopped_run_and_skips_finished_on
     engine.dispose()
 
 
+def test_an_explore_only_reproduction_writes_one_results_row_per_run_from_the_store(lab_data, capsys):
+    from server.cli import main
+
+    results = lab_data / "results" / "exploration.csv"
+    assert main(["reproduce", "--preset", "smoke", "--out", str(lab_data / "out"), "--targets", "pot", "--methods",
+                 "random", "--seeds", "2", "--no-reach", "--results", str(results), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["trials"] == 0 and len(summary["runs"]) == 2
+    with open(results) as handle:
+        rows = list(csv.DictReader(handle))
+    assert [(row["kitchen"], row["target"], row["method"], row["seed"], row["preset"]) for row in rows] == [
+        ("kitchen2", "pot", "random", "0", "smoke"), ("kitchen2", "pot", "random", "1", "smoke")]
+    explored = [int(row["explored"]) for row in rows]
+    assert explored == [2, 2], explored  # the smoke preset's explored phase
+    successes = {int(row["seed"]): int(row["successes"]) for row in rows}
+    trajectories = list(csv.DictReader(open(lab_data / "out" / "exploration_trajectories.csv")))
+    for seed, count in successes.items():
+        stored = [row for row in trajectories if row["seed"] == str(seed) and row["phase"] == "explore"]
+        assert count == sum(int(row["success"]) for row in stored)
+    assert all(float(row["wall_s"]) > 0 for row in rows)
+
+
 def test_reproduce_job_parameters_are_validated():
     from server.services.reproduce import reproduce_config
 
