@@ -49,7 +49,8 @@ class Group:
 def _episode(env: AlanKitchenEnv, seed: int, expert: bool, rng: np.random.Generator) -> tuple[Episode, bool]:
     observation, info = env.reset(seed=seed)
     policy = expert_policy(env) if expert else None
-    frames, segmentation = [], []
+    frames: list[np.ndarray] = []
+    segmentation: list[np.ndarray] = []
     states: dict[str, list[np.ndarray]] = {label: [] for label in env.objects.labels}
     _record(env, frames, segmentation, states)
     for _ in range(env.episode_length):

@@ -39,6 +39,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
 }
 """Planner variants: overrides of the run's ``CEMConfig``; ``random`` and ``policy`` (AWR alone) are actors too."""
 
+ACTION_DIM = 7  # the kitchen's 6-DOF end-effector command plus the gripper
+
 
 @dataclass(frozen=True)
 class Outcome:
@@ -74,7 +76,7 @@ def evaluate(config: Any, trained: Any, env: Any, labeller: Callable, actors: Se
     """Every actor from every start state; planners share ``trained``'s weights."""
     from core.explore.actors import method_actor
     from core.explore.agent import ExplorationAgent
-    from core.explore.rollout import RandomActor, collect_trajectory
+    from core.explore.rollout import Actor, RandomActor, collect_trajectory
 
     outcomes = []
     for name in actors:
@@ -89,8 +91,9 @@ def evaluate(config: Any, trained: Any, env: Any, labeller: Callable, actors: Se
             agent.load_weights({key: value for key, value in trained.weights().items() if key in agent.networks})
         for start in starts:
             sequence = np.random.SeedSequence([start, 7])
+            actor: Actor
             if name == "random":
-                actor = RandomActor(env.action_space.shape[0], np.random.default_rng(sequence), lambda: None)
+                actor = RandomActor(ACTION_DIM, np.random.default_rng(sequence), lambda: None)
             else:
                 generator = torch.Generator(device=device).manual_seed(int(sequence.generate_state(1)[0]))
                 actor = method_actor(agent, generator, lambda: None)
@@ -144,7 +147,7 @@ def probe(kitchen: str, target: str, seed: int, random_trajectories: int, update
         interventions = 0
         for index in range(random_trajectories):
             rng = np.random.default_rng(np.random.SeedSequence([seed, index, 7]))
-            trajectory, _ = collect_trajectory(env, RandomActor(env.action_space.shape[0], rng, lambda: None), labeller,
+            trajectory, _ = collect_trajectory(env, RandomActor(ACTION_DIM, rng, lambda: None), labeller,
                                                "random", trajectory_seed(seed, index) if index == 0 else None,
                                                interventions)
             interventions = trajectory.info["interventions_total"]
