@@ -121,12 +121,13 @@ def probe(kitchen: str, target: str, seed: int, random_trajectories: int, update
     from core.explore.loop import trajectory_seed
     from core.explore.rollout import RandomActor, collect_trajectory
     from core.kitchen import AlanKitchenEnv
-    from core.runtime import select_device
+    from core.runtime import configure_threads, select_device
     from storage import crud
     from storage.db import make_engine, session_factory, upgrade
     from storage.store import TrajectoryStore
 
     config = resolve(preset, kitchen=kitchen, target=target, method=method, seed=seed, **(overrides or {}))
+    configure_threads()  # as the loop does: two spinning OpenMP threads per process stall a shared 2-core machine
     device = select_device(config.device)
     torch.manual_seed(seed)
     segmenter = segmenter or load_segmenter(data_dir, device=device)
