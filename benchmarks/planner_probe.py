@@ -31,13 +31,16 @@ import torch
 
 VARIANTS: dict[str, dict[str, Any]] = {
     "cem": {},
-    "cem_shared": {"shared_noise": True},
-    "cem_mean": {"execute": "mean"},
+    "cem_independent_best": {"shared_noise": False, "execute": "best"},
+    "cem_independent_mean": {"shared_noise": False, "execute": "mean"},
+    "cem_shared_best": {"shared_noise": True, "execute": "best"},
     "cem_shared_mean": {"shared_noise": True, "execute": "mean"},
-    "cem_shared_mean_256x3": {"shared_noise": True, "execute": "mean", "candidates": 256, "iterations": 3,
-                              "elites": 32},
+    "cem_shared_sample": {"shared_noise": True, "execute": "sample"},
+    "cem_256x3": {"candidates": 256, "iterations": 3, "elites": 32},
 }
-"""Planner variants: overrides of the run's ``CEMConfig``; ``random`` and ``policy`` (AWR alone) are actors too."""
+"""Planner variants: overrides of the run's ``CEMConfig`` ("cem" is the lab's planner; "cem_independent_best"
+is wave 1's, each candidate with its own latent draws and the best one executed); ``random`` and ``policy``
+(AWR alone) are actors too."""
 
 ACTION_DIM = 7  # the kitchen's 6-DOF end-effector command plus the gripper
 

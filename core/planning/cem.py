@@ -20,6 +20,14 @@ class CEMConfig:
     AVX512-BF16 and on GPUs and slower elsewhere, so ``None`` picks them where they are fast;
     ``compile`` fuses the rollout's elementwise work with ``torch.compile`` (a C++ compiler on CPU,
     up to a minute on first use). The CEM statistics are float32 either way.
+
+    ``shared_noise``: the candidates of one scoring call are imagined with the same latent samples
+    (common random numbers), so they are ranked on their actions rather than on their luck.
+    ``execute``: "mean" returns the refitted mean as the plan (its first action is executed), "best"
+    the single best candidate scored, "sample" a draw from the refitted distribution N(mean, std) (as
+    TD-MPC2 acts while it trains: where the objective cannot tell candidates apart the std stays wide
+    and the plan explores; where it can, the draw stays near the mean). Both defaults were chosen on the development seeds
+    (docs/science.md, wave 2, section 3).
     """
 
     candidates: int = 512
@@ -34,15 +42,15 @@ class CEMConfig:
     action_high: float = 1.0
     bfloat16: bool | None = None
     compile: bool = False
-    shared_noise: bool = False
-    execute: str = "best"
+    shared_noise: bool = True
+    execute: str = "mean"
 
     def __post_init__(self) -> None:
         assert 1 <= self.elites <= self.candidates, (self.elites, self.candidates)
         assert self.horizon >= 1 and self.iterations >= 1, (self.horizon, self.iterations)
         assert 0.0 <= self.momentum < 1.0, self.momentum
         assert 0.0 < self.min_std <= self.max_std, (self.min_std, self.max_std)
-        assert self.execute in ("best", "mean"), self.execute
+        assert self.execute in ("best", "mean", "sample"), self.execute
 
     @property
     def evaluations(self) -> int:
@@ -52,12 +60,14 @@ class CEMConfig:
 
 @dataclass
 class CEMResult:
-    """The best sequence found (execute ``actions[0]``), the final distribution and the best score."""
+    """The plan to execute (``actions[0]``; the refitted mean or the best sequence, ``CEMConfig.execute``),
+    the final distribution, and the best sequence scored with its score."""
 
     actions: torch.Tensor
     mean: torch.Tensor
     std: torch.Tensor
     score: float
+    best: torch.Tensor
 
 
 def shift(mean: torch.Tensor, fill: float = 0.0) -> torch.Tensor:
@@ -107,8 +117,14 @@ def plan(score_fn: ScoreFn, config: CEMConfig, mean: torch.Tensor, std: torch.Te
         std = (config.momentum * std + (1.0 - config.momentum) * elite_std).clamp(config.min_std, config.max_std)
 
     # Select action: the best sequence scored, or the refitted mean; its first action is executed, then we replan.
-    chosen = best_actions if config.execute == "best" else mean
-    return CEMResult(actions=chosen.clone(), mean=mean, std=std, score=best_score)
+    if config.execute == "best":
+        chosen = best_actions
+    elif config.execute == "mean":
+        chosen = mean
+    else:  # a draw from the refitted distribution: near the mean where the elites agree, wide where they do not
+        noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
+        chosen = (mean + std * noise).clamp(config.action_low, config.action_high)
+    return CEMResult(actions=chosen.clone(), mean=mean, std=std, score=best_score, best=best_actions.clone())
 
 
 @torch.no_grad()
@@ -127,4 +143,4 @@ def random_shooting(score_fn: ScoreFn, horizon: int, action_dim: int, evaluation
     assert best_actions is not None, evaluations
     mean = torch.full((horizon, action_dim), (low + high) / 2, device=device)
     return CEMResult(actions=best_actions.clone(), mean=mean, std=torch.full_like(mean, (high - low) / 12**0.5),
-                     score=best_score)
+                     score=best_score, best=best_actions.clone())

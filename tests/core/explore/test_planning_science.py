@@ -36,13 +36,13 @@ def test_alan_planning_moves_the_target_more_than_random_actions(tmp_path):
         "planner": {"cem": {"candidates": 128, "horizon": 5, "iterations": 3, "elites": 16}},
     }
     result = probe("kitchen2", "pot", seed=3, random_trajectories=12, updates=300, starts=STARTS,
-                   actors=["random", "cem_shared_mean"], data_dir=tmp_path, preset="smoke", method="alan",
+                   actors=["random", "cem"], data_dir=tmp_path, preset="smoke", method="alan",
                    work_dir=tmp_path,
                    overrides=overrides)
     motion = {name: np.array([row["motion"] for row in result["outcomes"] if row["actor"] == name])
-              for name in ("random", "cem_shared_mean")}
+              for name in ("random", "cem")}
     assert all(len(values) == STARTS for values in motion.values()), {k: len(v) for k, v in motion.items()}
-    differences = motion["cem_shared_mean"] - motion["random"]
+    differences = motion["cem"] - motion["random"]
     bound = _paired_lower_bound(differences)
-    assert bound > 0.0, (f"planned mean {motion['cem_shared_mean'].mean():.4f} m vs random "
+    assert bound > 0.0, (f"planned mean {motion['cem'].mean():.4f} m vs random "
                          f"{motion['random'].mean():.4f} m; 95% lower bound of the gain {bound:.4f} m")

@@ -106,8 +106,9 @@ def test_bfloat16_ranks_candidates_like_float32():
 
 
 def test_precision_follows_the_planner_config():
-    assert Precision.of(CEMConfig(bfloat16=True)) == Precision(bfloat16=True)
-    assert Precision.of(CEMConfig(bfloat16=False, compile=True)) == Precision(bfloat16=False, compile=True)
+    assert Precision.of(CEMConfig(bfloat16=True)) == Precision(bfloat16=True, shared_noise=True)
+    assert Precision.of(CEMConfig(bfloat16=False, compile=True, shared_noise=False)) == Precision(
+        bfloat16=False, compile=True)
     model, change_ensemble, _ = _networks(4)
     start = _start(model, 3)
     actions = torch.rand(3, 5, model.config.action_dim) * 2 - 1
@@ -137,3 +138,24 @@ def test_compiling_without_a_compiler_is_a_clear_error(monkeypatch):
     monkeypatch.setattr(shutil, "which", lambda name: None)
     with pytest.raises(RuntimeError, match="C\\+\\+ compiler"):
         Imagination(model, change_ensemble, compile=True)
+
+
+def test_shared_noise_ranks_equal_candidates_equally_and_steps_cut_the_horizon():
+    model, change_ensemble, _ = _networks(4)
+    start = _start(model, 3)
+    one = torch.rand(6, 1, model.config.action_dim) * 2 - 1
+    actions = one.expand(6, 8, -1).contiguous()
+    shared = Imagination(model, change_ensemble, shared_noise=True)
+    independent = Imagination(model, change_ensemble, shared_noise=False)
+    torch.manual_seed(0)
+    same = shared.terms(start, actions, ("change", "change_disagreement"))
+    assert all(torch.allclose(term, term[:1].expand_as(term)) for term in same.values()), same
+    torch.manual_seed(0)
+    apart = independent.terms(start, actions, ("change",))["change"]
+    assert apart.std() > 0, "independent draws give equal candidates different futures"
+    uniform = torch.rand(6, 8, model.config.stoch_groups)
+    full = shared.terms(start, actions, ("change",), uniform=uniform)["change"]
+    cut = shared.terms(start, actions, ("change",), uniform=uniform, steps=2)["change"]
+    first_two = shared.terms(start, actions[:2], ("change",), uniform=uniform[:2])["change"]
+    torch.testing.assert_close(cut, first_two)
+    assert torch.all(full >= cut)

@@ -67,7 +67,8 @@ def test_alan_adds_its_two_terms(trained_world_model):
 @pytest.mark.slow
 def test_cem_finds_more_expected_change_than_random_shooting_at_equal_budget():
     model, _ = trained_drawer_world_model()
-    config = CEMConfig(candidates=128, horizon=6, iterations=4, elites=16)
+    # CEM as an optimiser of a stochastic objective: independent draws per candidate, its best sequence.
+    config = CEMConfig(candidates=128, horizon=6, iterations=4, elites=16, shared_noise=False, execute="best")
     wins, margins = 0, []
     for seed in range(4):
         data = batch_to_tensors(drawer_batch(1, 1, seed=1000 + seed), model.device)
