@@ -5,7 +5,7 @@ STAMP := $(VENV)/.alan-installed
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: install run test lint bench
+.PHONY: install run test lint bench science
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -22,6 +22,9 @@ run: install
 
 test: install
 	$(VENV)/bin/pytest -q
+
+science: install
+	$(VENV)/bin/pytest -q -m science
 
 lint: install
 	$(VENV)/bin/ruff check core server storage benchmarks tests
