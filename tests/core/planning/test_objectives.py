@@ -64,6 +64,25 @@ def test_alan_adds_its_two_terms(trained_world_model):
     torch.testing.assert_close(scores[0], 2.0 * scores[1] + 5.0 * scores[2])
 
 
+def test_normalised_alan_standardises_each_term_and_keeps_them_for_the_spreads(trained_world_model):
+    model, _ = trained_world_model
+    start = _start(model, 12)
+    ensemble = ChangeEnsemble(EnsembleConfig(members=3, hidden_dim=32), model.config)
+    actions = torch.rand(4, 6, model.config.action_dim) * 2 - 1
+    objective = alan(model, ensemble, start, ObjectiveWeights(change=1.0, change_disagreement=3.0, normalize=True))
+    torch.manual_seed(4)
+    scores = objective(actions)
+    terms = objective.last_terms
+
+    def standard(term: torch.Tensor) -> torch.Tensor:
+        return (term - term.mean()) / (term.std() + 1e-8)
+
+    torch.testing.assert_close(scores, standard(terms["change"]) + 3.0 * standard(terms["change_disagreement"]))
+    spreads = objective.spreads()
+    assert set(spreads) == {"change", "change_disagreement"}
+    assert spreads["change"] == pytest.approx(float(terms["change"].std()))
+
+
 @pytest.mark.slow
 def test_cem_finds_more_expected_change_than_random_shooting_at_equal_budget():
     model, _ = trained_drawer_world_model()
