@@ -96,7 +96,8 @@ class JobContext:
     def progress(self, event: dict[str, Any]) -> None:
         """A core ``ProgressCallback``: publish the event and record it (with a heartbeat) on the job row.
 
-        ``done``/``total`` give the fraction; writes to the database are throttled to a few per second,
+        ``done``/``total`` give the fraction; ``job_kind`` names the job's kind (``kind`` is the event's own
+        when it has one, such as "trajectory" or "trial"); writes to the database are throttled to a few per second,
         the bus gets every event.
         """
         done, total = event.get("done"), event.get("total")
@@ -104,7 +105,9 @@ class JobContext:
         if isinstance(done, int | float) and isinstance(total, int | float) and total > 0:
             fraction = max(0.0, min(1.0, float(done) / float(total)))
         self.bus.publish(
-            "progress", {"job_id": self.job_id, "kind": self.kind, "run_id": self.run_id, "fraction": fraction, **event}
+            "progress",
+            {"job_id": self.job_id, "kind": self.kind, "run_id": self.run_id, "fraction": fraction, **event,
+             "job_kind": self.kind},
         )
         now = time.monotonic()
         final = fraction is not None and fraction >= 1.0

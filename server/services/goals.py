@@ -57,8 +57,11 @@ def decode_goal_upload(data: bytes, content_type: str | None, max_pixels: int, s
     except (Image.DecompressionBombError, Image.DecompressionBombWarning) as error:
         # Pillow's own guard fires inside ``open`` for images far over its limit: the same 413.
         raise TooLarge(f"the image has too many pixels to decode; the limit is {max_pixels} pixels ({error})") from error
-    except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as error:
-        raise Unprocessable(f"the upload is not a readable {ACCEPTED_TYPES[kind]} image: {error}") from error
+    except UnidentifiedImageError as error:
+        raise Unprocessable(unreadable_reason(data, ACCEPTED_TYPES[kind])) from error
+    except (OSError, SyntaxError, ValueError) as error:
+        raise Unprocessable(f"the upload is not a readable {ACCEPTED_TYPES[kind]} image: it is damaged or cut short; "
+                            "save it again") from error
     trailing = trailing_bytes(data, ACCEPTED_TYPES[kind])
     if trailing:
         raise Unprocessable(f"{trailing} bytes follow the end of the {ACCEPTED_TYPES[kind]} image (a polyglot file?); "
@@ -71,6 +74,21 @@ def decode_goal_upload(data: bytes, content_type: str | None, max_pixels: int, s
     array = np.asarray(square, dtype=np.uint8)
     assert array.shape == (size, size, 3), array.shape
     return array
+
+
+def unreadable_reason(data: bytes, expected: str) -> str:
+    """Why bytes sent as an ``expected`` image do not open as one, in the lab's words (Pillow's own message
+    names a Python object): another image format than its type says, or no image at all."""
+    try:
+        with Image.open(io.BytesIO(data)) as other:
+            actual = other.format
+    except (UnidentifiedImageError, OSError, SyntaxError, ValueError):
+        actual = None
+    if actual and actual != expected:
+        return (f"the upload is not a readable {expected} image: the file is a {actual} image; "
+                f"send it with its own type, or save it as {expected}")
+    return (f"the upload is not a readable {expected} image: its bytes are not an image "
+            "(a text file or another kind of file named like one?)")
 
 
 def to_rgb(image: Image.Image) -> Image.Image:

@@ -17,6 +17,27 @@ export function setToken(token) {
   localStorage.setItem(TOKEN_KEY, token.trim());
 }
 
+// Sign-in: a token is checked against GET /api/operators/me before it is kept.
+
+/** The lab did not answer at all (not running, or the network is down). */
+export class NetworkError extends Error {}
+
+export function clearToken() {
+  localStorage.removeItem(TOKEN_KEY);
+}
+
+/** The operator ``token`` belongs to, without keeping it: ApiError (401 for a refused token) or NetworkError. */
+export async function operatorOf(token) {
+  let response;
+  try {
+    response = await fetch("/api/operators/me", { headers: { Authorization: `Bearer ${token.trim()}` } });
+  } catch (error) {
+    throw new NetworkError(error.message);
+  }
+  if (!response.ok) throw new ApiError(response.status, await errorMessage(response));
+  return response.json();
+}
+
 function headers(extra = {}) {
   const token = getToken();
   return token ? { Authorization: `Bearer ${token}`, ...extra } : extra;
@@ -26,11 +47,39 @@ async function errorMessage(response) {
   try {
     const body = await response.json();
     if (typeof body.detail === "string") return body.detail;
-    if (Array.isArray(body.detail)) return body.detail.map((d) => `${(d.loc || []).join(".")}: ${d.msg}`).join("; ");
+    if (Array.isArray(body.detail)) return body.detail.map(humanise).join(" ");
     return JSON.stringify(body);
   } catch {
     return response.statusText;
   }
+}
+
+const LIMITS = {
+  less_than_equal: (ctx) => `must be at most ${ctx.le}`,
+  greater_than_equal: (ctx) => `must be at least ${ctx.ge}`,
+  less_than: (ctx) => `must be less than ${ctx.lt}`,
+  greater_than: (ctx) => `must be more than ${ctx.gt}`,
+  too_short: (ctx) => `needs at least ${ctx.min_length} ${ctx.min_length === 1 ? "entry" : "entries"}`,
+  too_long: (ctx) => `takes at most ${ctx.max_length} entries`,
+  string_too_short: (ctx) => `needs at least ${ctx.min_length} characters`,
+  string_too_long: (ctx) => `must be at most ${ctx.max_length} characters`,
+  missing: () => "is required",
+  int_parsing: () => "must be a whole number",
+  int_type: () => "must be a whole number",
+  int_from_float: () => "must be a whole number",
+  literal_error: (ctx) => `must be one of ${ctx.expected}`,
+  enum: (ctx) => `must be one of ${ctx.expected}`,
+};
+
+/** One FastAPI validation error as a sentence: "Trajectories must be at most 10000." */
+export function humanise(error) {
+  const place = (error.loc || []).filter((part) => !["body", "query", "path", "form"].includes(part));
+  const field = place.filter((part) => typeof part === "string").pop() || "The request";
+  const item = place.find((part) => typeof part === "number");
+  const name = field.replaceAll("_", " ").replace(/^./, (c) => c.toUpperCase()) + (item === undefined ? "" : ` (entry ${item + 1})`);
+  const phrase = LIMITS[error.type];
+  const text = phrase ? phrase(error.ctx || {}) : null;
+  return text ? `${name} ${text}.` : `${name}: ${String(error.msg || "is not valid").replace(/^Value error, /, "")}.`;
 }
 
 export async function request(method, path, body) {

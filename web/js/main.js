@@ -1,38 +1,62 @@
-// Entry point of the dashboard: the operator token, page routing, the shared event stream.
+// Entry point of the dashboard: sign-in, page routing, the shared event stream.
 
-import { ApiError, followEvents, get, getToken, setToken } from "./api.js";
+import { ApiError, clearToken, followEvents, get, getToken, NetworkError, operatorOf, setToken } from "./api.js";
 import { GoalsPage } from "./goals.js";
 import { ExplorePage } from "./explore.js";
 import { LabelPage } from "./label.js";
+import { RunPage } from "./run.js";
 import { RunsPage } from "./runs.js";
 import { loadCatalog, toast } from "./ui.js";
 
-async function checkToken() {
-  const dialog = document.getElementById("token-dialog");
-  const error = document.getElementById("token-error");
-  const token = getToken();
-  if (token) {
+/** Why a token did not sign in, in words an operator can act on. */
+export function signInProblem(error, saved) {
+  if (error instanceof NetworkError) return "The lab did not answer (is alan serve running, and is this its address?). Try again.";
+  if (error instanceof ApiError && error.status === 401) {
+    return saved
+      ? "The token saved in this browser is no longer accepted, so it was removed. Paste a current one."
+      : "That token was refused (401): check it was copied whole, or ask for a new one (alan operator add NAME).";
+  }
+  return `The lab could not check the token (${error.message}).`;
+}
+
+/** Resolves with the operator once a token works; the sign-in panel stays until then. A saved token
+ * that is now refused is removed; one that could not be checked (no answer) is kept. */
+async function signIn() {
+  const panel = document.getElementById("signin");
+  const form = document.getElementById("signin-form");
+  const input = document.getElementById("signin-token");
+  const error = document.getElementById("signin-error");
+  const saved = getToken();
+  if (saved) {
     try {
-      const me = await get("/operators/me");
-      document.getElementById("operator").textContent = `operator: ${me.name}`;
-      return;
+      return await operatorOf(saved);
     } catch (caught) {
-      if (!(caught instanceof ApiError && caught.status === 401)) throw caught;
-      error.textContent = "The saved token was refused.";
+      if (caught instanceof ApiError && caught.status === 401) clearToken();
+      error.textContent = signInProblem(caught, true);
     }
   }
-  dialog.showModal();
-  await new Promise((resolve) => {
-    document.getElementById("token-form").addEventListener(
-      "submit",
-      () => {
-        setToken(document.getElementById("token-input").value);
-        resolve();
-      },
-      { once: true },
-    );
+  panel.hidden = false;
+  input.focus();
+  return new Promise((resolve) => {
+    form.addEventListener("submit", async (event) => {
+      event.preventDefault();
+      const button = document.getElementById("signin-submit");
+      button.disabled = true;
+      error.textContent = "";
+      try {
+        const operator = await operatorOf(input.value);
+        setToken(input.value);
+        input.value = "";
+        panel.hidden = true;
+        resolve(operator);
+      } catch (caught) {
+        error.textContent = signInProblem(caught, false);
+        input.select();
+      } finally {
+        button.disabled = false;
+      }
+    });
   });
-  return checkToken();
 }
 
 function route(pages) {
@@ -40,7 +64,8 @@ function route(pages) {
   for (const [key, page] of Object.entries(pages)) {
     const active = key === name;
     document.getElementById(`page-${key}`).classList.toggle("active", active);
-    document.querySelector(`nav a[data-page=${key}]`).classList.toggle("active", active);
+    const link = document.querySelector(`nav a[data-page=${key}]`);
+    if (link) link.classList.toggle("active", active || (key === "runs" && name === "run"));
     if (active) page.show();
   }
 }
@@ -53,15 +78,20 @@ async function main() {
       viserLink.href = `${location.protocol}//${location.hostname}:${port}/`;
     })
     .catch(() => toast("The lab's API does not answer."));
-  document.getElementById("token-change").addEventListener("click", () => {
-    localStorage.removeItem("alan.operatorToken");
+  const signOut = document.getElementById("sign-out");
+  signOut.addEventListener("click", () => {
+    clearToken();
     location.reload();
   });
-  // The catalogue is public: it is fetched while the operator's token is checked.
-  await Promise.all([checkToken(), loadCatalog()]);
+  // The catalogue is public: it is fetched while the operator signs in.
+  const [operator] = await Promise.all([signIn(), loadCatalog()]);
+  document.getElementById("operator").textContent = `operator: ${operator.name}`;
+  signOut.hidden = false;
+  document.getElementById("app").hidden = false;
 
   const pages = {
     runs: new RunsPage(),
+    run: new RunPage(),
     label: new LabelPage(),
     explore: new ExplorePage(),
     goals: new GoalsPage(),

@@ -55,6 +55,12 @@ def test_upload_errors(client, auth):
     assert corrupt.status_code == 422 and "not a readable PNG" in corrupt.json()["detail"]
     mislabelled = upload(client, auth, encoded(np.zeros((32, 32, 3), dtype=np.uint8), "JPEG"))
     assert mislabelled.status_code == 422
+    assert mislabelled.json()["detail"] == ("the upload is not a readable PNG image: the file is a JPEG image; "
+                                            "send it with its own type, or save it as PNG")
+    text = upload(client, auth, b"shopping list: eggs, flour\n" * 4)
+    assert text.status_code == 422
+    assert text.json()["detail"] == ("the upload is not a readable PNG image: its bytes are not an image "
+                                     "(a text file or another kind of file named like one?)")
     assert upload(client, auth, b"").status_code == 422
     assert upload(client, auth, encoded(np.zeros((4, 4, 3), dtype=np.uint8))).status_code == 422
     assert upload(client, auth, good, target="fridge").status_code == 422
