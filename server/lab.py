@@ -11,6 +11,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from server.events import EventBus
 from server.jobs import JobManager
 from server.ledger import JobLedger
+from server.services.renders import FrameRenders
 from server.settings import Settings
 from storage.db import make_engine, session_factory, upgrade
 from storage.store import TrajectoryStore
@@ -31,9 +32,11 @@ class Lab:
     bus: EventBus = field(default_factory=EventBus)
     ledger: JobLedger = field(init=False)
     jobs: JobManager = field(init=False)
+    renders: FrameRenders = field(init=False)
 
     def __post_init__(self) -> None:
         self.ledger = JobLedger(self.sessions)
+        self.renders = FrameRenders(self.settings.data_dir / "cache" / "renders")
         self.jobs = JobManager(self, self.ledger, self.bus, self.settings.workers, self.settings.heartbeat_seconds)
 
     @property
@@ -53,6 +56,7 @@ class Lab:
         )
 
     def close(self) -> None:
+        self.renders.close()
         self.engine.dispose()
 
 

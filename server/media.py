@@ -1,4 +1,4 @@
-"""Encoding what the browser is shown: change images as PNG, trajectories as GIF or MP4 animations."""
+"""Encoding what the browser is shown: change images as PNG or a heat map over a frame, trajectories as GIF or MP4."""
 
 from __future__ import annotations
 
@@ -16,6 +16,38 @@ def change_png(change: np.ndarray, size: int) -> bytes:
     image = Image.fromarray(np.where(change, 255, 0).astype(np.uint8), mode="L")
     buffer = io.BytesIO()
     image.resize((size, size), Image.Resampling.NEAREST).save(buffer, format="PNG")
+    return buffer.getvalue()
+
+
+HEAT_STOPS = np.array([[0, 0, 0], [120, 28, 109], [237, 105, 37], [252, 255, 164]], dtype=np.float32)
+"""A dark-to-bright ramp (inferno's ends and middle): where more of the neighbourhood changed, brighter."""
+
+
+def change_heat(frame: np.ndarray, change: np.ndarray) -> np.ndarray:
+    """The frame with its (C, C) bool change image blended over it as a heat map: the change image is
+    smoothed to the frame's size (so a few changed cells read as a soft region, not blocks), coloured
+    by the ramp and blended in proportion to it, leaving unchanged parts of the frame as they were."""
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8, (frame.shape, frame.dtype)
+    assert change.ndim == 2 and change.shape[0] == change.shape[1], change.shape
+    from PIL import ImageFilter
+
+    size = frame.shape[0]
+    cells = Image.fromarray(np.where(change, 255, 0).astype(np.uint8), mode="L")
+    smooth = cells.resize((size, size), Image.Resampling.BILINEAR).filter(ImageFilter.GaussianBlur(size / change.shape[0]))
+    heat = np.asarray(smooth, dtype=np.float32) / 255.0
+    if heat.max() > 0:
+        heat = heat / heat.max()
+    position = heat * (len(HEAT_STOPS) - 1)
+    low = np.floor(position).astype(int).clip(0, len(HEAT_STOPS) - 2)
+    colour = HEAT_STOPS[low] + (position - low)[..., None] * (HEAT_STOPS[low + 1] - HEAT_STOPS[low])
+    alpha = (0.75 * np.sqrt(heat))[..., None]
+    blended = (1.0 - alpha) * frame.astype(np.float32) + alpha * colour
+    return blended.clip(0, 255).astype(np.uint8)
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    buffer = io.BytesIO()
+    Image.fromarray(image).save(buffer, format="PNG")
     return buffer.getvalue()
 
 

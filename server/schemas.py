@@ -117,10 +117,21 @@ class RunPublic(_Public):
     trajectory_count: int = 0
     total_trajectories: int = 0
     success_count: int = 0
+    """Successes by the oracle (the simulator's detector)."""
+    labelled_count: int = 0
+    """Trajectories with at least one operator's label."""
+    human_success_count: int = 0
+    """Successes by the majority of the operators' labels."""
     job_id: int | None = None
     created_at: datetime
     started_at: datetime | None
     finished_at: datetime | None
+
+
+class CheckpointPublic(_Public):
+    step: int
+    path: str
+    created_at: datetime
 
 
 class RunDetail(RunPublic):

@@ -72,6 +72,15 @@ def trajectory_counts(session: Session, run_ids: Sequence[int]) -> dict[int, tup
     return {run_id: (int(count), int(successes)) for run_id, count, successes in rows}
 
 
+def human_counts(session: Session, run_ids: Sequence[int]) -> dict[int, tuple[int, int]]:
+    """run id -> (trajectories labelled, successes by the labels' majority), how the human curves count."""
+    counts = {}
+    for run_id in run_ids:
+        verdicts = crud.human_verdicts(session, run_id)
+        counts[run_id] = (len(verdicts), sum(verdicts.values()))
+    return counts
+
+
 def latest_jobs(session: Session, run_ids: Sequence[int]) -> dict[int, int]:
     """run id -> id of the newest exploration job of the run."""
     if not run_ids:

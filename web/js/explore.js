@@ -1,55 +1,9 @@
-// The exploration page: cumulative coincidental successes (Fig. 7), change norm, training curves.
+// The exploration page: cumulative coincidental successes (Fig. 7), change norm, the simulator's account,
+// predicted against realised change, training curves.
 
 import { get, query } from "./api.js";
+import { BAND_TEXT, bandTraces, bootstrapBand, METHOD_COLOURS, metricSeries, plot, runColour, TrainingChart } from "./charts.js";
 import { methodNames, runLabel } from "./ui.js";
-
-const METHOD_COLOURS = { alan: "#c0392b", ec: "#2471a3", awr: "#27ae60", lexa: "#8e44ad", random: "#7f8c8d" };
-const LAYOUT = { margin: { l: 50, r: 10, t: 30, b: 40 }, legend: { orientation: "h" }, height: 340 };
-
-/** Mean and standard deviation across seeds, step by step, over the steps every seed has reached. */
-export function meanBand(series) {
-  const length = Math.min(...series.map((s) => s.length));
-  const mean = [];
-  const std = [];
-  for (let i = 0; i < length; i += 1) {
-    const values = series.map((s) => s[i]);
-    const m = values.reduce((a, b) => a + b, 0) / values.length;
-    mean.push(m);
-    std.push(Math.sqrt(values.reduce((a, b) => a + (b - m) ** 2, 0) / values.length));
-  }
-  return { mean, std };
-}
-
-function bandTraces(name, colour, mean, std, legendgroup, showlegend) {
-  const x = mean.map((_, i) => i + 1);
-  const upper = mean.map((m, i) => m + std[i]);
-  const lower = mean.map((m, i) => m - std[i]);
-  return [
-    { x: [...x, ...x.slice().reverse()], y: [...upper, ...lower.reverse()], fill: "toself", fillcolor: `${colour}33`,
-      line: { width: 0 }, hoverinfo: "skip", showlegend: false, legendgroup, type: "scatter" },
-    { x, y: mean, name, line: { color: colour }, legendgroup, showlegend, type: "scatter", mode: "lines" },
-  ];
-}
-
-/** Metric points [{name, step, value}] -> Map name -> {x: steps, y: values}. */
-export function metricSeries(points) {
-  const byName = new Map();
-  for (const point of points) {
-    if (!byName.has(point.name)) byName.set(point.name, { x: [], y: [] });
-    byName.get(point.name).x.push(point.step);
-    byName.get(point.name).y.push(point.value);
-  }
-  return byName;
-}
-
-function plot(id, traces, layout) {
-  const target = document.getElementById(id);
-  if (!window.Plotly) {
-    target.textContent = "plotly.js did not load.";
-    return;
-  }
-  window.Plotly.react(target, traces, { ...LAYOUT, ...layout }, { displaylogo: false, responsive: true });
-}
 
 /** The exploration charts for the runs chosen in the selector (or passed as #explore?runs=1,2). */
 export class ExplorePage {
@@ -59,6 +13,9 @@ export class ExplorePage {
     this.source = document.getElementById("explore-source");
     this.select.addEventListener("change", () => this.refresh());
     this.source.addEventListener("change", () => this.refresh());
+    this.perSeed = document.getElementById("explore-per-seed");
+    this.perSeed.addEventListener("change", () => this.refresh());
+    this.training = new TrainingChart(document.getElementById("chart-training"), "alan.trainingMetrics");
     document.getElementById("explore-refresh").addEventListener("click", () => this.refresh());
     this.pending = null;
   }
@@ -101,7 +58,7 @@ export class ExplorePage {
     this.plotTraining(runs, metrics);
   }
 
-  /** One panel per object; per method the seeds' mean with a ±1 std band. */
+  /** One panel per object; per method the seeds' mean with a 90 % bootstrap band, and on demand each seed. */
   plotSuccesses(runs, curves) {
     const byRun = new Map(curves.runs.map((entry) => [entry.run_id, entry.cumulative]));
     const traces = [];
@@ -110,15 +67,20 @@ export class ExplorePage {
     const shown = new Set();
     objects.forEach((object, column) => {
       const axis = column === 0 ? "" : String(column + 1);
+      const onAxes = (trace) => ({ ...trace, xaxis: `x${axis}`, yaxis: `y${axis}` });
       for (const method of methodNames()) {
-        const series = runs
-          .filter((run) => `${run.kitchen}/${run.target}` === object && run.method === method && byRun.get(run.id)?.length)
-          .map((run) => byRun.get(run.id));
-        if (!series.length) continue;
-        const { mean, std } = meanBand(series);
-        const name = `${method} (${series.length} seed${series.length === 1 ? "" : "s"})`;
-        for (const trace of bandTraces(name, METHOD_COLOURS[method], mean, std, method, !shown.has(method))) {
-          traces.push({ ...trace, xaxis: `x${axis}`, yaxis: `y${axis}` });
+        const members = runs.filter((run) => `${run.kitchen}/${run.target}` === object && run.method === method && byRun.get(run.id)?.length);
+        if (!members.length) continue;
+        const series = members.map((run) => byRun.get(run.id));
+        const seeds = `${series.length} seed${series.length === 1 ? "" : "s"}`;
+        const name = series.length > 1 ? `${method}: mean of ${seeds}, 90 % bootstrap band` : `${method} (${seeds}, no band)`;
+        for (const trace of bandTraces(name, METHOD_COLOURS[method], bootstrapBand(series), method, !shown.has(method))) {
+          traces.push(onAxes(trace));
+        }
+        if (this.perSeed.checked) {
+          members.forEach((run, position) => traces.push(onAxes({
+            x: series[position].map((_, i) => i + 1), y: series[position], name: `${runLabel(run)}`, type: "scatter", mode: "lines",
+            line: { color: runColour(run, this.runs), width: 1, dash: "dot" }, legendgroup: method, showlegend: false })));
         }
         shown.add(method);
       }
@@ -126,6 +88,7 @@ export class ExplorePage {
       layout[`yaxis${axis}`] = { title: { text: column === 0 ? "cumulative successes" : "" }, rangemode: "tozero" };
       layout.annotations.push({ text: object, xref: `x${axis} domain`, yref: `y${axis} domain`, x: 0.5, y: 1.12, showarrow: false });
     });
+    document.getElementById("band-note").textContent = `Lines: the mean over seeds; shaded: ${BAND_TEXT} (the spread of the mean, not min–max).`;
     plot("chart-successes", traces, layout);
   }
 
@@ -140,7 +103,7 @@ export class ExplorePage {
           name: runLabel(run),
           mode: "lines+markers",
           type: "scatter",
-          line: { color: METHOD_COLOURS[run.method] },
+          line: { color: runColour(run, this.runs) },
         };
       }),
     );
@@ -163,7 +126,7 @@ export class ExplorePage {
         const series = metrics.get(run.id).get(name);
         if (!series) continue;
         traces.push({ ...series, name: runLabel(run), legendgroup: String(run.id), showlegend: column === 0,
-          mode: "markers", type: "scatter", marker: { color: METHOD_COLOURS[run.method], size: 5 },
+          mode: "markers", type: "scatter", marker: { color: runColour(run, this.runs), size: 5 },
           xaxis: `x${axis}`, yaxis: `y${axis}` });
       }
       layout[`xaxis${axis}`] = { title: { text: "trajectories stored" } };
@@ -187,17 +150,17 @@ export class ExplorePage {
         const steps = predicted.x.filter((step) => byStep.has(step));
         traces.push({ x: steps.map((step) => predicted.y[predicted.x.indexOf(step)]), y: steps.map((step) => byStep.get(step)),
           text: steps.map((step) => `trajectory ${step}`), name: `${runLabel(run)} Σc`, mode: "markers", type: "scatter",
-          marker: { color: METHOD_COLOURS[run.method], size: 5 } });
+          marker: { color: runColour(run, this.runs), size: 5 } });
       }
       const correlation = series.get("explore/change_prediction_corr");
       if (correlation) {
         traces.push({ ...correlation, name: `${runLabel(run)} r`, mode: "lines", type: "scatter", xaxis: "x2", yaxis: "y2",
-          line: { color: METHOD_COLOURS[run.method] } });
+          line: { color: runColour(run, this.runs) } });
       }
       for (const [name, values] of series) {
         if (!name.startsWith("plan/spread_")) continue;
         traces.push({ ...values, name: `${runLabel(run)} ${name.slice("plan/spread_".length)}`, mode: "lines", type: "scatter",
-          xaxis: "x3", yaxis: "y3", line: { dash: name.endsWith("disagreement") ? "dot" : "solid", color: METHOD_COLOURS[run.method] } });
+          xaxis: "x3", yaxis: "y3", line: { dash: name.endsWith("disagreement") ? "dot" : "solid", color: runColour(run, this.runs) } });
       }
     }
     plot("chart-prediction", traces, {
@@ -208,14 +171,8 @@ export class ExplorePage {
     });
   }
 
-  /** Every recorded metric of the chosen runs, one line per (run, metric name). */
+  /** The training curves, one panel per namespace with its metric picker. */
   plotTraining(runs, metrics) {
-    const traces = [];
-    for (const run of runs) {
-      for (const [name, series] of metrics.get(run.id)) {
-        traces.push({ ...series, name: `#${run.id} ${name}`, type: "scatter", mode: "lines" });
-      }
-    }
-    plot("chart-training", traces, { xaxis: { title: { text: "training step" } }, yaxis: { title: { text: "value" } } });
+    this.training.render(runs, metrics);
   }
 }

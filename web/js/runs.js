@@ -1,7 +1,7 @@
-// The runs page: the new-run form, the runs table with live progress, start / stop / resume, compare.
+// The runs page: the new-run form, the runs table with live progress, time and ETA, start / stop / resume, compare.
 
 import { get, post } from "./api.js";
-import { bindKitchenTarget, catalog, element, entryOptions, toast } from "./ui.js";
+import { bindKitchenTarget, catalog, duration, element, entryOptions, runTimes, toast } from "./ui.js";
 
 /** Fraction done of a run, from its stored progress or from a progress event. */
 export function progressOf(source) {
@@ -30,6 +30,11 @@ export class RunsPage {
       event.preventDefault();
       this.create();
     });
+    // An error describes the form as it was sent; any change makes it stale.
+    this.form.addEventListener("input", () => {
+      document.getElementById("new-run-error").textContent = "";
+    });
+    this.clock = setInterval(() => this.tick(), 1000);
     document.getElementById("compare").addEventListener("click", () => {
       location.hash = `#explore?runs=${[...this.selected].join(",")}`;
     });
@@ -104,9 +109,22 @@ export class RunsPage {
     await this.refresh();
   }
 
+  /** Elapsed time and ETA of the running rows, once a second. */
+  tick() {
+    for (const run of this.runs) {
+      if (run.status !== "running") continue;
+      const row = this.body.querySelector(`tr[data-run="${run.id}"]`);
+      if (!row) continue;
+      const times = runTimes({ ...run, progress: row.querySelector("progress").value });
+      row.querySelector("td.elapsed").textContent = duration(times.elapsed);
+      row.querySelector("td.eta").textContent = duration(times.eta);
+    }
+  }
+
   render() {
+    document.getElementById("runs-empty").hidden = this.runs.length > 0;
     const rows = this.runs.map((run) => {
-      const box = element("input", { type: "checkbox", "aria-label": `select run ${run.id}` });
+      const box = element("input", { type: "checkbox", "aria-label": `select run ${run.id}`, onclick: (event) => event.stopPropagation() });
       box.checked = this.selected.has(run.id);
       box.addEventListener("change", () => {
         if (box.checked) this.selected.add(run.id);
@@ -121,10 +139,12 @@ export class RunsPage {
       if (canStart) actions.append(element("button", { class: "small", onclick: () => this.act(run, "start") }, "start"));
       if (run.status === "running") actions.append(element("button", { class: "small", onclick: () => this.act(run, "stop") }, "stop"));
       if (canResume) actions.append(element("button", { class: "small", onclick: () => this.act(run, "resume") }, "resume"));
+      actions.addEventListener("click", (event) => event.stopPropagation());
       const total = run.total_trajectories || "";
+      const times = runTimes(run);
       const row = element(
         "tr",
-        { "data-run": run.id, class: box.checked ? "selected" : "" },
+        { "data-run": run.id, class: `clickable${box.checked ? " selected" : ""}`, onclick: () => { location.hash = `#run?id=${run.id}`; } },
         element("td", {}, box),
         element("td", {}, String(run.id)),
         element("td", {}, run.kitchen),
@@ -134,8 +154,12 @@ export class RunsPage {
         element("td", {}, run.preset),
         element("td", { class: `status-${run.status}`, title: run.error || "" }, run.status),
         element("td", {}, bar),
+        element("td", { class: "elapsed" }, duration(times.elapsed)),
+        element("td", { class: "eta" }, duration(times.eta)),
         element("td", { class: "trajectories" }, `${run.trajectory_count}${total ? ` / ${total}` : ""}`),
         element("td", { class: "successes" }, String(run.success_count)),
+        element("td", { class: "human-successes", title: `${run.labelled_count} of ${run.trajectory_count} labelled` },
+          `${run.human_success_count} (${run.labelled_count} labelled)`),
         actions,
       );
       return row;

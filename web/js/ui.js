@@ -84,3 +84,24 @@ export function icon(name, label = name) {
   svg.append(path);
   return svg;
 }
+
+/** Seconds as "1 h 02 min", "3 min 05 s" or "12 s"; "–" for nothing to show. */
+export function duration(seconds) {
+  if (seconds === null || seconds === undefined || !Number.isFinite(seconds)) return "–";
+  const s = Math.max(0, Math.round(seconds));
+  if (s >= 3600) return `${Math.floor(s / 3600)} h ${String(Math.floor((s % 3600) / 60)).padStart(2, "0")} min`;
+  if (s >= 60) return `${Math.floor(s / 60)} min ${String(s % 60).padStart(2, "0")} s`;
+  return `${s} s`;
+}
+
+/** A run's elapsed seconds (to its end, or to now while it runs) and, while it runs, the ETA that its
+ * progress so far extrapolates to (null before any progress). */
+export function runTimes(run, now = Date.now()) {
+  if (!run.started_at) return { elapsed: null, eta: null };
+  const end = run.status === "running" ? now : run.finished_at ? Date.parse(run.finished_at) : null;
+  if (end === null) return { elapsed: null, eta: null };
+  const elapsed = (end - Date.parse(run.started_at)) / 1000;
+  const fraction = Number(run.progress) || 0;
+  const eta = run.status === "running" && fraction > 0 && fraction < 1 ? (elapsed * (1 - fraction)) / fraction : null;
+  return { elapsed, eta };
+}

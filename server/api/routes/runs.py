@@ -9,7 +9,7 @@ from fastapi import APIRouter, Query, status
 from server.api.params import PathId
 from server.deps import LabDep, OperatorDep, ReadSessionDep, SessionDep
 from server.lab import Lab
-from server.schemas import JobPublic, Method, RunCreate, RunDetail, RunPublic, StatusName
+from server.schemas import CheckpointPublic, JobPublic, Method, RunCreate, RunDetail, RunPublic, StatusName
 from server.services import run_launch as launch
 from server.services import runs as service
 from storage import crud
@@ -22,11 +22,14 @@ def publish(session, runs: Sequence[Run]) -> list[RunPublic]:
     ids = [run.id for run in runs]
     counts = service.trajectory_counts(session, ids)
     jobs = service.latest_jobs(session, ids)
+    human = service.human_counts(session, ids)
     return [
         RunPublic.model_validate(run).model_copy(
             update={
                 "trajectory_count": counts.get(run.id, (0, 0))[0],
                 "success_count": counts.get(run.id, (0, 0))[1],
+                "labelled_count": human[run.id][0],
+                "human_success_count": human[run.id][1],
                 "total_trajectories": service.total_trajectories(run),
                 "job_id": jobs.get(run.id),
             }
@@ -67,6 +70,13 @@ def get_run(run_id: PathId, session: ReadSessionDep) -> RunDetail:
     run = service.get_run(session, run_id)
     public = publish(session, [run])[0]
     return RunDetail(**public.model_dump(), config=run.config, checkpoints=len(crud.list_checkpoints(session, run_id)))
+
+
+@router.get("/{run_id}/checkpoints", response_model=list[CheckpointPublic])
+def list_checkpoints(run_id: PathId, session: ReadSessionDep) -> list[CheckpointPublic]:
+    """The run's saved training states, by step (the newest is what a resume continues from)."""
+    service.get_run(session, run_id)
+    return [CheckpointPublic.model_validate(checkpoint) for checkpoint in crud.list_checkpoints(session, run_id)]
 
 
 @router.post("/{run_id}/start", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)

@@ -1,14 +1,18 @@
-"""``/api/trajectories``: list with filters, get, frames as PNG, animations, change images and overlays."""
+"""``/api/trajectories``: list with filters, get, frames as PNG, re-rendered frames, animations, change images,
+overlays and heat maps."""
 
 from __future__ import annotations
 
+import io
 from typing import Literal
 
+import numpy as np
 from fastapi import APIRouter, Query, Response
+from PIL import Image
 
 from server import media
 from server.api.params import MAX_ID, Fps, PathId, QueryId, Step
-from server.deps import OptionalOperatorDep, ReadSessionDep, StoreDep
+from server.deps import LabDep, OptionalOperatorDep, ReadSessionDep, StoreDep
 from server.errors import NotFound
 from server.schemas import LabelPublic, Method, TrajectoryDetail, TrajectoryPage, TrajectoryPublic
 from server.services import trajectories as service
@@ -16,6 +20,8 @@ from storage import crud
 
 router = APIRouter(prefix="/trajectories", tags=["trajectories"])
 PNG = {"content": {"image/png": {}}, "description": "a PNG image"}
+RenderSize = Query(default=384, ge=64, le=768, description="pixels a side")
+Camera = Query(default=None, max_length=32, description="one of the kitchen's cameras; the policy camera by default")
 
 
 @router.get("", response_model=TrajectoryPage)
@@ -106,6 +112,34 @@ def overlay_png(trajectory_id: PathId, t: Step, session: ReadSessionDep, store: 
     _frame_index(session, trajectory_id, t)
     record = store.get(trajectory_id)
     return Response(change_overlay_png(record.frames[t], record.change[t]), media_type="image/png")
+
+
+@router.get("/{trajectory_id}/render/{t}.png", response_class=Response, responses={200: PNG})
+def render_png(trajectory_id: PathId, t: Step, session: ReadSessionDep, lab: LabDep,
+               size: int = RenderSize, camera: str | None = Camera) -> Response:
+    """Step t re-rendered from the stored arm joints and object states, at ``size`` pixels, for people
+    (the stored frame is the policy's 128² image); rendered once, then served from the disk cache."""
+    row = service.get_trajectory(session, trajectory_id)
+    if not 0 <= t <= row.length:
+        raise NotFound(f"trajectory {trajectory_id} has frames 0..{row.length}, not {t}")
+    kitchen = row.run.kitchen
+    session.rollback()
+    png = lab.renders.png(trajectory_id, kitchen, lab.store.get(trajectory_id), t, size, camera)
+    return Response(png, media_type="image/png", headers={"Cache-Control": "private, max-age=86400"})
+
+
+@router.get("/{trajectory_id}/change/{t}/heat.png", response_class=Response, responses={200: PNG})
+def heat_png(trajectory_id: PathId, t: Step, session: ReadSessionDep, lab: LabDep, size: int = RenderSize) -> Response:
+    """The change image c_t as a heat map blended over step t re-rendered from the policy camera (whose
+    view c_t is computed in) at ``size`` pixels."""
+    row = service.get_trajectory(session, trajectory_id)
+    if not 0 <= t <= row.length:
+        raise NotFound(f"trajectory {trajectory_id} has frames 0..{row.length}, not {t}")
+    kitchen = row.run.kitchen
+    session.rollback()
+    record = lab.store.get(trajectory_id)
+    frame = np.asarray(Image.open(io.BytesIO(lab.renders.png(trajectory_id, kitchen, record, t, size, None))).convert("RGB"))
+    return Response(media.png_bytes(media.change_heat(frame, record.change[t])), media_type="image/png")
 
 
 @router.get(

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from storage import crud
+
 from ..conftest import add_run
 
 BODY = {"kitchen": "kitchen1", "target": "cabinet", "preset": "smoke", "start": False}
@@ -112,3 +114,23 @@ def test_goal_reaching_companion_runs_are_listed_only_when_asked(client, lab):
     assert [run["id"] for run in listed] == [companion.id, exploration.id]
     curves = client.get("/api/metrics/successes").json()["runs"]
     assert [curve["run_id"] for curve in curves] == [exploration.id]
+
+
+def test_runs_count_oracle_and_human_successes_apart(client, lab, auth):
+    run, ids = add_run(lab, successes=(True, False, False))
+    assert client.put(f"/api/trajectories/{ids[1]}/label", json={"success": True}, headers=auth).status_code == 200
+    assert client.put(f"/api/trajectories/{ids[2]}/label", json={"success": False}, headers=auth).status_code == 200
+    listed = client.get("/api/runs").json()
+    assert [(r["id"], r["success_count"], r["labelled_count"], r["human_success_count"]) for r in listed] == [(run.id, 1, 2, 1)]
+    detail = client.get(f"/api/runs/{run.id}").json()
+    assert (detail["success_count"], detail["labelled_count"], detail["human_success_count"]) == (1, 2, 1)
+
+
+def test_a_runs_checkpoints_by_step(client, lab):
+    run, _ = add_run(lab, successes=(False,))
+    with lab.sessions() as session:
+        for step in (8, 3):
+            crud.add_checkpoint(session, run.id, step=step, path=f"runs/{run.id}/checkpoint-{step}.pt")
+    listed = client.get(f"/api/runs/{run.id}/checkpoints").json()
+    assert [(c["step"], c["path"]) for c in listed] == [(3, f"runs/{run.id}/checkpoint-3.pt"), (8, f"runs/{run.id}/checkpoint-8.pt")]
+    assert client.get("/api/runs/999/checkpoints").status_code == 404

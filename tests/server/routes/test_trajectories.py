@@ -7,6 +7,9 @@ import io
 import numpy as np
 from PIL import Image
 
+from core.kitchen import AlanKitchenEnv
+from core.types import Trajectory
+
 from ..conftest import add_run
 
 
@@ -86,3 +89,62 @@ def test_animations(client, lab):
         assert client.get(url, params={"fps": 61}).status_code == 422
         assert client.get(url, params={"fps": 0.5}).status_code == 200
     assert client.get("/api/trajectories/999/animation.mp4").status_code == 404
+
+
+def kitchen_trajectory(steps: int = 3) -> Trajectory:
+    """A short trajectory of random actions in kitchen1, with a change image that marks one corner."""
+    env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet")
+    try:
+        observation, info = env.reset(seed=1)
+        frames, proprio, object_state, actions = [observation], [info["proprio"]], [info["object_state"]], []
+        rng = np.random.default_rng(2)
+        for _ in range(steps):
+            action = rng.uniform(-1, 1, 7).astype(np.float32)
+            observation, _, _, _, info = env.step(action)
+            frames.append(observation)
+            proprio.append(info["proprio"])
+            object_state.append(info["object_state"])
+            actions.append(action)
+    finally:
+        env.close()
+    change = np.zeros((steps + 1, 32, 32), dtype=bool)
+    change[1:, :8, :8] = True
+    return Trajectory(frames=np.stack(frames), actions=np.stack(actions), proprio=np.stack(proprio).astype(np.float32),
+                      change=change, change_sum=change.sum(axis=(1, 2)).astype(np.float32),
+                      object_state=np.stack(object_state).astype(np.float32))
+
+
+def test_frames_re_rendered_for_people_and_cached(client, lab, settings):
+    run, _ = add_run(lab, successes=())
+    trajectory_id = lab.store.append(run.id, 0, kitchen_trajectory())
+    response = client.get(f"/api/trajectories/{trajectory_id}/render/2.png", params={"size": 256})
+    assert response.status_code == 200 and response.headers["content-type"] == "image/png"
+    rendered = decode(response)
+    assert rendered.shape == (256, 256, 3)
+    # Every step was rendered at once and cached on disk, and the cache is what is served.
+    cached = sorted(path.name for path in (settings.data_dir / "cache" / "renders" / str(trajectory_id)).iterdir())
+    assert cached == [f"right-256-{t:03d}.png" for t in range(4)]
+    assert client.get(f"/api/trajectories/{trajectory_id}/render/2.png", params={"size": 256}).content == response.content
+    # The re-render shows the step as the policy saw it, larger.
+    small = np.asarray(Image.fromarray(rendered).resize((128, 128), Image.Resampling.BILINEAR), dtype=int)
+    assert np.abs(small - lab.store.get(trajectory_id).frames[2].astype(int)).mean() < 25
+    assert decode(client.get(f"/api/trajectories/{trajectory_id}/render/0.png", params={"camera": "left"})).shape == (384, 384, 3)
+
+    bad_camera = client.get(f"/api/trajectories/{trajectory_id}/render/0.png", params={"camera": "roof"})
+    assert bad_camera.status_code == 422 and bad_camera.json()["detail"] == "kitchen1 has the cameras left, right, not 'roof'"
+    assert client.get(f"/api/trajectories/{trajectory_id}/render/9.png").status_code == 404
+    assert client.get(f"/api/trajectories/{trajectory_id}/render/0.png", params={"size": 4000}).status_code == 422
+    assert client.get("/api/trajectories/999/render/0.png").status_code == 404
+
+
+def test_change_heat_map_blends_over_the_re_render(client, lab):
+    run, _ = add_run(lab, successes=())
+    trajectory_id = lab.store.append(run.id, 0, kitchen_trajectory())
+    base = decode(client.get(f"/api/trajectories/{trajectory_id}/render/1.png", params={"size": 128})).astype(int)
+    heat = decode(client.get(f"/api/trajectories/{trajectory_id}/change/1/heat.png", params={"size": 128})).astype(int)
+    assert heat.shape == (128, 128, 3)
+    # The changed corner is tinted, the far corner is the frame as rendered.
+    assert np.abs(heat[:24, :24] - base[:24, :24]).mean() > 30
+    assert np.abs(heat[-48:, -48:] - base[-48:, -48:]).max() <= 1
+    unchanged = decode(client.get(f"/api/trajectories/{trajectory_id}/change/0/heat.png", params={"size": 128})).astype(int)
+    assert np.array_equal(unchanged, decode(client.get(f"/api/trajectories/{trajectory_id}/render/0.png", params={"size": 128})))
