@@ -36,9 +36,9 @@ def chromium() -> Iterator[object]:
             browser.close()
 
 
-def save_screenshot(page_or_pixels, name: str) -> None:
+def save_screenshot(page_or_pixels, name: str, full_page: bool = False) -> None:
     """With ``ALAN_SCREENSHOTS=1``, keep a screenshot (of a page, or pixels already taken) as
-    docs/screenshots/<name>.png, which the README shows."""
+    docs/screenshots/<name>.png, which the README shows; ``full_page`` takes all of a long page."""
     if os.environ.get("ALAN_SCREENSHOTS") != "1":
         return
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
@@ -46,4 +46,4 @@ def save_screenshot(page_or_pixels, name: str) -> None:
     if isinstance(page_or_pixels, np.ndarray):
         Image.fromarray(page_or_pixels).save(path)
     else:
-        page_or_pixels.screenshot(path=str(path))
+        page_or_pixels.screenshot(path=str(path), full_page=full_page)

@@ -1,127 +1,144 @@
-"""The dashboard in a real Chromium against a live lab: token, a smoke run, keyboard labels, curves, goals."""
+"""The dashboard in a real Chromium against a live lab: signing in, creating runs, the runs table and a run's page."""
 
 from __future__ import annotations
 
-import io
-
-import numpy as np
 import pytest
-from PIL import Image
 
 from benchmarks.live import LiveServer
 from tests.web.live import chromium, save_screenshot
 
 pytestmark = pytest.mark.browser
 
-
-def _png(seed: int) -> bytes:
-    pixels = np.random.default_rng(seed).integers(0, 255, size=(96, 120, 3), dtype=np.uint8)
-    buffer = io.BytesIO()
-    Image.fromarray(pixels).save(buffer, format="PNG")
-    return buffer.getvalue()
+TOKEN_KEY = "alan.operatorToken"
 
 
-def test_operator_flow_through_the_dashboard(explorable_data):
-    with LiveServer(explorable_data, viser=False) as lab, chromium() as browser:
+def stored_token(page) -> str | None:
+    return page.evaluate(f"localStorage.getItem('{TOKEN_KEY}')")
+
+
+def sign_in(page, token: str) -> None:
+    page.fill("#signin-token", token)
+    page.click("#signin-submit")
+    page.wait_for_selector("#operator:has-text('operator:')")
+
+
+def test_sign_in_wrong_token_then_right(tmp_path):
+    with LiveServer(tmp_path / "data", viser=False) as lab, chromium() as browser:
         page = browser.new_page(viewport={"width": 1400, "height": 900})
         errors: list[str] = []
         page.on("pageerror", lambda error: errors.append(str(error)))
         page.goto(lab.url + "/")
 
-        # The token is asked once, then kept in localStorage across reloads.
-        page.fill("#token-input", lab.token)
-        page.click("#token-form button[type=submit]")
-        page.wait_for_selector("#operator:has-text('operator:')")
+        # A wrong token: the panel stays and says why, the app stays hidden, nothing is kept.
+        page.fill("#signin-token", "not-a-token")
+        page.click("#signin-submit")
+        page.wait_for_selector("#signin-error:has-text('That token was refused (403: this token belongs to no operator)')")
+        assert page.is_visible("#signin") and not page.is_visible("#app")
+        assert stored_token(page) is None
+        save_screenshot(page, "sign-in")
+
+        # The lab not answering reads differently from a refusal.
+        page.route("**/api/operators/me", lambda route: route.abort())
+        page.fill("#signin-token", lab.token)
+        page.click("#signin-submit")
+        page.wait_for_selector("#signin-error:has-text('did not answer')")
+        assert stored_token(page) is None
+        page.unroute("**/api/operators/me")
+
+        # The right token: signed in, the app shows, the token is kept across a reload.
+        sign_in(page, lab.token)
+        assert not page.is_visible("#signin") and page.is_visible("#app")
+        assert page.text_content("#signin-error") == ""
+        assert stored_token(page) == lab.token
         page.reload()
-        page.wait_for_selector("#operator:has-text('operator:')")
-        assert not page.is_visible("#token-dialog")
+        page.wait_for_selector("#operator:has-text('operator: operator')")
+        assert not page.is_visible("#signin")
+
+        # A kept token that the lab now refuses is removed at load, and the panel says so.
+        page.evaluate(f"localStorage.setItem('{TOKEN_KEY}', 'revoked-token')")
+        page.reload()
+        page.wait_for_selector("#signin-error:has-text('no longer accepted')")
+        assert stored_token(page) is None and not page.is_visible("#app")
+        sign_in(page, lab.token)
+
+        # Signing out forgets the token and asks again.
+        page.click("#sign-out")
+        page.wait_for_selector("#signin:not([hidden])")
+        assert stored_token(page) is None
+        assert errors == []
+
+
+def test_create_runs_and_open_a_run_page(explorable_data):
+    with LiveServer(explorable_data, viser=False) as lab, chromium() as browser:
+        page = browser.new_page(viewport={"width": 1500, "height": 950})
+        errors: list[str] = []
+        page.on("pageerror", lambda error: errors.append(str(error)))
+        page.goto(lab.url + "/")
+        sign_in(page, lab.token)
+        page.wait_for_selector("#runs-empty:has-text('No runs yet')")
         # The header links to the Viser view on the port the lab was started with.
         page.wait_for_function(f"document.getElementById('viser-link').href === '{lab.viser_url}/'", polling=200)
+        # The pause/play buttons draw SVG icons, not font glyphs.
+        assert page.eval_on_selector("#player-play", "(b) => b.querySelector('svg.icon-play') !== null")
 
-        # A smoke run of the random method, created and started from the form.
+        # Bad input reads as sentences, and an error goes once the form changes.
         page.select_option("#run-kitchen", "kitchen1")
         page.select_option("#run-target", "cabinet")
         page.uncheck("#run-methods input[value=alan]")
+        page.click("#run-create")
+        page.wait_for_selector("#new-run-error:has-text('Choose at least one method.')")
         page.check("#run-methods input[value=random]")
+        assert page.text_content("#new-run-error") == ""
+        page.fill("#run-trajectories", "20000")
+        page.click("#run-create")
+        page.wait_for_selector("#new-run-error:has-text('Trajectories must be at most 10000.')")
+        assert lab.api("GET", "/runs") == []
+        page.fill("#run-trajectories", "2")
+        assert page.text_content("#new-run-error") == ""
+
+        # A smoke run of the random method, created and started from the form.
         page.select_option("#run-preset", "smoke")
         page.fill("#run-seeds", "0")
-        page.fill("#run-trajectories", "2")
         page.click("#run-create")
         row = page.wait_for_selector("#runs-table tbody tr")
         run_id = int(row.get_attribute("data-run"))
+        assert page.is_hidden("#runs-empty")
         runs = lab.api("GET", "/runs")
         assert [(run["id"], run["method"], run["target"], run["preset"]) for run in runs] == [(run_id, "random", "cabinet", "smoke")]
 
-        # Progress arrives on the event stream and moves the bar without a reload.
+        # Progress arrives on the event stream and moves the bar; elapsed time counts and an ETA shows.
         page.wait_for_function(
-            f"document.querySelector('#runs-table tr[data-run=\"{run_id}\"] progress').value > 0",
-            polling=500,
-            timeout=240_000,
-        )
+            f"document.querySelector('#runs-table tr[data-run=\"{run_id}\"] progress').value > 0", polling=500, timeout=240_000)
         lab.wait_for(lambda: lab.api("GET", f"/runs/{run_id}")["status"] == "finished", 300, "the smoke run to finish")
-        page.wait_for_selector(f"#runs-table tr[data-run='{run_id}'] td.status-finished", timeout=30_000)
-        finished = lab.api("GET", f"/runs/{run_id}")
-        assert finished["trajectory_count"] == finished["total_trajectories"] == 2, finished
-        page.wait_for_selector(f"#runs-table tr[data-run='{run_id}'] td.trajectories:has-text('2 / 2')")
+        row_selector = f"#runs-table tr[data-run='{run_id}']"
+        page.wait_for_selector(f"{row_selector} td.status-finished", timeout=30_000)
+        page.wait_for_selector(f"{row_selector} td.trajectories:has-text('2 / 2')")
+        assert page.text_content(f"{row_selector} td.elapsed").endswith(" s")
+        assert page.text_content(f"{row_selector} td.human-successes") == "0 of 0 labelled"
+        headers = page.eval_on_selector_all("#runs-table th", "(cells) => cells.map((cell) => cell.textContent)")
+        assert "oracle successes" in headers and "human successes" in headers
         save_screenshot(page, "dashboard")
 
-        # Labelling with the keyboard: S labels the current trajectory and moves to the next one.
-        page.click("nav a[data-page=label]")
-        page.wait_for_selector("#label-queue li.current")
-        first = int(page.get_attribute("#label-queue li.current", "data-trajectory"))
-        page.keyboard.press("ArrowRight")
-        page.wait_for_selector("#player-step:has-text('1 /')")
-        page.click("#player-overlay")
-        page.wait_for_function("document.getElementById('player-frame').src.includes('overlay')")
-        page.click("#player-overlay")
-        page.keyboard.press("s")
-        page.wait_for_selector("#toast.show:has-text('Saved')")
-        page.wait_for_function(f"document.querySelector('#label-queue li.current').dataset.trajectory != '{first}'")
-        save_screenshot(page, "labelling")
-        detail = lab.api("GET", f"/trajectories/{first}")
-        assert [(label["labeller"], label["success"]) for label in detail["all_labels"]] == [("operator", True)]
-        page.wait_for_selector("#label-counts td.count:has-text('1')")
-        # K goes back to the labelled trajectory; F changes its label.
-        page.keyboard.press("k")
-        page.wait_for_function(f"document.querySelector('#label-queue li.current').dataset.trajectory == '{first}'")
-        page.keyboard.press("f")
-        page.wait_for_selector("#toast.show:has-text('no success')")
-        detail = lab.api("GET", f"/trajectories/{first}")
-        assert [label["success"] for label in detail["all_labels"]] == [False]
-        page.keyboard.press("k")
-        page.keyboard.press("s")
-        page.wait_for_selector("#toast.show:has-text('trajectory')")
-
-        # The human-label curve counts the success just given; the runs table's compare opens it.
-        page.click("nav a[data-page=runs]")
-        page.check(f"#runs-table tr[data-run='{run_id}'] input[type=checkbox]")
-        page.click("#compare")
-        page.wait_for_selector("#page-explore.active")
-        assert page.eval_on_selector_all("#explore-runs option:checked", "options => options.map((o) => o.value)") == [str(run_id)]
-        page.select_option("#explore-source", "human")
-        page.wait_for_function(
-            "(() => { const d = document.getElementById('chart-successes').data;"
-            " return d && d.some((t) => t.mode === 'lines' && Math.max(...t.y) >= 1); })()",
-            timeout=30_000,
-        )
-        # The simulator's account of each trajectory: target displacement, contact, grasp held, two points each.
-        page.wait_for_function(
-            "(() => { const d = document.getElementById('chart-interaction').data;"
-            " return d && d.length === 3 && d.every((t) => t.x.length === 2); })()",
-            timeout=30_000,
-        )
-
-        # A goal image, uploaded through the form, is stored, validated and listed.
-        page.click("nav a[data-page=goals]")
-        page.select_option("#goal-kitchen", "kitchen1")
-        page.select_option("#goal-target", "cabinet")
-        page.set_input_files("#goal-file", files=[{"name": "goal.png", "mimeType": "image/png", "buffer": _png(1)}])
-        page.click("#goal-upload button[type=submit]")
-        page.wait_for_selector("#goal-list figure.selected")
-        goals = lab.api("GET", "/goals")
-        assert [(goal["kitchen"], goal["target"], goal["source"]) for goal in goals] == [("kitchen1", "cabinet", "uploaded")]
-        page.set_input_files("#goal-file", files=[{"name": "goal.png", "mimeType": "image/png", "buffer": b"not a png"}])
-        page.click("#goal-upload button[type=submit]")
-        page.wait_for_selector("#goal-error:not(:empty)")
-        assert len(lab.api("GET", "/goals")) == 1
+        # Clicking the row opens the run's page: config, progress, metrics, trajectories, checkpoints.
+        page.click(f"{row_selector} td:nth-child(3)")
+        page.wait_for_selector("#page-run.active")
+        assert page.text_content("#run-title") == f"#{run_id} random kitchen1/cabinet seed 0"
+        assert page.text_content("#run-status") == "finished"
+        assert '"method": "random"' in page.text_content("#run-config")
+        page.wait_for_selector("#run-trajectory-grid figure >> nth=1")
+        cards = page.eval_on_selector_all("#run-trajectory-grid figure", "(figures) => figures.map((f) => f.querySelectorAll('img').length)")
+        assert cards == [2, 2], "first and last frame of each trajectory"
+        page.wait_for_function("document.querySelectorAll('#run-metrics .panel').length >= 2")
+        checkpoints = lab.api("GET", f"/runs/{run_id}/checkpoints")
+        if checkpoints:
+            page.wait_for_selector(f"#run-checkpoints td:has-text('{checkpoints[-1]['step']}')")
+        else:
+            page.wait_for_selector("#run-no-checkpoints:not([hidden])")
+        page.wait_for_selector("#run-no-trials:not([hidden])")
+        page.wait_for_function("[...document.querySelectorAll('#run-trajectory-grid img')].every((img) => img.complete && img.naturalWidth > 0)")
+        save_screenshot(page, "run", full_page=True)
+        # A trajectory card opens it in the labelling page.
+        first = page.get_attribute("#run-trajectory-grid figure", "data-trajectory")
+        page.click("#run-trajectory-grid figure")
+        page.wait_for_selector(f"#label-queue li.current[data-trajectory='{first}']")
         assert errors == []

@@ -97,12 +97,12 @@ export function metricSeries(points) {
 }
 
 export const NAMESPACES = [
-  { prefix: "loss/", title: "losses", defaults: ["loss/world_model", "loss/change", "loss/kl", "loss/change_ensemble"] },
-  { prefix: "explore/", title: "exploration (per trajectory)",
+  { prefix: "loss/", title: "losses", axis: "training step", defaults: ["loss/world_model", "loss/change", "loss/kl", "loss/change_ensemble"] },
+  { prefix: "explore/", title: "exploration (per trajectory)", axis: "trajectories stored",
     defaults: ["explore/predicted_change_sum", "explore/change_sum", "explore/change_prediction_corr", "explore/grasp_hold",
       "explore/target_motion", "explore/contact_steps"] },
-  { prefix: "plan/", title: "planner", defaults: ["plan/spread_change", "plan/spread_change_disagreement", "plan/spread_latent_disagreement"] },
-  { prefix: "time/", title: "time", defaults: ["time/trajectory_s", "time/update_s", "time/plan_ms_per_action"] },
+  { prefix: "plan/", title: "planner", axis: "trajectories stored", defaults: ["plan/spread_change", "plan/spread_change_disagreement", "plan/spread_latent_disagreement"] },
+  { prefix: "time/", title: "time", axis: "step", defaults: ["time/trajectory_s", "time/update_s", "time/plan_ms_per_action"] },
 ];
 const DASHES = ["solid", "dot", "dash", "dashdot", "longdash", "longdashdot"];
 
@@ -188,9 +188,9 @@ export class TrainingChart {
     const log = wantsLog(traces);
     plot(node.querySelector(".chart"), traces, {
       title: { text: `${panel.title}${log ? " (log scale)" : ""}`, font: { size: 13 } },
-      height: 320, margin: { l: 55, r: 10, t: 30, b: 30 },
-      legend: { orientation: "h", y: -0.18, font: { size: 10 } },
-      xaxis: { title: { text: "" } }, yaxis: { type: log ? "log" : "linear" },
+      height: 340, margin: { l: 55, r: 10, t: 30, b: 40 },
+      legend: { orientation: "h", y: -0.25, font: { size: 10 } },
+      xaxis: { title: { text: panel.axis || "step", font: { size: 11 } } }, yaxis: { type: log ? "log" : "linear" },
     });
     node.dataset.log = log ? "1" : "0";
     node.dataset.traces = String(traces.length);

@@ -180,7 +180,9 @@ export class GoalsPage {
       return;
     }
     try {
-      const started = await post("/reach", { goal_id: this.selectedGoal, run_ids: runIds });
+      const [top, executions] = document.getElementById("reach-protocol").value.split("x").map(Number);
+      const features = document.getElementById("reach-features").value;
+      const started = await post("/reach", { goal_id: this.selectedGoal, run_ids: runIds, top_trajectories: top, executions, features });
       started.job_ids.forEach((jobId, position) => {
         const job = this.track(jobId, runIds[position], this.selectedGoal, "queued");
         job.text = "queued";

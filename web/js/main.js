@@ -8,13 +8,16 @@ import { RunPage } from "./run.js";
 import { RunsPage } from "./runs.js";
 import { loadCatalog, toast } from "./ui.js";
 
+/** The lab answered that the token is no good: 401 (none it knows) or 403 (not a valid one). */
+const refused = (error) => error instanceof ApiError && (error.status === 401 || error.status === 403);
+
 /** Why a token did not sign in, in words an operator can act on. */
 export function signInProblem(error, saved) {
   if (error instanceof NetworkError) return "The lab did not answer (is alan serve running, and is this its address?). Try again.";
-  if (error instanceof ApiError && error.status === 401) {
+  if (refused(error)) {
     return saved
-      ? "The token saved in this browser is no longer accepted, so it was removed. Paste a current one."
-      : "That token was refused (401): check it was copied whole, or ask for a new one (alan operator add NAME).";
+      ? `The token saved in this browser is no longer accepted (${error.status}), so it was removed. Paste a current one.`
+      : `That token was refused (${error.status}: ${error.message}). Check it was copied whole, or ask for a new one (alan operator add NAME).`;
   }
   return `The lab could not check the token (${error.message}).`;
 }
@@ -31,7 +34,7 @@ async function signIn() {
     try {
       return await operatorOf(saved);
     } catch (caught) {
-      if (caught instanceof ApiError && caught.status === 401) clearToken();
+      if (refused(caught)) clearToken();
       error.textContent = signInProblem(caught, true);
     }
   }

@@ -108,7 +108,7 @@ export class RunPage {
           `#${trajectory.index} ${trajectory.phase} · oracle ${trajectory.success ? "✓" : "✗"} · ${trajectory.labels} label${trajectory.labels === 1 ? "" : "s"}${mine}`),
       );
     });
-    document.getElementById("run-trajectories").replaceChildren(...cards);
+    document.getElementById("run-trajectory-grid").replaceChildren(...cards);
   }
 
   async loadTrials() {

@@ -147,8 +147,7 @@ export class RunsPage {
         { "data-run": run.id, class: `clickable${box.checked ? " selected" : ""}`, onclick: () => { location.hash = `#run?id=${run.id}`; } },
         element("td", {}, box),
         element("td", {}, String(run.id)),
-        element("td", {}, run.kitchen),
-        element("td", {}, run.target),
+        element("td", {}, `${run.kitchen}/${run.target}`),
         element("td", {}, run.method),
         element("td", {}, String(run.seed)),
         element("td", {}, run.preset),
@@ -159,7 +158,7 @@ export class RunsPage {
         element("td", { class: "trajectories" }, `${run.trajectory_count}${total ? ` / ${total}` : ""}`),
         element("td", { class: "successes" }, String(run.success_count)),
         element("td", { class: "human-successes", title: `${run.labelled_count} of ${run.trajectory_count} labelled` },
-          `${run.human_success_count} (${run.labelled_count} labelled)`),
+          `${run.human_success_count} of ${run.labelled_count} labelled`),
         actions,
       );
       return row;

@@ -46,10 +46,19 @@ export function bindKitchenTarget(kitchenSelect, targetSelect) {
   fillTargets();
 }
 
-/** Runs as the queue, the charts and the goal page show them: "#3 alan kitchen1/cabinet seed 0". */
-export function runLabel(run, blind = false) {
-  const method = blind ? "" : ` ${run.method}`;
-  return `#${run.id}${method} ${run.kitchen}/${run.target} seed ${run.seed}`;
+/** Runs as the queue, the charts and the goal page show them: "#3 alan kitchen1/cabinet seed 0". Blind,
+ * a run is named only by ``alias`` (its id and method would tell which method made a trajectory). */
+export function runLabel(run, blind = false, alias = "run ?") {
+  if (blind) return `${alias} ${run.kitchen}/${run.target}`;
+  return `#${run.id} ${run.method} ${run.kitchen}/${run.target} seed ${run.seed}`;
+}
+
+/** Blind names for runs ("run A", "run B", ...) in an order that does not follow their ids. */
+export function blindAliases(runs) {
+  const scramble = (id) => Math.imul(id ^ 0x5bd1e995, 0x27d4eb2d) >>> 0;
+  const order = [...runs].sort((a, b) => scramble(a.id) - scramble(b.id));
+  const letters = (n) => (n < 26 ? String.fromCharCode(65 + n) : letters(Math.floor(n / 26) - 1) + letters(n % 26));
+  return new Map(order.map((run, position) => [run.id, `run ${letters(position)}`]));
 }
 
 /** Creates an element with attributes and children in one call. */
