@@ -19,8 +19,8 @@ def change_png(change: np.ndarray, size: int) -> bytes:
     return buffer.getvalue()
 
 
-HEAT_STOPS = np.array([[0, 0, 0], [120, 28, 109], [237, 105, 37], [252, 255, 164]], dtype=np.float32)
-"""A dark-to-bright ramp (inferno's ends and middle): where more of the neighbourhood changed, brighter."""
+HEAT_STOPS = np.array([[128, 0, 38], [227, 26, 28], [253, 141, 60], [255, 220, 60]], dtype=np.float32)
+"""A dark-red-to-yellow ramp (ColorBrewer's YlOrRd, saturated): where more of the neighbourhood changed, hotter."""
 
 
 def change_heat(frame: np.ndarray, change: np.ndarray) -> np.ndarray:

@@ -116,6 +116,9 @@ export function query(params) {
 export const frameUrl = (trajectoryId, t) => `/api/trajectories/${trajectoryId}/frames/${t}.png`;
 export const overlayUrl = (trajectoryId, t) => `/api/trajectories/${trajectoryId}/change/${t}/overlay.png`;
 export const goalImageUrl = (goalId) => `/api/goals/${goalId}/image.png`;
+/** Step t re-rendered for people at ``size`` pixels, and the change heat map over it. */
+export const renderUrl = (trajectoryId, t, size = 384) => `/api/trajectories/${trajectoryId}/render/${t}.png?size=${size}`;
+export const heatUrl = (trajectoryId, t, size = 384) => `/api/trajectories/${trajectoryId}/change/${t}/heat.png?size=${size}`;
 
 /**
  * Follows the job event stream (Server-Sent Events) with the token in a header, which EventSource

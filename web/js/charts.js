@@ -124,8 +124,10 @@ export class TrainingChart {
     this.metrics = new Map();
   }
 
-  render(runs, metrics) {
+  /** ``allRuns``: every run the lab lists, which fixes each run's shade of its method's colour. */
+  render(runs, metrics, allRuns = runs) {
     this.runs = runs;
+    this.allRuns = allRuns;
     this.metrics = metrics;
     const names = [...new Set([...metrics.values()].flatMap((series) => [...series.keys()]))].sort();
     const panels = NAMESPACES.map((ns) => ({ ...ns, names: names.filter((name) => name.startsWith(ns.prefix)) }));
@@ -182,7 +184,7 @@ export class TrainingChart {
         if (!series) return;
         traces.push({ ...series, name: `${name.slice(panel.prefix.length)} · #${run.id} ${run.method}`, type: "scatter",
           mode: series.x.length > 40 ? "lines" : "lines+markers", marker: { size: 4 },
-          line: { color: runColour(run, this.runs), dash: DASHES[position % DASHES.length], width: 1.5 } });
+          line: { color: runColour(run, this.allRuns), dash: DASHES[position % DASHES.length], width: 1.5 } });
       });
     }
     const log = wantsLog(traces);

@@ -173,6 +173,6 @@ export class ExplorePage {
 
   /** The training curves, one panel per namespace with its metric picker. */
   plotTraining(runs, metrics) {
-    this.training.render(runs, metrics);
+    this.training.render(runs, metrics, this.runs);
   }
 }

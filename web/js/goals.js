@@ -1,7 +1,7 @@
 // The goals page: upload or capture a goal image, launch goal reaching and follow it, Table I, and each
 // trial beside its goal, played back and scored by hand.
 
-import { frameUrl, get, goalImageUrl, post, put, query } from "./api.js";
+import { frameUrl, get, goalImageUrl, post, put, query, renderUrl } from "./api.js";
 import { FramePlayer } from "./player.js";
 import { bindKitchenTarget, element, methodNames, runLabel, toast } from "./ui.js";
 
@@ -259,7 +259,7 @@ export class GoalsPage {
     document.getElementById("reach-view-title").textContent =
       `Trial ${trial.trial + 1} of ${run ? runLabel(run) : `run #${trial.run_id}`} (trajectory ${trial.trajectory_id})`;
     document.getElementById("reach-goal-large").src = goalImageUrl(trial.goal_id);
-    this.player.load(trial.trajectory.length, (t) => frameUrl(trial.trajectory_id, t), trial.trajectory.length);
+    this.player.load(trial.trajectory.length, (t) => renderUrl(trial.trajectory_id, t), trial.trajectory.length);
     for (const figure of document.querySelectorAll("#reach-trials figure")) {
       figure.classList.toggle("selected", Number(figure.dataset.trial) === trial.id);
     }

@@ -1,13 +1,10 @@
 // The labelling page: a queue of trajectories, re-rendered playback with a thumbnail timeline, the first and
 // last frames, the change heat map, keyboard labels with a note saved at once.
 
-import { frameUrl, get, put, query } from "./api.js";
+import { frameUrl, get, heatUrl, put, query, renderUrl } from "./api.js";
 import { FramePlayer } from "./player.js";
 import { blindAliases, element, runLabel, toast } from "./ui.js";
 
-const RENDER_SIZE = 384;
-export const renderUrl = (trajectoryId, t, size = RENDER_SIZE) => `/api/trajectories/${trajectoryId}/render/${t}.png?size=${size}`;
-export const heatUrl = (trajectoryId, t, size = RENDER_SIZE) => `/api/trajectories/${trajectoryId}/change/${t}/heat.png?size=${size}`;
 const RUN_KEY = "alan.labelRun";
 
 /** The labelling queue and player; the keys work whenever this page is shown. */

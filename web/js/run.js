@@ -88,8 +88,8 @@ export class RunPage {
   }
 
   async loadMetrics() {
-    const series = metricSeries(await get(`/metrics/runs/${this.run.id}`));
-    this.metrics.render([this.run], new Map([[this.run.id, series]]));
+    const [points, runs] = await Promise.all([get(`/metrics/runs/${this.run.id}`), get("/runs")]);
+    this.metrics.render([this.run], new Map([[this.run.id, metricSeries(points)]]), runs);
   }
 
   async loadTrajectories() {
