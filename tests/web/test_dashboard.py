@@ -118,6 +118,13 @@ def test_create_runs_and_open_a_run_page(explorable_data):
         headers = page.eval_on_selector_all("#runs-table th", "(cells) => cells.map((cell) => cell.textContent)")
         assert "oracle successes" in headers and "human successes" in headers
         save_screenshot(page, "dashboard")
+        # While a run goes, its ETA is what its progress so far extrapolates to.
+        times = page.evaluate("""async () => { const { runTimes, duration } = await import('/js/ui.js');
+            const started = Date.parse('2026-01-01T10:00:00Z'), now = started + 60_000;
+            const running = runTimes({ status: 'running', started_at: '2026-01-01T10:00:00Z', progress: 0.25 }, now);
+            const done = runTimes({ status: 'finished', started_at: '2026-01-01T10:00:00Z', finished_at: '2026-01-01T10:02:05Z', progress: 1 }, now);
+            return [running.elapsed, running.eta, duration(running.eta), done.elapsed, done.eta, duration(3725)]; }""")
+        assert times == [60, 180, "3 min 00 s", 125, None, "1 h 02 min"]
 
         # Clicking the row opens the run's page: config, progress, metrics, trajectories, checkpoints.
         page.click(f"{row_selector} td:nth-child(3)")

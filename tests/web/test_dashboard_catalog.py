@@ -20,8 +20,8 @@ def test_the_dashboards_selects_show_the_catalogue(tmp_path):
         errors: list[str] = []
         page.on("pageerror", lambda error: errors.append(str(error)))
         page.goto(lab.url + "/")
-        page.fill("#token-input", lab.token)
-        page.click("#token-form button[type=submit]")
+        page.fill("#signin-token", lab.token)
+        page.click("#signin-submit")
         page.wait_for_selector("#run-methods input")
 
         for tab, kitchen_select, target_select in (("runs", "#run-kitchen", "#run-target"),
