@@ -6,9 +6,10 @@ from __future__ import annotations
 import io
 import os
 import threading
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 from PIL import Image
@@ -18,6 +19,8 @@ from server.errors import Unprocessable
 if TYPE_CHECKING:
     from core.kitchen.replay import RecordRenderer
     from core.types import Trajectory
+
+T = TypeVar("T")
 
 
 class FrameRenders:
@@ -38,8 +41,7 @@ class FrameRenders:
         """Step ``t`` of the trajectory at ``size`` x ``size`` from ``camera`` (the policy camera by default).
         Unprocessable for a camera the kitchen does not have."""
         assert 0 <= t <= record.length, (t, record.length)
-        cameras = self._call(kitchen, lambda renderer: (renderer.cameras, renderer.policy_camera))
-        names, policy = cameras
+        names, policy = self._call(kitchen, lambda renderer: (renderer.cameras, renderer.policy_camera))
         camera = camera or policy
         if camera not in names:
             raise Unprocessable(f"{kitchen} has the cameras {', '.join(names)}, not {camera!r}")
@@ -61,14 +63,14 @@ class FrameRenders:
             partial.write_bytes(buffer.getvalue())
             partial.replace(path)
 
-    def _call(self, kitchen: str, work):
+    def _call(self, kitchen: str, work: Callable[[RecordRenderer], T]) -> T:
         """Run ``work(renderer)`` on the kitchen's render thread, making the renderer there on first use."""
         with self._lock:
             thread = self._threads.get(kitchen)
             if thread is None:
                 thread = self._threads[kitchen] = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"alan-render-{kitchen}")
 
-        def run():
+        def run() -> T:
             from core.kitchen.replay import RecordRenderer
 
             if kitchen not in self._renderers:

@@ -93,7 +93,7 @@ def test_create_runs_and_open_a_run_page(explorable_data):
         page.click("#run-create")
         page.wait_for_selector("#new-run-error:has-text('Trajectories must be at most 10000.')")
         assert lab.api("GET", "/runs") == []
-        page.fill("#run-trajectories", "2")
+        page.fill("#run-trajectories", "3")
         assert page.text_content("#new-run-error") == ""
 
         # A smoke run of the random method, created and started from the form.
@@ -106,13 +106,28 @@ def test_create_runs_and_open_a_run_page(explorable_data):
         runs = lab.api("GET", "/runs")
         assert [(run["id"], run["method"], run["target"], run["preset"]) for run in runs] == [(run_id, "random", "cabinet", "smoke")]
 
-        # Progress arrives on the event stream and moves the bar; elapsed time counts and an ETA shows.
-        page.wait_for_function(
-            f"document.querySelector('#runs-table tr[data-run=\"{run_id}\"] progress').value > 0", polling=500, timeout=240_000)
-        lab.wait_for(lambda: lab.api("GET", f"/runs/{run_id}")["status"] == "finished", 300, "the smoke run to finish")
+        # Progress arrives on the event stream and moves the bar without a reload.
         row_selector = f"#runs-table tr[data-run='{run_id}']"
+        page.wait_for_function(
+            f"document.querySelector('#runs-table tr[data-run=\"{run_id}\"] progress').value > 0", polling=200, timeout=240_000)
+        # The run's page, opened while it runs, follows it live: its status and bar move on their own.
+        page.click(f"{row_selector} td:nth-child(3)")
+        page.wait_for_selector("#page-run.active")
+        page.evaluate("""() => { window.runStates = [];
+          const note = () => { const s = document.getElementById('run-status').textContent;
+            const v = document.getElementById('run-progress').value;
+            if (!window.runStates.length || window.runStates.at(-1).join() !== [s, v].join()) window.runStates.push([s, v]); };
+          note(); new MutationObserver(note).observe(document.getElementById('page-run'), { subtree: true, childList: true,
+            characterData: true, attributes: true }); setInterval(note, 100); }""")
+        lab.wait_for(lambda: lab.api("GET", f"/runs/{run_id}")["status"] == "finished", 300, "the smoke run to finish")
+        page.wait_for_selector("#run-status:has-text('finished')", timeout=30_000)
+        states = page.evaluate("window.runStates")
+        assert states[0][0] == "running" and states[-1] == ["finished", 1], states
+        assert page.eval_on_selector("#run-eta", "(n) => n.textContent") == "–"
+
+        page.click("nav a[data-page=runs]")
         page.wait_for_selector(f"{row_selector} td.status-finished", timeout=30_000)
-        page.wait_for_selector(f"{row_selector} td.trajectories:has-text('2 / 2')")
+        page.wait_for_selector(f"{row_selector} td.trajectories:has-text('3 / 3')")
         assert page.text_content(f"{row_selector} td.elapsed").endswith(" s")
         assert page.text_content(f"{row_selector} td.human-successes") == "0 of 0 labelled"
         headers = page.eval_on_selector_all("#runs-table th", "(cells) => cells.map((cell) => cell.textContent)")
@@ -132,9 +147,9 @@ def test_create_runs_and_open_a_run_page(explorable_data):
         assert page.text_content("#run-title") == f"#{run_id} random kitchen1/cabinet seed 0"
         assert page.text_content("#run-status") == "finished"
         assert '"method": "random"' in page.text_content("#run-config")
-        page.wait_for_selector("#run-trajectory-grid figure >> nth=1")
+        page.wait_for_selector("#run-trajectory-grid figure >> nth=2")
         cards = page.eval_on_selector_all("#run-trajectory-grid figure", "(figures) => figures.map((f) => f.querySelectorAll('img').length)")
-        assert cards == [2, 2], "first and last frame of each trajectory"
+        assert cards == [2, 2, 2], "first and last frame of each trajectory"
         page.wait_for_function("document.querySelectorAll('#run-metrics .panel').length >= 2")
         checkpoints = lab.api("GET", f"/runs/{run_id}/checkpoints")
         if checkpoints:
