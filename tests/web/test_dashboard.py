@@ -121,7 +121,7 @@ def test_create_runs_and_open_a_run_page(explorable_data):
             characterData: true, attributes: true }); setInterval(note, 100); }""")
         lab.wait_for(lambda: lab.api("GET", f"/runs/{run_id}")["status"] == "finished", 300, "the smoke run to finish")
         page.wait_for_selector("#run-status:has-text('finished')", timeout=30_000)
-        states = page.evaluate("window.runStates")
+        states = [state for state in page.evaluate("window.runStates") if state[0]]  # "" before the page loaded
         assert states[0][0] == "running" and states[-1] == ["finished", 1], states
         assert page.eval_on_selector("#run-eta", "(n) => n.textContent") == "–"
 

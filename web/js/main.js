@@ -90,6 +90,7 @@ async function main() {
   const [operator] = await Promise.all([signIn(), loadCatalog()]);
   document.getElementById("operator").textContent = `operator: ${operator.name}`;
   signOut.hidden = false;
+  document.getElementById("nav").hidden = false;
   document.getElementById("app").hidden = false;
 
   const pages = {
