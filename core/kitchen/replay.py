@@ -47,6 +47,14 @@ class RecordRenderer:
         """The camera farther from the arm's home pose, whose wider view the policy sees."""
         return self.env.policy_camera
 
+    def misfit(self, proprio_size: int, object_state_size: int) -> str | None:
+        """Why records of these sizes cannot pose this kitchen (None when they can)."""
+        needed = 8 + len(ARM_JOINTS)
+        if proprio_size < needed or object_state_size != self.env.objects.state_size:
+            return (f"its record (proprioception of {proprio_size} values, object state of {object_state_size}) does not "
+                    f"fit {self.env.kitchen}'s scene (at least {needed} and exactly {self.env.objects.state_size})")
+        return None
+
     def render(self, proprio: np.ndarray, object_state: np.ndarray, camera: str, size: int) -> np.ndarray:
         """(size, size, 3) uint8: the step posed from its record, seen from ``camera``."""
         assert camera in self.env.cameras, f"camera must be one of {self.env.cameras}, got {camera!r}"

@@ -39,9 +39,13 @@ class FrameRenders:
 
     def png(self, trajectory_id: int, kitchen: str, record: Trajectory, t: int, size: int, camera: str | None) -> bytes:
         """Step ``t`` of the trajectory at ``size`` x ``size`` from ``camera`` (the policy camera by default).
-        Unprocessable for a camera the kitchen does not have."""
+        Unprocessable for a camera the kitchen does not have, or a record that does not fit its scene."""
         assert 0 <= t <= record.length, (t, record.length)
-        names, policy = self._call(kitchen, lambda renderer: (renderer.cameras, renderer.policy_camera))
+        sizes = record.proprio.shape[1], record.object_state.shape[1]
+        names, policy, misfit = self._call(
+            kitchen, lambda renderer: (renderer.cameras, renderer.policy_camera, renderer.misfit(*sizes)))
+        if misfit is not None:
+            raise Unprocessable(f"trajectory {trajectory_id} cannot be re-rendered: {misfit}")
         camera = camera or policy
         if camera not in names:
             raise Unprocessable(f"{kitchen} has the cameras {', '.join(names)}, not {camera!r}")

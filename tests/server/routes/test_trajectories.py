@@ -135,6 +135,13 @@ def test_frames_re_rendered_for_people_and_cached(client, lab, settings):
     assert client.get(f"/api/trajectories/{trajectory_id}/render/9.png").status_code == 404
     assert client.get(f"/api/trajectories/{trajectory_id}/render/0.png", params={"size": 4000}).status_code == 422
     assert client.get("/api/trajectories/999/render/0.png").status_code == 404
+    # A record that does not fit the kitchen's scene (here a synthetic one) is refused in words, not a 500.
+    _, synthetic = add_run(lab, successes=(False,))
+    for path in (f"/api/trajectories/{synthetic[0]}/render/1.png", f"/api/trajectories/{synthetic[0]}/change/1/heat.png"):
+        misfit = client.get(path)
+        assert misfit.status_code == 422, path
+        assert misfit.json()["detail"] == (f"trajectory {synthetic[0]} cannot be re-rendered: its record (proprioception of 9 "
+                                           "values, object state of 3) does not fit kitchen1's scene (at least 15 and exactly 15)")
 
 
 def test_change_heat_map_blends_over_the_re_render(client, lab):
