@@ -257,6 +257,15 @@ class JobCreate(_Strict):
     params: dict[str, Any] = Field(default_factory=dict)
 
 
+class ExportCreate(_Strict):
+    """A LeRobotDataset v3.0 of these runs' stored trajectories, packed as a tar to download."""
+
+    runs: list[Annotated[int, Field(ge=0, le=2**63 - 1)]] = Field(min_length=1, max_length=64)
+    video: bool = Field(default=False, description="frames as AV1 video rather than PNG images")
+    name: str | None = Field(default=None, pattern=r"^[A-Za-z0-9_-]{1,64}$",
+                             description="the dataset's folder in the archive (alan-runs-<ids> otherwise)")
+
+
 class JobPublic(_Public):
     id: int
     kind: str

@@ -27,6 +27,12 @@ RESET_MODES = ("prior", "workspace", "all_objects")
 WORKSPACE_RESET_LOW = np.array([-0.4, 0.2, 1.8])
 WORKSPACE_RESET_HIGH = np.array([0.35, 0.6, 2.25])
 GRIPPER_OPEN = 0.04
+CONTROL_HZ = 10  # one action per 0.1 s of simulated time (50 physics substeps)
+ACTION_NAMES = ("dx", "dy", "dz", "rx", "ry", "rz", "gripper")
+"""The action's components: end-effector translation, axis-angle rotation, gripper (> 0 closes), each in [-1, 1]."""
+PROPRIO_NAMES = ("ee_x", "ee_y", "ee_z", "ee_qw", "ee_qx", "ee_qy", "ee_qz", "gripper_width",
+                 *(f"joint_{joint}" for joint in range(1, 8)))
+"""``AlanKitchenEnv.proprio``'s components, in order."""
 STANDOFF_SCALES = (1.0, 1.5, 2.0, 3.0)  # prior resets back off along the stand-off while the arm would push an object
 PLACEMENT_TOLERANCE = 0.005  # how much (m or rad) placing the arm may move an object's state
 
@@ -50,7 +56,7 @@ class AlanKitchenEnv(gym.Env):
     reset_target and t. ``advance(action)`` is ``step`` without the render.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
 
     def __init__(self, kitchen: str = "kitchen1", target: str = "cabinet", image_size: int = 128,
                  episode_length: int = 20, reset_mode: str = "prior", render_mode: str | None = None,

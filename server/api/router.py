@@ -4,6 +4,7 @@ from fastapi import APIRouter
 
 from server.api.routes import (
     catalog,
+    exports,
     goals,
     health,
     jobs,
@@ -16,5 +17,5 @@ from server.api.routes import (
 )
 
 api_router = APIRouter()
-for module in (health, catalog, operators, runs, trajectories, labels, goals, reach, metrics, jobs):
+for module in (health, catalog, operators, runs, trajectories, labels, goals, reach, metrics, jobs, exports):
     api_router.include_router(module.router)
