@@ -30,6 +30,8 @@ def write_expected(path: Path, features: dict[str, list[np.ndarray]], tasks: lis
 def validate(root: Path, expected: Path) -> dict:
     """lerobot 0.4.4 loads ``root`` offline and every frame equals ``expected``; returns the validator's summary."""
     if not VALIDATOR_PYTHON.exists():
+        if os.environ.get("CI"):
+            pytest.fail("CI builds the lerobot validator venv (.ci/run: make lerobot-venv), yet .venv-lerobot is absent")
         pytest.skip("the lerobot validator venv is absent: `make lerobot-venv` builds .venv-lerobot (.ci/run does)")
     env = {key: value for key, value in os.environ.items() if not key.startswith(("PYTHON", "VIRTUAL_ENV"))}
     env |= {"HF_HUB_OFFLINE": "1", "HF_HOME": str(root.parent / "hf-home"), "HF_DATASETS_CACHE": str(root.parent / "hf-cache")}
