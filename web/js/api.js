@@ -48,6 +48,15 @@ export async function request(method, path, body) {
   return type.includes("json") ? response.json() : response.text();
 }
 
+/** A file behind the token (an <a href> cannot send it): the body as a Blob and the name the server gives it. */
+export async function download(path) {
+  const response = await fetch(`/api${path}`, { headers: headers() });
+  if (!response.ok) throw new ApiError(response.status, await errorMessage(response));
+  const disposition = response.headers.get("Content-Disposition") || "";
+  const match = disposition.match(/filename="?([^";]+)"?/);
+  return { blob: await response.blob(), filename: match ? match[1] : "download" };
+}
+
 export const get = (path) => request("GET", path);
 export const post = (path, body) => request("POST", path, body ?? {});
 export const put = (path, body) => request("PUT", path, body);

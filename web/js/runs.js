@@ -1,6 +1,7 @@
-// The runs page: the new-run form, the runs table with live progress, start / stop / resume, compare.
+// The runs page: the new-run form, the runs table with live progress, start / stop / resume, compare,
+// and the LeRobot export of the selected runs (a job with progress, then a download).
 
-import { get, post } from "./api.js";
+import { download, get, post } from "./api.js";
 import { bindKitchenTarget, catalog, element, entryOptions, toast } from "./ui.js";
 
 /** Fraction done of a run, from its stored progress or from a progress event. */
@@ -33,6 +34,57 @@ export class RunsPage {
     document.getElementById("compare").addEventListener("click", () => {
       location.hash = `#explore?runs=${[...this.selected].join(",")}`;
     });
+    this.exportJob = null;
+    document.getElementById("export").addEventListener("click", () => this.exportSelected());
+  }
+
+  /** Starts an "export_lerobot" job over the selected runs; its progress and download appear below the title. */
+  async exportSelected() {
+    const runs = [...this.selected];
+    if (!runs.length) {
+      toast("Select the runs to export first.");
+      return;
+    }
+    const video = document.getElementById("export-format").value === "video";
+    const link = document.getElementById("export-download");
+    link.hidden = true;
+    document.getElementById("export-status").hidden = false;
+    document.getElementById("export-progress").value = 0;
+    try {
+      const job = await post("/exports", { runs, video });
+      this.exportJob = job.id;
+      this.exportMessage(`exporting runs ${runs.join(", ")} (job ${job.id})`);
+      await this.checkExport();
+    } catch (caught) {
+      this.exportMessage(`export refused: ${caught.message}`);
+    }
+  }
+
+  exportMessage(text) {
+    document.getElementById("export-message").textContent = text;
+  }
+
+  /** Reads the export job's state; once it has finished, fetches the archive and offers it as a link. */
+  async checkExport() {
+    const id = this.exportJob;
+    if (id === null) return;
+    const job = await get(`/jobs/${id}`);
+    if (job.status === "failed" || job.status === "stopped" || job.status === "interrupted") {
+      this.exportJob = null;
+      this.exportMessage(`export ${job.status}: ${job.error || ""}`);
+    } else if (job.status === "finished") {
+      this.exportJob = null;
+      const { blob, filename } = await download(`/exports/${id}/archive`);
+      const link = document.getElementById("export-download");
+      if (link.href) URL.revokeObjectURL(link.href);
+      link.href = URL.createObjectURL(blob);
+      link.download = filename;
+      link.textContent = `download ${filename}`;
+      link.hidden = false;
+      document.getElementById("export-progress").value = 1;
+      const result = job.result;
+      this.exportMessage(`${result.episodes} episodes, ${result.frames} frames, ${(result.archive_bytes / 2 ** 20).toFixed(1)} MiB`);
+    }
   }
 
   show() {
@@ -88,6 +140,15 @@ export class RunsPage {
 
   onEvent(event) {
     const data = event.data || {};
+    if (this.exportJob !== null && data.job_id === this.exportJob) {
+      if (event.type === "progress" && data.kind === "export") {
+        document.getElementById("export-progress").value = progressOf(data);
+        this.exportMessage(`exported ${data.done} / ${data.total} trajectories`);
+      } else if (event.type === "job") {
+        this.checkExport().catch((caught) => this.exportMessage(`export: ${caught.message}`));
+      }
+      return;
+    }
     if (data.run_id === undefined) return;
     const bar = this.body.querySelector(`tr[data-run="${data.run_id}"] progress`);
     if (bar && event.type === "progress" && data.fraction != null) bar.value = progressOf(data);
