@@ -45,6 +45,7 @@ class BenchSizes:
     trajectory: TrajectoryBench = field(default_factory=TrajectoryBench)
     store_appends: int = 10
     list_count: int = 10_000
+    export_trajectories: int = 150
     api: ApiBench = field(default_factory=ApiBench)
 
 
@@ -57,6 +58,7 @@ QUICK = replace(
     cem_repeats=1,
     trajectory=TrajectoryBench(random_trajectories=2, pretrain_updates=4, explore_trajectories=2),
     store_appends=3,
+    export_trajectories=20,
     api=ApiBench(requests_per_client=4, trajectories=50),
 )
 
@@ -112,6 +114,7 @@ def run_bench(settings: Settings, sizes: BenchSizes = FULL, work_dir: Path | Non
     from benchmarks.api import measure_api_labels
     from benchmarks.change import measure_change
     from benchmarks.exploration import measure_trajectory
+    from benchmarks.export import measure_export
     from benchmarks.kitchen import measure_env_rates
     from benchmarks.models import measure_cem, measure_world_model
     from benchmarks.storage import kitchen_frames, measure_storage
@@ -188,6 +191,8 @@ def run_bench(settings: Settings, sizes: BenchSizes = FULL, work_dir: Path | Non
              lambda: measure_trajectory(sizes.trajectory, scratch_dir / "explore", settings.data_dir))
         step("store", lambda: measure_storage(scratch_dir / "store", frames=frames(), list_count=sizes.list_count,
                                               appends=sizes.store_appends))
+        step("LeRobot export (images, video)",
+             lambda: measure_export(scratch_dir / "export", frames(), sizes.export_trajectories))
         step("API label latency against alan serve", lambda: measure_api_labels(sizes.api, scratch_dir / "api"))
     figures["errors"] = errors
     figures["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0

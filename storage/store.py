@@ -231,6 +231,16 @@ class TrajectoryStore:
             raise KeyError(f"trajectory {trajectory_id} has no frame {t}")
         return png
 
+    def frame_pngs(self, trajectory_id: int) -> list[bytes]:
+        """Every frame of a trajectory as its stored PNG, in order (what an export packs without re-encoding)."""
+        with self._reader.connect() as conn:
+            pngs = list(conn.execute(
+                sa.select(Frame.png).where(Frame.trajectory_id == trajectory_id).order_by(Frame.t)
+            ).scalars())
+        if not pngs:
+            raise KeyError(f"no trajectory with id {trajectory_id}")
+        return pngs
+
     def _read(self, trajectory_id: int) -> Trajectory:
         with self._read_sessions() as session:
             row = session.get(TrajectoryRow, trajectory_id)

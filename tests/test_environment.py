@@ -13,7 +13,8 @@ EXCEPTIONS = {
     # The torch device and thread count: core's own knobs, honoured by whoever runs core (docs in core/runtime.py).
     "core/runtime.py": {("get", "ALAN_DEVICE"), ("get", "ALAN_TORCH_THREADS")},
     # Offscreen rendering defaults, set by the `alan` entry point before anything imports MuJoCo.
-    "server/cli/__init__.py": {("setdefault", "MUJOCO_GL"), ("setdefault", "PYOPENGL_PLATFORM")},
+    # and SVT-AV1's log level (errors only), which it reads when the video export opens an encoder.
+    "server/cli/__init__.py": {("setdefault", "MUJOCO_GL"), ("setdefault", "PYOPENGL_PLATFORM"), ("setdefault", "SVT_LOG")},
 }
 READERS = {"environ", "getenv", "getenvb", "putenv", "unsetenv", "environb"}
 

@@ -28,6 +28,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    # SVT-AV1 (the video export's encoder) prints its configuration to stderr unless told: errors only.
+    os.environ.setdefault("SVT_LOG", "1")
     args = build_parser().parse_args(argv)
     try:
         result = args.handler(args)

@@ -199,7 +199,9 @@ def export_lerobot(engine: sa.Engine, store: TrajectoryStore, run_ids: Sequence[
                     raise Cancelled("export cancelled")
                 record = store.get(row.id)
                 values = episode_values(record.frames, record.proprio, record.actions, record.change)
-                writer.add_episode(values, task, episode_metadata(item.run, row, item.labels[row.id]))
+                # The store's frames are lossless PNGs of exactly these pixels: packed as they are.
+                pngs = None if video else {IMAGE_KEY: store.frame_pngs(row.id)}
+                writer.add_episode(values, task, episode_metadata(item.run, row, item.labels[row.id]), pngs)
                 done += 1
                 if progress is not None:
                     progress({"kind": "export", "done": done, "total": total, "run_id": item.run.id,

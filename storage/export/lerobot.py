@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import io
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -93,10 +93,12 @@ def _next_file(chunk: int, file: int, chunks_size: int) -> tuple[int, int]:
     return (chunk + 1, 0) if file == chunks_size - 1 else (chunk, file + 1)
 
 
-def _column(field: pa.Field, feature: Feature, values: np.ndarray) -> pa.Array:
-    """An (N, *shape) array as the field's arrow column, without a round trip through Python lists."""
+def _column(field: pa.Field, feature: Feature, values: np.ndarray, pngs: Sequence[bytes] | None) -> pa.Array:
+    """An (N, *shape) array as the field's arrow column, without a round trip through Python lists; an image
+    column takes ``pngs`` as they are when given."""
     if feature.dtype == "image":
-        return pa.array([{"bytes": _png(rgb), "path": f"frame-{t:06d}.png"} for t, rgb in enumerate(values)],
+        encoded = pngs if pngs is not None else [_png(rgb) for rgb in values]
+        return pa.array([{"bytes": png, "path": f"frame-{t:06d}.png"} for t, png in enumerate(encoded)],
                         type=field.type)
     if feature.shape == (1,):
         return pa.array(values, type=field.type)
@@ -217,9 +219,12 @@ class LeRobotWriter:
         self.stats: dict[str, statistics.Stats] | None = None
         self.total_frames = 0
 
-    def add_episode(self, values: Mapping[str, np.ndarray], task: str, metadata: Mapping[str, Any] | None = None) -> int:
+    def add_episode(self, values: Mapping[str, np.ndarray], task: str, metadata: Mapping[str, Any] | None = None,
+                    pngs: Mapping[str, Sequence[bytes]] | None = None) -> int:
         """Append one episode: ``values`` holds every feature of the writer as an (N, *shape) array, N
-        frames (images and videos (N, H, W, 3) uint8); ``metadata`` the extra episode columns. Returns its index."""
+        frames (images and videos (N, H, W, 3) uint8); ``metadata`` the extra episode columns; ``pngs`` the
+        frames of image features already encoded as lossless PNGs of exactly those arrays (stored as they
+        are, so nothing is encoded twice). Returns its index."""
         own = [key for key in self.features if key not in DEFAULT_FEATURES]
         assert set(values) == set(own), f"an episode needs exactly the features {own}, got {sorted(values)}"
         assert set(metadata or {}) == set(self.episode_columns), (sorted(metadata or {}), sorted(self.episode_columns))
@@ -247,7 +252,10 @@ class LeRobotWriter:
                          else statistics.feature_stats(columns[key]) for key, feature in self.features.items()}
 
         # Frames
-        arrays = [_column(field, self.features[field.name], columns[field.name]) for field in self.schema]
+        pngs = pngs or {}
+        assert all(len(pngs[key]) == length for key in pngs), "one PNG per frame"
+        arrays = [_column(field, self.features[field.name], columns[field.name], pngs.get(field.name))
+                  for field in self.schema]
         chunk, file = self._data.write(pa.Table.from_arrays(arrays, schema=self.schema))
         row: dict[str, Any] = {
             "episode_index": episode_index, "tasks": [task], "length": length,
