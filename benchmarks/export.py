@@ -1,5 +1,5 @@
 """The LeRobotDataset export of a paper-sized run: 150 stored trajectories of 20 steps (real 128² kitchen frames),
-exported as PNG images and as AV1 video; seconds, milliseconds a trajectory and megabytes.
+exported as PNG images and as AV1 video; seconds (wall and process CPU), milliseconds a trajectory and megabytes.
 
 Run alone: ``MUJOCO_GL=egl .venv/bin/python -m benchmarks.export --trajectories 150 --json``; ``alan bench``
 measures it too (``export_*`` figures).
@@ -43,9 +43,10 @@ def measure_export(tmp_dir: str | Path, frames: np.ndarray, trajectories: int = 
         figures: dict[str, float] = {"export_trajectories": float(trajectories),
                                      "export_frames": float(trajectories * len(frames))}
         for mode, video in (("images", False), ("video", True)):
-            started = time.perf_counter()
+            started, cpu = time.perf_counter(), time.process_time()
             summary = export_lerobot(engine, TrajectoryStore(engine), [run.id], tmp_dir / mode, video=video)
             seconds = time.perf_counter() - started
+            figures[f"export_{mode}_cpu_s"] = time.process_time() - cpu
             assert summary["episodes"] == trajectories, summary
             figures[f"export_{mode}_s"] = seconds
             figures[f"export_{mode}_ms_per_trajectory"] = 1000.0 * seconds / trajectories

@@ -87,16 +87,37 @@ def feature_stats(values: np.ndarray) -> Stats:
     return stats
 
 
+def _pixel_stats(counts: np.ndarray) -> Stats:
+    """``_vector_stats`` of one channel's uint8 pixels from their value counts: the sums of integers (and
+    of their squares) are exact either way, and each value falls in the histogram bin np.histogram puts it."""
+    values = np.arange(len(counts), dtype=np.float64)
+    present = np.flatnonzero(counts)
+    rows = int(counts.sum())
+    minimum, maximum = values[present[0]], values[present[-1]]
+    mean = float(counts @ values) / rows
+    variance = float(counts @ values**2) / rows - mean**2
+    edges = np.linspace(minimum - 1e-10, maximum + 1e-10, HISTOGRAM_BINS + 1)
+    bins = np.minimum(np.searchsorted(edges, values[present], side="right") - 1, HISTOGRAM_BINS - 1)
+    histogram = np.zeros(HISTOGRAM_BINS)
+    np.add.at(histogram, bins, counts[present])
+    stats = {"min": np.array([minimum]), "max": np.array([maximum]), "mean": np.array([mean]),
+             "std": np.array([np.sqrt(max(0.0, variance))])}
+    return stats | {key: np.array([_quantile(histogram, edges, q * rows)]) for key, q in zip(QUANTILE_KEYS, QUANTILES, strict=True)}
+
+
 def image_stats(frames: np.ndarray) -> Stats:
-    """An episode's per-channel statistics of (N, H, W, 3) uint8 frames, in [0, 1] with shape (3, 1, 1)."""
+    """An episode's per-channel statistics of (N, H, W, C) uint8 frames, in [0, 1] with shape (C, 1, 1)."""
+    assert frames.dtype == np.uint8, frames.dtype
     sampled = frames[sample_indices(len(frames))]
     if max(sampled.shape[1:3]) >= 300:
         step = int(max(sampled.shape[1:3]) / 150)
         sampled = sampled[:, ::step, ::step]
-    pixels = sampled.reshape(-1, sampled.shape[-1]).astype(np.float64)
-    stats = _vector_stats(pixels)
+    channels = [_pixel_stats(np.bincount(sampled[..., channel].ravel(), minlength=256))
+                for channel in range(sampled.shape[-1])]
+    stats = {key: np.concatenate([channel[key] for channel in channels]).reshape(-1, 1, 1) / 255.0
+             for key in channels[0]}
     stats["count"] = np.array([len(sampled)])
-    return {key: value if key == "count" else value.reshape(-1, 1, 1) / 255.0 for key, value in stats.items()}
+    return stats
 
 
 def _aggregate_feature(parts: list[Stats]) -> Stats:
