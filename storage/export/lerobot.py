@@ -11,7 +11,9 @@ Written with pyarrow (and PyAV for videos), following lerobot's own writer
     data/chunk-CCC/file-FFF.parquet          one row per frame, many episodes per file (a row group each)
     videos/<key>/chunk-CCC/file-FFF.mp4      video features, many episodes per file
 
-Files roll over at ``data_files_size_in_mb`` / ``video_files_size_in_mb``, ``chunks_size`` files per chunk.
+Files roll over when the next episode would take them past ``data_files_size_in_mb`` /
+``video_files_size_in_mb`` (judged from the bytes written so far, so a video file, whose encoder holds a few
+frames back, can run somewhat past it), ``chunks_size`` files per chunk.
 """
 
 from __future__ import annotations
