@@ -96,6 +96,9 @@ def snapshot(session: Session, run_ids: Sequence[int]) -> list[RunSnapshot]:
     sizes = {(row.height, row.width) for item in snapshots for row in item.trajectories}
     if len(sizes) > 1:
         raise Unprocessable(f"one dataset holds one image size; these runs have {sorted(sizes)}")
+    changes = {(item.run.config or {}).get("change", {}).get("change_size") for item in snapshots if item.trajectories}
+    if len(changes - {None}) > 1:
+        raise Unprocessable(f"one dataset holds one change-image size; these runs have {sorted(changes - {None})}")
     return snapshots
 
 

@@ -138,7 +138,19 @@ def test_bad_runs_get_clear_errors(tmp_path, engine, store, run):
         export_lerobot(engine, store, [run.id, run.id], tmp_path / "c")
     with pytest.raises(Unprocessable, match="at least one run"):
         export_lerobot(engine, store, [], tmp_path / "d")
-    assert not any((tmp_path / name).exists() for name in "abcd")
+    store.append(run.id, 0, make_trajectory(np.random.default_rng(0), steps=3))
+    with session_factory(engine)() as session:
+        bigger = crud.create_run(session, kitchen="kitchen1", target="knife", method="ec", preset="small")
+        reach = crud.create_run(session, kitchen="kitchen1", target="knife", method="ec", preset="small",
+                                config={"reach": {"source_run": run.id}})
+    record = make_trajectory(np.random.default_rng(1), steps=3)
+    record.frames = np.zeros((4, 32, 32, 3), np.uint8)
+    store.append(bigger.id, 0, record)
+    with pytest.raises(Unprocessable, match="one image size"):
+        export_lerobot(engine, store, [run.id, bigger.id], tmp_path / "e")
+    with pytest.raises(Unprocessable, match="goal-reaching trials"):
+        export_lerobot(engine, store, [reach.id], tmp_path / "f")
+    assert not any((tmp_path / name).exists() for name in "abcdef")
 
 
 def test_the_export_writes_only_inside_its_directory_and_refuses_a_full_one(tmp_path, engine, store, run):
