@@ -18,6 +18,7 @@ from core.goals.results import (
     format_table,
     success_table,
 )
+from core.reproduce.stats import LEVEL, bootstrap_band
 
 METHOD_COLOURS = {"alan": "tab:red", "ec": "tab:blue", "awr": "tab:green", "lexa": "tab:orange", "random": "tab:gray"}
 """ALAN in red, as in the paper's figure."""
@@ -53,8 +54,9 @@ class GoalTrialRecord:
 
 @dataclass(frozen=True)
 class Curve:
-    """Cumulative coincidental successes after each explored trajectory: the mean over seeds and the
-    band between the lowest and highest seed (the curves are cut to the shortest seed's length)."""
+    """Cumulative coincidental successes after each explored trajectory: the mean over seeds and its
+    percentile-bootstrap 90 % band from resampling the seeds (``core.reproduce.stats``; the curves are
+    cut to the shortest seed's length)."""
 
     target: str
     method: str
@@ -83,13 +85,14 @@ def exploration_curves(records: Sequence[ExplorationRecord]) -> list[Curve]:
             length = min(len(rows) for rows in runs)
             cumulative = np.stack([np.cumsum([row.success for row in rows[:length]]) for rows in runs]).astype(float)
             assert cumulative.shape == (len(runs), length), cumulative.shape
-            curves.append(Curve(target, method, len(runs), cumulative.mean(0), cumulative.min(0), cumulative.max(0)))
+            mean, low, high = bootstrap_band(cumulative)
+            curves.append(Curve(target, method, len(runs), mean, low, high))
     return curves
 
 
 def plot_exploration(curves: Sequence[Curve], path: Path, title: str = "") -> None:
     """One panel per object (three to a row, like Fig. 7): mean cumulative successes against explored
-    trajectories, a band from the worst to the best seed."""
+    trajectories, with the bootstrap 90 % band of that mean over seeds."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -107,9 +110,13 @@ def plot_exploration(curves: Sequence[Curve], path: Path, title: str = "") -> No
             steps = np.arange(1, len(curve.mean) + 1)
             colour = METHOD_COLOURS.get(curve.method)
             seeds = f"{curve.seeds} seed{'s' if curve.seeds > 1 else ''}"
-            axis.plot(steps, curve.mean, color=colour, drawstyle="steps-post", label=f"{curve.method.upper()} ({seeds})")
+            axis.plot(steps, curve.mean, color=colour, drawstyle="steps-post",
+                      label=f"{curve.method.upper()} (mean of {seeds})")
             if curve.seeds > 1:
                 axis.fill_between(steps, curve.low, curve.high, color=colour, alpha=0.2, linewidth=0, step="post")
+        if any(curve.seeds > 1 for curve in panel):
+            axis.text(0.98, 0.02, f"bands: bootstrap {LEVEL:.0%} over seeds", transform=axis.transAxes,
+                      ha="right", va="bottom", fontsize="x-small", color="0.35")
         # Counts: integer ticks from zero (a line at zero stays visible), room above the best seed.
         top = 1.15 * max(1.0, max(float(curve.high.max()) for curve in panel))
         axis.set_ylim(-0.03 * top, top)

@@ -1,0 +1,51 @@
+"""The bootstrap interval over seeds, checked against cases worked by hand and the exact enumeration."""
+
+import numpy as np
+import pytest
+
+from core.reproduce.stats import bootstrap_band, bootstrap_interval, exact_bootstrap
+
+
+def test_three_seeds_zero_zero_three_match_the_hand_worked_distribution():
+    # Resampling [0, 0, 3]: the number k of 3s drawn is Binomial(3, 1/3), so the resampled mean is k
+    # with P(0) = 8/27 ≈ 0.296, P(1) = 12/27, P(2) = 6/27 (cumulative 26/27 ≈ 0.963), P(3) = 1/27.
+    # The 5 % quantile is 0 and the 95 % quantile is 2.
+    exact = exact_bootstrap([0, 0, 3])
+    assert (exact.mean, exact.low, exact.high, exact.n) == (1.0, 0.0, 2.0, 3)
+    drawn = bootstrap_interval([0, 0, 3])
+    assert (drawn.mean, drawn.low, drawn.high) == (1.0, 0.0, 2.0)
+
+
+def test_monte_carlo_interval_converges_to_the_exact_one():
+    values = [3.0, 0.0, 5.0, 1.0, 2.0]
+    exact = exact_bootstrap(values)
+    drawn = bootstrap_interval(values, draws=200_000)
+    assert drawn.mean == pytest.approx(2.2)
+    assert drawn.low == pytest.approx(exact.low, abs=0.2)
+    assert drawn.high == pytest.approx(exact.high, abs=0.2)
+    assert exact.low < 2.2 < exact.high
+
+
+def test_identical_seeds_and_one_seed_give_a_zero_width_interval():
+    assert bootstrap_interval([4, 4, 4]).format() == "4.0 [4.0, 4.0]"
+    one = bootstrap_interval([7])
+    assert (one.low, one.high, one.n) == (7.0, 7.0, 1)
+    assert one.format() == "7.0 (1 seed)"
+
+
+def test_band_resamples_whole_seed_curves():
+    # Two seeds' cumulative curves: a draw takes whole rows, so each step's band lies between the seeds.
+    curves = np.array([[0, 1, 2, 3], [0, 0, 0, 1]], dtype=float)
+    mean, low, high = bootstrap_band(curves)
+    np.testing.assert_allclose(mean, [0, 0.5, 1, 2])
+    np.testing.assert_allclose(low, [0, 0, 0, 1])
+    np.testing.assert_allclose(high, [0, 1, 2, 3])
+    # Resampling rows keeps the ordering inside every draw: the band is monotone like the curves.
+    assert np.all(np.diff(low) >= 0) and np.all(np.diff(high) >= 0)
+
+
+def test_the_interval_is_reproducible_and_the_level_is_respected():
+    values = [1, 4, 2, 8, 5, 7]
+    assert bootstrap_interval(values) == bootstrap_interval(values)
+    wide, narrow = bootstrap_interval(values, level=0.99), bootstrap_interval(values, level=0.5)
+    assert wide.low <= narrow.low <= narrow.high <= wide.high
