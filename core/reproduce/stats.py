@@ -65,8 +65,8 @@ def bootstrap_interval(values: Sequence[float], level: float = LEVEL, draws: int
 
 def exact_bootstrap(values: Sequence[float], level: float = LEVEL) -> Interval:
     """The same interval from all n^n equally likely resamples (the limit of infinitely many draws)."""
-    values = np.asarray(values, dtype=float)
-    assert 1 <= len(values) <= 7, "n^n resamples: small n only"
-    means = np.array([values[list(rows)].mean() for rows in itertools.product(range(len(values)), repeat=len(values))])
+    array = np.asarray(values, dtype=float)
+    assert 1 <= len(array) <= 7, "n^n resamples: small n only"
+    means = np.array([array[list(rows)].mean() for rows in itertools.product(range(len(array)), repeat=len(array))])
     low, high = _quantiles(means, level)
-    return Interval(float(values.mean()), float(low), float(high), len(values), level)
+    return Interval(float(array.mean()), float(low), float(high), len(array), level)

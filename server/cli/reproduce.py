@@ -20,7 +20,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="For each (object, method, seed): an exploration run (as alan explore), then zero-shot "
         "reaching of the object's captured goal (as alan reach, 10 trials). Writes into --out the "
         "exploration figure (cumulative oracle coincidental successes against explored trajectories, one "
-        "panel per object, mean and bootstrap 90 %% band over seeds), the goal table (Markdown and CSV, Table I's "
+        "panel per object, mean and bootstrap 90 % band over seeds), the goal table (Markdown and CSV, Table I's "
         "shape) and raw CSVs. Runs live in the lab's store (visible in the dashboard); --out/manifest.json "
         "records them, so a second invocation skips what has finished and resumes what has not.",
     )

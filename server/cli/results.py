@@ -14,7 +14,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "results",
         help="summarise docs/results/exploration.csv over seeds and judge the exploration bar",
         description="Per (preset, object, method): the oracle successes of each finished run, their mean over "
-        "seeds and a percentile-bootstrap 90 %% interval (seeds resampled, 10 000 draws, fixed generator); "
+        "seeds and a percentile-bootstrap 90 % interval (seeds resampled, 10 000 draws, fixed generator); "
         "then issue 14's bar (ALAN above LEXA and random on the cabinet, knife and fridge, seeds 0-2), "
         "judged only once every needed run has finished.",
     )
