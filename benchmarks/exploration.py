@@ -90,3 +90,99 @@ def measure_trajectory(bench: TrajectoryBench, work_dir: Path, lab_data_dir: Pat
     if any("time/plan_ms_per_action" in values for values in measured):
         figures["trajectory_plan_ms_per_action"] = median("time/plan_ms_per_action")
     return figures
+
+
+@dataclass(frozen=True)
+class PaperRunBench:
+    """A ``preset`` run cut to a few trajectories, timed by the loop's own metrics and extrapolated to
+    the full schedule of ``extrapolate_to`` (``paper_run_s``).
+
+    How the extrapolation goes (the loop's three phases, ``core.explore.loop``): the random phase's
+    trajectories run alone; then the sampler waits for ``pretrain_updates``; then the explored
+    trajectories and the trainer's ``updates_per_trajectory`` updates per stored trajectory run side
+    by side, so that phase lasts as long as the slower of the two:
+
+        R·t_random + P·t_update + max(E·t_explore, E·k·t_update)
+
+    with t_update one update's wall time beside the sampler (world model, ensemble, and the AWR step
+    every ``awr_every`` updates, amortised), and t_explore one explored trajectory's beside the trainer.
+    Both are measured while the other thread runs, so the machine's contention between them is in the
+    figures. The estimate leaves out checkpoints and the trainer's drain at the end (seconds).
+    """
+
+    preset: str = "paper"
+    method: str = "alan"
+    random_trajectories: int = 2
+    pretrain_updates: int = 5
+    explore_trajectories: int = 3
+    extrapolate_to: str = "paper"
+
+    def __post_init__(self) -> None:
+        assert self.explore_trajectories >= 2, "the first explored trajectory runs without concurrent training"
+
+
+def measure_paper_run(bench: PaperRunBench, work_dir: Path, lab_data_dir: Path) -> dict[str, float | str]:
+    """``paper_run_s`` (see ``PaperRunBench``), the loop's own CEM per action and its parts."""
+    from core.explore import resolve, run_exploration
+    from storage import crud
+    from storage.db import make_engine, session_factory, upgrade
+    from storage.store import TrajectoryStore
+
+    config = resolve(bench.preset, method=bench.method, schedule={
+        "random_trajectories": bench.random_trajectories,
+        "explore_trajectories": bench.explore_trajectories,
+        "pretrain_updates": bench.pretrain_updates,
+        "synchronous": False,
+    })
+    trajectories: dict[int, dict[str, float]] = {}
+    updates: list[dict[str, float]] = []
+
+    def metrics(step: int, values: dict[str, float]) -> None:
+        if "time/trajectory_s" in values:
+            trajectories[step - 1] = values
+        if "time/update_s" in values:
+            updates.append(values)
+
+    data_dir = scratch_data_dir(work_dir, lab_data_dir)
+    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+    upgrade(engine)
+    with session_factory(engine)() as session:
+        run_id = crud.create_run(session, kitchen=config.kitchen, target=config.target, method=config.method,
+                                 preset=config.preset, config=config.to_dict(), name="alan bench (paper run)").id
+    try:
+        run_exploration(config, TrajectoryStore(engine), run_id, data_dir=data_dir, metrics=metrics)
+    finally:
+        engine.dispose()
+    random_phase = [trajectories[index]["time/trajectory_s"] for index in range(bench.random_trajectories)
+                    if index in trajectories]
+    explored = [trajectories[index] for index in range(bench.random_trajectories + 1, config.schedule.total_trajectories)
+                if index in trajectories]
+    assert random_phase and explored and updates, (sorted(trajectories), len(updates))
+    # The trainer's records average its updates over each publish window; weigh them equally.
+    awr_every = config.schedule.awr_every
+    update_s = float(np.median([values["time/update_s"] + values.get("time/sample_batch_s", 0.0) for values in updates]))
+    awr_s = float(np.median([values["time/awr_update_s"] for values in updates if "time/awr_update_s" in values]
+                            or [0.0]))
+    t_update = update_s + awr_s / awr_every
+    t_random = float(np.median(random_phase))
+    t_explore = float(np.median([values["time/trajectory_s"] for values in explored]))
+
+    target = resolve(bench.extrapolate_to).schedule
+    sampler_s = target.explore_trajectories * t_explore
+    trainer_s = target.explore_trajectories * target.updates_per_trajectory * t_update
+    figures: dict[str, float | str] = {
+        "paper_run_s": target.random_trajectories * t_random + target.pretrain_updates * t_update
+        + max(sampler_s, trainer_s),
+        "paper_run_bound": "trainer" if trainer_s > sampler_s else "sampler",
+        "paper_run_update_s": t_update,
+        "paper_run_random_trajectory_s": t_random,
+        "paper_run_explore_trajectory_s": t_explore,
+        "paper_run_measured": f"{bench.preset}/{bench.method}: {bench.random_trajectories} random + "
+                              f"{bench.explore_trajectories} explored, {len(updates)} trainer records",
+    }
+    plans = [values["time/plan_ms_per_action"] for values in explored if "time/plan_ms_per_action" in values]
+    if plans:
+        figures["loop_cem_ms_per_action"] = float(np.median(plans))
+        figures["loop_cem_cpu_ms_per_action"] = float(np.median(
+            [values["time/plan_cpu_ms_per_action"] for values in explored if "time/plan_cpu_ms_per_action" in values]))
+    return figures

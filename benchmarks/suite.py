@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks.api import ApiBench
-from benchmarks.exploration import TrajectoryBench
+from benchmarks.exploration import PaperRunBench, TrajectoryBench
 from core.models.config import EnsembleConfig, WorldModelConfig
 from core.planning.cem import CEMConfig
 from server.settings import Settings
@@ -43,6 +43,7 @@ class BenchSizes:
     ensemble: EnsembleConfig = field(default_factory=lambda: EnsembleConfig(members=5))
     cem_repeats: int = 5
     trajectory: TrajectoryBench = field(default_factory=TrajectoryBench)
+    paper_run: PaperRunBench = field(default_factory=PaperRunBench)
     store_appends: int = 10
     list_count: int = 10_000
     api: ApiBench = field(default_factory=ApiBench)
@@ -56,6 +57,7 @@ QUICK = replace(
     wm_repeats=1,
     cem_repeats=1,
     trajectory=TrajectoryBench(random_trajectories=2, pretrain_updates=4, explore_trajectories=2),
+    paper_run=PaperRunBench(random_trajectories=1, pretrain_updates=3, explore_trajectories=2),
     store_appends=3,
     api=ApiBench(requests_per_client=4, trajectories=50),
 )
@@ -111,7 +113,7 @@ def run_bench(settings: Settings, sizes: BenchSizes = FULL, work_dir: Path | Non
 
     from benchmarks.api import measure_api_labels
     from benchmarks.change import measure_change
-    from benchmarks.exploration import measure_trajectory
+    from benchmarks.exploration import measure_paper_run, measure_trajectory
     from benchmarks.kitchen import measure_env_rates
     from benchmarks.models import measure_cem, measure_world_model
     from benchmarks.storage import kitchen_frames, measure_storage
@@ -186,6 +188,8 @@ def run_bench(settings: Settings, sizes: BenchSizes = FULL, work_dir: Path | Non
         step("world-model update and CEM", world_model)
         step("one explored trajectory with concurrent training",
              lambda: measure_trajectory(sizes.trajectory, scratch_dir / "explore", settings.data_dir))
+        step("a paper run, shortened and extrapolated",
+             lambda: measure_paper_run(sizes.paper_run, scratch_dir / "paper-run", settings.data_dir))
         step("store", lambda: measure_storage(scratch_dir / "store", frames=frames(), list_count=sizes.list_count,
                                               appends=sizes.store_appends))
         step("API label latency against alan serve", lambda: measure_api_labels(sizes.api, scratch_dir / "api"))

@@ -11,7 +11,7 @@ import torch
 
 from benchmarks import suite
 from benchmarks.api import ApiBench
-from benchmarks.exploration import TrajectoryBench
+from benchmarks.exploration import PaperRunBench, TrajectoryBench
 from core.explore import resolve
 from core.models.config import EnsembleConfig, WorldModelConfig
 from core.planning import can_compile
@@ -32,6 +32,7 @@ TINY = suite.BenchSizes(
     ensemble=EnsembleConfig(members=2, hidden_dim=16, layers=1),
     cem_repeats=1,
     trajectory=TrajectoryBench(preset="smoke", random_trajectories=1, pretrain_updates=1, explore_trajectories=2),
+    paper_run=PaperRunBench(preset="smoke", random_trajectories=1, pretrain_updates=1, explore_trajectories=2),
     store_appends=2,
     list_count=20,
     api=ApiBench(clients=3, requests_per_client=2, trajectories=3),
@@ -40,7 +41,8 @@ TINY = suite.BenchSizes(
 FIGURES = {
     "env_hz", "franka_kitchen_v1_hz", "env_hz_ratio", "change_ms_per_frame", "wm_update_ms", "wm_samples_per_s",
     "cem_ms_per_action", "trajectory_s", "store_append_ms", "frame_read_ms", "list_10k_ms", "bytes_per_trajectory",
-    "api_label_p50_ms", "api_label_p99_ms", "peak_rss_mb",
+    "api_label_p50_ms", "api_label_p99_ms", "peak_rss_mb", "paper_run_s", "paper_run_update_s",
+    "paper_run_random_trajectory_s", "paper_run_explore_trajectory_s", "loop_cem_ms_per_action",
 }
 
 
@@ -74,6 +76,13 @@ def test_bench_quick_json_has_every_named_figure(tmp_path, monkeypatch, capsys):
         for name in names:
             assert math.isfinite(figures[name]) and figures[name] > 0, (name, figures.get(name))
     assert figures["trajectory_preset"] == "smoke/alan"
+    # The shortened run's parts, put together as PaperRunBench's docstring says, over the paper schedule.
+    paper = resolve("paper").schedule
+    phase = max(paper.explore_trajectories * figures["paper_run_explore_trajectory_s"],
+                paper.explore_trajectories * paper.updates_per_trajectory * figures["paper_run_update_s"])
+    assert figures["paper_run_s"] == pytest.approx(paper.random_trajectories * figures["paper_run_random_trajectory_s"]
+                                                   + paper.pretrain_updates * figures["paper_run_update_s"] + phase)
+    assert figures["paper_run_bound"] in ("trainer", "sampler")
     assert figures["trajectory_steps"] == resolve("smoke").env.episode_length
     assert figures["quick"] is True and figures["sizes"]["api"]["clients"] == 3
 
