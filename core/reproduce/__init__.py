@@ -9,15 +9,18 @@ from plain records (``write_report``: the figure PNG, the goal table in Markdown
 from core.reproduce.plan import Manifest, ReproduceConfig, RunKey, kitchen_of
 from core.reproduce.report import (
     ExplorationRecord,
+    GoalResult,
     GoalTrialRecord,
     RunResult,
     exploration_curves,
+    merge_goal_results,
     merge_results,
     write_report,
 )
 
 __all__ = [
     "ExplorationRecord",
+    "GoalResult",
     "GoalTrialRecord",
     "Manifest",
     "ReproduceConfig",
@@ -25,6 +28,7 @@ __all__ = [
     "RunResult",
     "exploration_curves",
     "kitchen_of",
+    "merge_goal_results",
     "merge_results",
     "write_report",
 ]

@@ -155,24 +155,61 @@ class RunResult:
     wall_s: float
 
 
+GOAL_COLUMNS = ("kitchen", "target", "method", "seed", "preset", "trials", "successes")
+"""``docs/results/goals.csv``: one row per (run, object's goal) reached. DESIGN.md names the columns
+without ``preset``; it is added, as in exploration.csv, so that runs of two presets cannot overwrite
+each other's rows."""
+
+
+@dataclass(frozen=True)
+class GoalResult:
+    """One run's goal-reaching trials on its object's goal: ``successes`` counts the operator's verdict
+    where one was given, else the oracle's."""
+
+    kitchen: str
+    target: str
+    method: str
+    seed: int
+    preset: str
+    trials: int
+    successes: int
+
+
 def merge_results(path: Path, results: Sequence[RunResult]) -> None:
     """Write ``results`` into the CSV at ``path``, replacing rows of the same (kitchen, target, method,
     seed, preset) and keeping every other row, so reproductions add to one results file."""
-    path = Path(path)
+    rows = [{name: str(value) for name, value in dataclasses.asdict(result).items()} | {"wall_s": f"{result.wall_s:.0f}"}
+            for result in results]
+    _merge_rows(Path(path), RESULT_COLUMNS, rows)
+
+
+def merge_goal_results(path: Path, results: Sequence[GoalResult]) -> None:
+    """``merge_results`` for ``docs/results/goals.csv`` (``GOAL_COLUMNS``)."""
+    _merge_rows(Path(path), GOAL_COLUMNS, [{name: str(value) for name, value in dataclasses.asdict(result).items()}
+                                            for result in results])
+
+
+_KEY = ("kitchen", "target", "method", "seed", "preset")
+
+
+def _merge_rows(path: Path, columns: Sequence[str], new_rows: Sequence[dict[str, str]]) -> None:
+    """Rows keyed by (kitchen, target, method, seed, preset): the new replace the old, the rest are kept;
+    written in (preset, object, method, seed) order through a temporary file, so a crash mid-write
+    leaves the old file whole."""
     rows: dict[tuple[str, ...], dict[str, str]] = {}
     if path.exists():
         with open(path, newline="") as handle:
             for row in csv.DictReader(handle):
-                assert tuple(row) == RESULT_COLUMNS, (path, tuple(row))
-                rows[tuple(row[name] for name in RESULT_COLUMNS[:5])] = row
-    for result in results:
-        row = {name: str(value) for name, value in dataclasses.asdict(result).items()}
-        row["wall_s"] = f"{result.wall_s:.0f}"
-        rows[tuple(row[name] for name in RESULT_COLUMNS[:5])] = row
+                assert tuple(row) == tuple(columns), (path, tuple(row))
+                rows[tuple(row[name] for name in _KEY)] = row
+    for row in new_rows:
+        rows[tuple(row[name] for name in _KEY)] = row
     path.parent.mkdir(parents=True, exist_ok=True)
     ordered = sorted(rows.values(), key=lambda row: (row["preset"], _rank(row["target"], TARGET_ORDER),
                                                      _rank(row["method"], METHOD_ORDER), int(row["seed"])))
-    _write_csv(path, RESULT_COLUMNS, [[row[name] for name in RESULT_COLUMNS] for row in ordered])
+    partial = path.with_name(path.name + ".partial")
+    _write_csv(partial, columns, [[row[name] for name in columns] for row in ordered])
+    partial.replace(path)
 
 
 def _rank(name: str, order: Sequence[str]) -> int:

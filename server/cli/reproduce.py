@@ -39,6 +39,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--results", type=Path, default=None,
                         help="a results CSV (docs/results/exploration.csv) that gets one row per explored run, "
                         "from the store, as each run finishes; rows of other runs are kept")
+    parser.add_argument("--goal-results", type=Path, default=None,
+                        help="a goal results CSV (docs/results/goals.csv) that gets one row per run's goal trials, "
+                        "from the store, as each run's reaching finishes; rows of other runs are kept")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.set_defaults(handler=_handle)
 
@@ -105,7 +108,7 @@ def _handle(args: argparse.Namespace) -> int:
     bars = _Bars((2 if config.reach else 1) * len(config.keys()))
     try:
         summary = run_reproduction(engine, settings.data_dir, config, Path(args.out), bars.stage, bars.run,
-                                   results=args.results)
+                                   results=args.results, goal_results=args.goal_results)
     except (Cancelled, KeyboardInterrupt):
         print("reproduction stopped; run the same command again to continue", file=sys.stderr)
         return 130

@@ -31,7 +31,14 @@ if TYPE_CHECKING:
     from sqlalchemy.orm import Session, sessionmaker
 
     from core.kitchen import AlanKitchenEnv
-    from core.reproduce import ExplorationRecord, GoalTrialRecord, Manifest, ReproduceConfig, RunResult
+    from core.reproduce import (
+        ExplorationRecord,
+        GoalResult,
+        GoalTrialRecord,
+        Manifest,
+        ReproduceConfig,
+        RunResult,
+    )
     from core.reproduce.plan import RunEntry, RunKey
 
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
@@ -74,11 +81,12 @@ def reproduction_plan(params: dict[str, Any]) -> tuple[Any, str]:
 def run_reproduction(engine: sa.Engine, data_dir: Path, config: ReproduceConfig, out_dir: Path,
                      progress: ProgressCallback | None = None, run_progress: ProgressCallback | None = None,
                      should_stop: Callable[[], bool] | None = None,
-                     results: Path | None = None) -> dict[str, Any]:
+                     results: Path | None = None, goal_results: Path | None = None) -> dict[str, Any]:
     """Explore every run of ``config`` (a ``core.reproduce.ReproduceConfig``), reach each object's goal with
     each run (unless ``config.reach`` is off), and write the report into ``out_dir``; what the manifest
     marks finished is skipped. ``results`` names a CSV (``docs/results/exploration.csv``) that gets one
-    row per explored run, read from the store, as soon as the run finishes (``core.reproduce.merge_results``).
+    row per explored run, read from the store, as soon as the run finishes (``core.reproduce.merge_results``);
+    ``goal_results`` (``docs/results/goals.csv``) likewise gets one row per run as its goal trials finish.
 
     ``progress`` gets {"kind": "reproduce", "stage", "run", "done", "total"} per finished stage of a run
     (exploration, then reaching: two units per run); ``run_progress`` gets the current run's own events
@@ -88,7 +96,7 @@ def run_reproduction(engine: sa.Engine, data_dir: Path, config: ReproduceConfig,
 
     out_dir = Path(out_dir)
     stages = _Stages(engine, data_dir, config, Manifest.open(out_dir, config), progress, run_progress, should_stop,
-                     results)
+                     results, goal_results)
     stages.emit({"kind": "reproduce", "stage": "start", "done": 0, "total": stages.total})
     stages.explore_all()
     if config.reach:
@@ -106,9 +114,10 @@ class _Stages:
 
     def __init__(self, engine: sa.Engine, data_dir: Path, config: ReproduceConfig, manifest: Manifest,
                  progress: ProgressCallback | None, run_progress: ProgressCallback | None,
-                 should_stop: Callable[[], bool] | None, results: Path | None = None) -> None:
+                 should_stop: Callable[[], bool] | None, results: Path | None = None,
+                 goal_results: Path | None = None) -> None:
         self.engine, self.data_dir, self.config, self.manifest = engine, data_dir, config, manifest
-        self.results = results
+        self.results, self.goal_results = results, goal_results
         self.emit = progress or (lambda event: None)
         self.inner = run_progress or (lambda event: None)
         self.should_stop = should_stop
@@ -205,6 +214,10 @@ class _Stages:
                               device=self.config.device, replace=True)
             entry.reached = True
             self.manifest.save()
+            if self.goal_results is not None:
+                from core.reproduce import merge_goal_results
+
+                merge_goal_results(self.goal_results, [_goal_result(self.sessions, entry, self.manifest.goals[key.target])])
             self.finished("reach", key, skipped=False)
 
 
@@ -234,6 +247,20 @@ def _result(sessions: sessionmaker[Session], entry: RunEntry) -> RunResult:
         successes = crud.count_trajectories(session, TrajectoryFilter(run_id=entry.run_id, phase="explore",
                                                                       success=True))
         return RunResult(run.kitchen, run.target, run.method, run.seed, run.preset, explored, successes, entry.wall_s)
+
+
+def _goal_result(sessions: sessionmaker[Session], entry: RunEntry, goal_id: int) -> GoalResult:
+    """One goals.csv row of a run's trials on its object's goal, from the store (the operator's verdict
+    where given, else the oracle's)."""
+    from core.reproduce import GoalResult
+
+    with sessions() as session:
+        run = crud.get_run(session, entry.run_id)
+        assert run is not None, entry.run_id
+        trials = crud.list_goal_trials(session, goal_id=goal_id, run_id=entry.run_id)
+        verdicts = [trial.human_success if trial.human_success is not None else trial.oracle_success for trial in trials]
+        return GoalResult(run.kitchen, run.target, run.method, run.seed, run.preset, len(trials),
+                          sum(1 for verdict in verdicts if verdict))
 
 
 def _records(engine: sa.Engine, config: ReproduceConfig, manifest: Manifest

@@ -120,3 +120,98 @@ def test_reproduce_job_parameters_are_validated():
     for params in ({"targets": ["sink"]}, {"methods": ["dqn"]}, {"seeds": 0}, {"out": "/etc"}):
         with pytest.raises(ValueError):
             reproduce_config(params)
+
+
+def test_a_two_by_two_by_two_grid_killed_mid_cell_resumes_and_its_csvs_match_the_store(lab_data):
+    """2 objects x 2 methods x 2 seeds at the smoke preset: the process is SIGKILLed while the third run
+    explores, the same command finishes the grid, and exploration.csv, goals.csv, the figure and the
+    table agree with what the store holds."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import sqlalchemy as sa
+
+    from core.reproduce.summary import read_results
+    from storage import crud
+    from storage.crud import TrajectoryFilter
+    from storage.db import make_engine, session_factory
+
+    out, results, goals = lab_data / "out", lab_data / "results" / "exploration.csv", lab_data / "results" / "goals.csv"
+    command = [sys.executable, "-m", "server.cli", "reproduce", "--preset", "smoke", "--out", str(out), "--targets",
+               "cabinet", "shelf", "--methods", "alan", "random", "--seeds", "2", "--features", "pixels",
+               "--results", str(results), "--goal-results", str(goals), "--json"]
+    environment = {**os.environ, "ALAN_DATA": str(lab_data / "data"), "ALAN_TORCH_THREADS": "1"}
+    database = lab_data / "data" / "alan.db"
+
+    def third_run_has_trajectories() -> bool:
+        if not database.exists():
+            return False
+        engine = make_engine(f"sqlite:///{database}")
+        try:
+            with engine.connect() as connection:
+                runs = connection.execute(sa.text("SELECT id FROM runs ORDER BY id")).scalars().all()
+                if len(runs) < 3:
+                    return False
+                count = connection.execute(sa.text("SELECT count(*) FROM trajectories WHERE run_id = :r"),
+                                           {"r": runs[2]}).scalar_one()
+                return count >= 1
+        except sa.exc.OperationalError:  # the schema is still being created
+            return False
+        finally:
+            engine.dispose()
+
+    process = subprocess.Popen(command, env=environment, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 300
+    while not third_run_has_trajectories():
+        assert process.poll() is None, "the grid finished before it could be killed"
+        assert time.monotonic() < deadline, "the third run never started"
+        time.sleep(0.05)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    manifest = json.loads((out / "manifest.json").read_text())
+    finished = [name for name, entry in manifest["runs"].items() if entry["explored"]]
+    assert finished == ["cabinet/alan/seed0", "cabinet/random/seed0"], manifest["runs"]
+    assert [row.seed for row in read_results(results)] == [0, 0], "a killed cell writes no row"
+
+    resumed = subprocess.run(command, env=environment, capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    summary = json.loads(resumed.stdout)
+    assert len(summary["runs"]) == 8 and summary["trials"] == 8 * 10
+
+    engine = make_engine(f"sqlite:///{database}")
+    with session_factory(engine)() as session:
+        runs = {run.id: run for run in crud.list_runs(session)}
+        explored = [run for run in runs.values() if run.name.startswith("reproduce ")]
+        assert len(explored) == 8, "the killed run was resumed, not started again"
+        expected_rows = set()
+        for run in explored:
+            count = crud.count_trajectories(session, TrajectoryFilter(run_id=run.id, phase="explore"))
+            wins = crud.count_trajectories(session, TrajectoryFilter(run_id=run.id, phase="explore", success=True))
+            assert count == 2, (run.name, count)  # the smoke preset's explored phase, none lost or doubled
+            expected_rows.add((run.kitchen, run.target, run.method, run.seed, run.preset, count, wins))
+        stored_trials = {}
+        for goal_id in summary["goals"].values():
+            for trial in crud.list_goal_trials(session, goal_id=goal_id):
+                stored_trials.setdefault(trial.run_id, []).append(trial)
+    engine.dispose()
+    rows = read_results(results)
+    assert {(r.kitchen, r.target, r.method, r.seed, r.preset, r.explored, r.successes) for r in rows} == expected_rows
+    with open(goals) as handle:
+        goal_rows = list(csv.DictReader(handle))
+    assert len(goal_rows) == 8
+    for row in goal_rows:
+        run = next(run for run in explored if (run.target, run.method, str(run.seed)) ==
+                   (row["target"], row["method"], row["seed"]))
+        trials = stored_trials[run.id]
+        assert int(row["trials"]) == len(trials) == 10
+        assert int(row["successes"]) == sum(bool(trial.oracle_success) for trial in trials)
+    assert (out / "exploration.png").read_bytes()[:4] == b"\x89PNG"
+    table = (out / "goal_table.md").read_text().splitlines()
+    assert table[0] == "| | Cabinet | Top Shelf |", table[0]
+    with open(out / "exploration_curves.csv") as handle:
+        curves = list(csv.DictReader(handle))
+    assert {(row["target"], row["method"], row["seeds"]) for row in curves} == {
+        (target, method, "2") for target in ("cabinet", "shelf") for method in ("alan", "random")}
