@@ -1,0 +1,101 @@
+"""Dense figures of finished exploration runs, read from a lab's store: how far each run moved its target,
+how often it touched and held it, how much change f_c saw, and how far its acting model lagged the
+training schedule. The binary oracle success says whether a run crossed the threshold; these say how
+close it came and how it behaved, per run (docs/science.md cites the CSV this writes).
+
+    python -m benchmarks.dense_figures --db data/grid/alan.db --out docs/results/exploration_dense.csv
+
+``acting_updates`` is the weights version the last explored trajectory acted with times
+``publish_every`` (the updates the acting model had seen); ``allowance`` is what the schedule owed then
+(``pretrain_updates + updates_per_trajectory * explored-so-far``). A ratio below 1 means the trainer
+lagged the sampler (the asynchronous schedule on a loaded machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+import numpy as np
+import sqlalchemy as sa
+
+COLUMNS = ("kitchen", "target", "method", "seed", "preset", "explored", "successes", "target_motion_mean",
+           "target_motion_median", "target_motion_p90", "target_motion_max", "contact_steps_mean",
+           "grasp_hold_mean", "grasp_hold_max", "change_sum_mean", "acting_updates", "allowance")
+
+
+def dense_rows(engine: sa.Engine, finished_only: bool = True) -> list[dict[str, object]]:
+    from storage.models import Run, Trajectory
+
+    rows = []
+    with engine.connect() as connection:
+        runs = connection.execute(sa.select(Run).order_by(Run.id)).all()
+        for run in runs:
+            if finished_only and run.status.value != "finished":
+                continue
+            trajectories = connection.execute(
+                sa.select(Trajectory.index, Trajectory.success, Trajectory.change_total, Trajectory.info)
+                .where(Trajectory.run_id == run.id, Trajectory.phase == "explore").order_by(Trajectory.index)).all()
+            if not trajectories:
+                continue
+            info = [row.info or {} for row in trajectories]
+
+            def values(name: str, info: list[dict] = info) -> np.ndarray:
+                return np.array([item.get(name, np.nan) for item in info], dtype=float)
+
+            motion, hold = values("target_motion"), values("grasp_hold")
+            schedule = run.config["schedule"]
+            explored = len(trajectories)
+            last_version = info[-1].get("weights_version")
+            rows.append({
+                "kitchen": run.kitchen, "target": run.target, "method": run.method, "seed": run.seed,
+                "preset": run.preset, "explored": explored,
+                "successes": int(sum(bool(row.success) for row in trajectories)),
+                "target_motion_mean": np.nanmean(motion), "target_motion_median": np.nanmedian(motion),
+                "target_motion_p90": np.nanpercentile(motion, 90), "target_motion_max": np.nanmax(motion),
+                "contact_steps_mean": np.nanmean(values("contact_steps")), "grasp_hold_mean": np.nanmean(hold),
+                "grasp_hold_max": np.nanmax(hold),
+                "change_sum_mean": float(np.mean([row.change_total for row in trajectories])),
+                "acting_updates": "" if last_version is None else int(last_version) * int(schedule["publish_every"]),
+                "allowance": int(schedule["pretrain_updates"]) + int(schedule["updates_per_trajectory"]) * (explored - 1),
+            })
+    return rows
+
+
+def write_csv(rows: list[dict[str, object]], path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(COLUMNS)
+        for row in rows:
+            writer.writerow([f"{row[name]:.4f}" if isinstance(row[name], float) else row[name] for name in COLUMNS])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--db", type=Path, required=True, help="the lab's alan.db (opened read-only)")
+    parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
+    parser.add_argument("--all", action="store_true", help="also runs that are not finished")
+    args = parser.parse_args(argv)
+    if not args.db.is_file():
+        raise SystemExit(f"no database at {args.db}")
+    engine = sa.create_engine(f"sqlite:///file:{args.db}?mode=ro&uri=true")
+    try:
+        rows = dense_rows(engine, finished_only=not args.all)
+    finally:
+        engine.dispose()
+    if args.out:
+        write_csv(rows, args.out)
+    else:
+        import sys
+
+        writer = csv.writer(sys.stdout)
+        writer.writerow(COLUMNS)
+        for row in rows:
+            writer.writerow([f"{row[name]:.3f}" if isinstance(row[name], float) else row[name] for name in COLUMNS])
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,36 @@
+"""benchmarks/dense_figures.py reads a real explored run back from the store."""
+
+import csv
+
+import numpy as np
+
+from benchmarks.dense_figures import COLUMNS, dense_rows, main
+
+
+def test_dense_figures_of_a_stored_run_agree_with_its_trajectories(explored, tmp_path):
+    from storage import crud
+    from storage.crud import TrajectoryFilter
+    from storage.db import session_factory
+
+    engine, _, run_id, _, data_dir = explored
+    rows = dense_rows(engine, finished_only=False)
+    assert len(rows) == 1
+    row = rows[0]
+    with session_factory(engine)() as session:
+        explored_count = crud.count_trajectories(session, TrajectoryFilter(run_id=run_id, phase="explore"))
+        wins = crud.count_trajectories(session, TrajectoryFilter(run_id=run_id, phase="explore", success=True))
+        run = crud.get_run(session, run_id)
+        schedule = run.config["schedule"]
+    assert (row["method"], row["target"], row["explored"], row["successes"]) == ("alan", "cabinet", explored_count, wins)
+    assert 0.0 <= row["target_motion_median"] <= row["target_motion_max"] and row["target_motion_mean"] <= row["target_motion_max"]
+    assert row["allowance"] == schedule["pretrain_updates"] + schedule["updates_per_trajectory"] * (explored_count - 1)
+    assert isinstance(row["acting_updates"], int) and 0 <= row["acting_updates"] <= row["allowance"] + schedule["publish_every"]
+    assert np.isfinite(row["change_sum_mean"])
+
+    out = tmp_path / "dense.csv"
+    assert main(["--db", str(data_dir / "alan.db"), "--out", str(out), "--all"]) == 0
+    with open(out) as handle:
+        written = list(csv.DictReader(handle))
+    assert tuple(written[0]) == COLUMNS and int(written[0]["explored"]) == explored_count
+    assert main(["--db", str(data_dir / "alan.db"), "--out", str(tmp_path / "finished.csv")]) == 0
+    assert len(list(csv.DictReader(open(tmp_path / "finished.csv")))) == 0, "an unfinished run is left out by default"
