@@ -15,7 +15,8 @@ measures that gap on development seeds only, as a learning curve, for world-mode
 
 Variants (``--variants``): ``base`` (the paper preset's world model), ``shift`` (random-shift augmentation
 of the frames, ±``SHIFT`` px replicate-padded, one shift per sequence, as DrQ and TD-MPC2 train their
-encoders; the change targets are left as they are), ``obs64`` (the encoder sees 64² frames).
+encoders; the change targets are left as they are), ``obs64`` (the encoder sees 64² frames), ``patch``
+(128² through the 8x8 / 4 stem, ``WorldModelConfig.stem``).
 
     MUJOCO_GL=egl python -m benchmarks.model_probe --setting kitchen1/cabinet --json
 """
@@ -37,7 +38,7 @@ import torch.nn.functional as F
 from benchmarks.change_prediction import evaluate
 
 SHIFT = 4
-VARIANTS = ("base", "shift", "obs64")
+VARIANTS = ("base", "shift", "obs64", "patch")
 
 
 class NoisyExpert:
@@ -134,6 +135,8 @@ def probe(setting: str, train_seed: int, test_seed: int, train: int, test_random
         model_config = config.world_model
         if variant == "obs64":
             model_config = dataclasses.replace(model_config, obs_size=64)
+        if variant == "patch":
+            model_config = dataclasses.replace(model_config, stem="patch")
         model = WorldModel(model_config, "cpu")
         rng = np.random.default_rng([train_seed, 1])
         generator = torch.Generator().manual_seed(train_seed)
@@ -147,12 +150,12 @@ def probe(setting: str, train_seed: int, test_seed: int, train: int, test_random
             model.update(batch)
             if update % eval_every == 0 or update == updates:
                 model.eval()
-                point = {"updates": update, "test": evaluate(model, test_set),
-                         "train": evaluate(model, train_set[:50]), "seconds": time.perf_counter() - started}
-                curve.append(point)
-                progress(f"{variant} {update}: test imagined spearman {point['test']['imagined']['spearman']:.2f} "
-                         f"filtered {point['test']['filtered']['spearman']:.2f}; train imagined "
-                         f"{point['train']['imagined']['spearman']:.2f}")
+                test, train_fit = evaluate(model, test_set), evaluate(model, train_set[:50])
+                curve.append({"updates": update, "test": test, "train": train_fit,
+                              "seconds": time.perf_counter() - started})
+                progress(f"{variant} {update}: test imagined spearman {test['imagined']['spearman']:.2f} "
+                         f"filtered {test['filtered']['spearman']:.2f}; train imagined "
+                         f"{train_fit['imagined']['spearman']:.2f}")
         results["variants"][variant] = curve
     return results
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import statistics
 import time
+from typing import Any
 
 import torch
 
@@ -99,11 +100,12 @@ def measure_choices(repeats: int = 3, batch: int = 16, length: int = 20) -> dict
             lambda encoder=encoder, inputs=inputs: encoder(inputs).sum().backward(), repeats)[1]
 
     # World-model update: the defaults vs one choice undone at a time.
-    variants = {
+    variants: dict[str, dict[str, Any]] = {
         "default": {},
         "conv_depth_16": {"conv_depth": 16},
         "decode_64": {"decode_size": 64},
         "observe_128": {"obs_size": 128},
+        "observe_128_patch_stem": {"obs_size": 128, "stem": "patch"},
         "stoch_16x16": {"stoch_classes": 16},
         "deter_200": {"deter_dim": 200, "hidden_dim": 200},
     }
@@ -129,3 +131,28 @@ def measure_choices(repeats: int = 3, batch: int = 16, length: int = 20) -> dict
             if cem.compile:  # each objective's first compiled plan is its compile (or an inductor-cache load)
                 figures[f"cem_compile_s_{objective}"] = result["cem_first_plan_s"]
     return figures
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m benchmarks.models --choices``: the design choices' figures as one JSON object."""
+    import argparse
+    import json
+
+    from core.runtime import configure_threads
+
+    parser = argparse.ArgumentParser(description="world-model and CEM speed on synthetic batches")
+    parser.add_argument("--choices", action="store_true", help="measure_choices(): every size choice against its alternative")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args(argv)
+    configure_threads()
+    if args.choices:
+        figures = measure_choices(repeats=args.repeats)
+    else:
+        figures = {**measure_world_model(WorldModelConfig(obs_size=128), repeats=args.repeats),
+                   **measure_cem(WorldModelConfig(obs_size=128), repeats=args.repeats)}
+    print(json.dumps(figures))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

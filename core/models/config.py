@@ -18,6 +18,7 @@ class WorldModelConfig:
 
     action_dim: int = 7
     obs_size: int = 64
+    stem: str = "conv"  # the encoder's first layer: "conv" (4x4 / 2) or "patch" (8x8 / 4, see ImageEncoder)
     decode_size: int = 32
     change_size: int = 32
     conv_depth: int = 12
@@ -40,6 +41,7 @@ class WorldModelConfig:
 
     def __post_init__(self) -> None:
         assert self.obs_size in (32, 64, 128), self.obs_size
+        assert self.stem in ("conv", "patch") and (self.stem == "conv" or self.obs_size >= 64), (self.stem, self.obs_size)
         assert self.decode_size in (32, 64) and self.decode_size <= self.obs_size, (self.decode_size, self.obs_size)
         assert 0.0 <= self.kl_balance <= 1.0, self.kl_balance
 

@@ -40,16 +40,24 @@ def image_to_input(frames: torch.Tensor, size: int) -> torch.Tensor:
 
 
 class ImageEncoder(nn.Module):
-    """Strided 4x4 convolutions halving the image down to 4x4, then a linear embedding h_t = enc(x_t)."""
+    """Strided 4x4 convolutions halving the image down to 4x4, then a linear embedding h_t = enc(x_t).
 
-    def __init__(self, obs_size: int, depth: int, embed_dim: int):
+    ``stem="patch"`` makes the first layer an 8x8 convolution of stride 4 (a quarter of the size in one
+    step, every input pixel still seen), followed by the same stride-2 layers from there: at 128² it
+    costs about what the 64² encoder does (docs/science.md, wave 2 session 2, section 9)."""
+
+    def __init__(self, obs_size: int, depth: int, embed_dim: int, stem: str = "conv"):
         super().__init__()
+        assert stem in ("conv", "patch"), stem
         stages = int(math.log2(obs_size // 4))
         layers: list[nn.Module] = []
         channels = 3
-        for stage in range(stages):
+        for stage in range(stages - (stem == "patch")):
             width = depth * 2**stage
-            layers += [nn.Conv2d(channels, width, 4, stride=2, padding=1), nn.SiLU()]
+            if stage == 0 and stem == "patch":
+                layers += [nn.Conv2d(channels, width, 8, stride=4, padding=2), nn.SiLU()]
+            else:
+                layers += [nn.Conv2d(channels, width, 4, stride=2, padding=1), nn.SiLU()]
             channels = width
         self.convs = nn.Sequential(*layers)
         self.out = nn.Sequential(nn.Linear(channels * 16, embed_dim), nn.LayerNorm(embed_dim), nn.SiLU())

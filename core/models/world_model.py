@@ -36,7 +36,7 @@ class WorldModel(nn.Module):
     def __init__(self, config: WorldModelConfig, device: torch.device | str = "cpu"):
         super().__init__()
         self.config = config
-        self.encoder = ImageEncoder(config.obs_size, config.conv_depth, config.embed_dim)
+        self.encoder = ImageEncoder(config.obs_size, config.conv_depth, config.embed_dim, config.stem)
         self.rssm = RSSM(config)
         self.decoder = ImageDecoder(config.feature_dim, config.decode_size, config.conv_depth)
         self.embed_decoder = mlp(config.feature_dim, config.hidden_dim, config.embed_dim, layers=1)

@@ -94,6 +94,31 @@ def test_encoder_accepts_any_power_of_two_frame_size(image_size):
     assert posterior.deter.shape == (3, 2, config.deter_dim), posterior.deter.shape
 
 
+@pytest.mark.parametrize("obs_size", [64, 128])
+def test_patch_stem_quarters_the_frame_in_one_layer_and_still_learns(obs_size):
+    from core.explore import ExploreConfig
+
+    config = WorldModelConfig.tiny(obs_size=obs_size, stem="patch")
+    model = WorldModel(config)
+    convs = [layer for layer in model.encoder.convs if isinstance(layer, torch.nn.Conv2d)]
+    assert convs[0].kernel_size == (8, 8) and convs[0].stride == (4, 4)
+    assert len(convs) == len(WorldModel(WorldModelConfig.tiny(obs_size=obs_size)).encoder.convs) // 2 - 1
+    generator = torch.Generator().manual_seed(0)
+    batch = {"frames": torch.randint(0, 256, (5, 2, obs_size, obs_size, 3), dtype=torch.uint8, generator=generator),
+             "actions": torch.rand(4, 2, config.action_dim, generator=generator) * 2 - 1,
+             "change": (torch.rand(5, 2, config.change_size, config.change_size, generator=generator) > 0.9).float()}
+    first = model.update(batch)[0]["loss/world_model"]
+    for _ in range(10):
+        last = model.update(batch)[0]["loss/world_model"]
+    assert last < first, (first, last)
+    # A run saved before the stem existed loads with the 4x4 / 2 stem it was trained with.
+    saved = ExploreConfig().to_dict()
+    del saved["world_model"]["stem"]
+    assert ExploreConfig.from_dict(saved).world_model.stem == "conv"
+    with pytest.raises(AssertionError):
+        WorldModelConfig(obs_size=32, stem="patch")
+
+
 def test_wrong_action_width_is_rejected():
     config = WorldModelConfig.tiny()
     model = WorldModel(config)
