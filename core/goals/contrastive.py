@@ -1,7 +1,8 @@
-"""The default goal features: a conv encoder trained time-contrastively (R3M-like) on exploration frames."""
+"""The default goal features: a conv encoder trained time-contrastively (R3M-like) on each kitchen's random-play frames."""
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
@@ -14,6 +15,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from core.goals.extractor import ExtractorContext, frames_to_tensor
+from core.goals.playdata import PlayDataConfig, collect_play_data
 from core.types import Cancelled, ProgressCallback
 
 
@@ -223,31 +225,73 @@ def load_encoder(path: Path, device: torch.device | None = None) -> tuple[TimeCo
     return encoder.eval(), dict(payload["metadata"])
 
 
+def provenance(kitchen: str, config: TimeContrastiveConfig, data: PlayDataConfig) -> dict[str, Any]:
+    """What a kitchen's cached encoder must have been trained from and with to be reused: the random-play
+    dataset's provenance (version, seeds, count, image size, ...) and the encoder's config."""
+    return {"data": data.provenance(kitchen), "encoder": asdict(config)}
+
+
+def initial_encoder(config: TimeContrastiveConfig, device: torch.device | None = None) -> TimeContrastiveEncoder:
+    """A fresh encoder whose initial weights are fixed by ``config.seed`` (not by the global torch RNG,
+    whose state depends on whatever ran before)."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(config.seed)
+        return TimeContrastiveEncoder(config, device)
+
+
+def state_digest(encoder: TimeContrastiveEncoder) -> str:
+    """SHA-256 of the encoder's weights (names and bytes, in order): equal digests, equal phi."""
+    digest = hashlib.sha256()
+    for name, tensor in encoder.state_dict().items():
+        digest.update(name.encode())
+        digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+    return digest.hexdigest()
+
+
 class CachedTimeContrastive:
-    """The ``"tcn"`` extractor: loads the kitchen's cached encoder, or trains and caches it on ``fit``."""
+    """The ``"tcn"`` extractor: phi trained on the kitchen's own random-play dataset (``playdata.py``),
+    never on a run's data, and cached per kitchen with its provenance.
+
+    ``fit(trajectories)`` ignores the run's trajectories (they are only searched, by kNN): it loads the
+    kitchen's cache when its provenance matches ``provenance(kitchen, config, data)``, and otherwise
+    collects the random-play data, trains and rewrites the cache. So whichever method's run reaches
+    first, phi is the same.
+    """
 
     name = "tcn"
 
     def __init__(self, context: ExtractorContext, config: TimeContrastiveConfig | None = None,
-                 refit: bool = False) -> None:
+                 refit: bool = False, data: PlayDataConfig | None = None) -> None:
         self.context = context
         self.config = config or TimeContrastiveConfig()
+        self.data = data or PlayDataConfig()
+        self.provenance = provenance(context.kitchen, self.config, self.data)
         self.path = cache_path(context.data_dir, context.kitchen)
         self.encoder: TimeContrastiveEncoder | None = None
         self.metadata: dict[str, Any] = {}
+        self.stale: dict[str, Any] | None = None  # a cache found with another provenance (retrained on fit)
         if self.path.exists() and not refit:
-            self.encoder, self.metadata = load_encoder(self.path, context.device)
+            encoder, metadata = load_encoder(self.path, context.device)
+            if metadata.get("provenance") == self.provenance:
+                self.encoder, self.metadata = encoder, metadata
+            else:
+                self.stale = metadata.get("provenance", {})
 
     def fit(self, trajectories: Sequence[np.ndarray]) -> None:
-        """Train and cache unless a cached encoder was loaded."""
+        """Load phi, or train and cache it on the kitchen's random-play data; ``trajectories`` are not used."""
         if self.encoder is not None:
             return
-        encoder = TimeContrastiveEncoder(self.config, self.context.device)
-        metadata = train_encoder(encoder, trajectories, self.context.progress, self.context.should_stop)
-        metadata["kitchen"] = self.context.kitchen
+        emit = self.context.progress or (lambda event: None)
+        if self.stale is not None:
+            emit({"kind": "status", "message": f"retraining phi for {self.context.kitchen}: the cache at "
+                                               f"{self.path} was trained from other data or settings"})
+        frames = collect_play_data(self.context.kitchen, self.data, self.context.progress, self.context.should_stop)
+        encoder = initial_encoder(self.config, self.context.device)
+        metadata = train_encoder(encoder, frames, self.context.progress, self.context.should_stop)
+        metadata.update(kitchen=self.context.kitchen, provenance=self.provenance, weights_sha256=state_digest(encoder))
         save_encoder(encoder, self.path, metadata)
-        self.encoder, self.metadata = encoder, metadata
+        self.encoder, self.metadata, self.stale = encoder, metadata, None
 
     def embed(self, frames: np.ndarray) -> np.ndarray:
-        assert self.encoder is not None, f"no cached encoder at {self.path}; call fit(trajectories) first"
+        assert self.encoder is not None, f"no cached encoder at {self.path}; call fit() first"
         return self.encoder.embed(frames)

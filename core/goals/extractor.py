@@ -14,7 +14,8 @@ import torch.nn.functional as F
 
 @runtime_checkable
 class FeatureExtractor(Protocol):
-    """Maps frames to goal features; ``fit`` may train on exploration data (a no-op when pretrained)."""
+    """Maps frames to goal features; ``fit`` is given the run's exploration data before it is searched
+    (a no-op when pretrained; the built-in ``tcn`` ignores it too and trains on method-neutral data)."""
 
     name: str
 

@@ -4,8 +4,10 @@ phi maps frames to vectors in which Eq. (gc-policy)'s nearest neighbour is taken
 Three extractors ship with the lab:
 
 - ``"tcn"`` (the default): ``TimeContrastiveEncoder`` in ``contrastive.py``, a small conv encoder
-  trained self-supervised (R3M-like time-contrastive objective with augmentation) on the lab's own
-  exploration frames, cached per kitchen under ``$ALAN_DATA/features/<kitchen>.pt``.
+  trained self-supervised (R3M-like time-contrastive objective with augmentation) on a random-play
+  dataset of the kitchen (``playdata.py``: the same for every method, so no method's data shapes
+  phi), cached per kitchen under ``$ALAN_DATA/features/<kitchen>.pt`` with that dataset's provenance
+  (retrained when it differs). A run's own frames are only searched by kNN, never trained on.
 - ``"world_model"``: ``WorldModelEmbedding``, the run's world model's encoder embedding of a frame.
 - ``"pixels"``: ``PixelFeatures``, downsampled raw pixels (the weakest baseline, needs no training).
 

@@ -187,8 +187,9 @@ class GoalActor:
 def retrieve_for_goal(goal: GoalSpec, run: RunContext, config: ReachConfig,
                       progress: ProgressCallback | None = None,
                       should_stop: Callable[[], bool] | None = None) -> tuple[list[Match], str]:
-    """Fit (or load) the configured phi on the run's frames and rank the run's trajectories for the
-    goal by Eq. (gc-policy); returns all matches (``trajectory`` = position in ``run.trajectories``)
+    """Build the configured phi (``fit`` is shown the run's frames: ``tcn`` loads or trains its kitchen's
+    method-neutral encoder and does not use them), embed the run's frames and rank its trajectories for
+    the goal by Eq. (gc-policy); returns all matches (``trajectory`` = position in ``run.trajectories``)
     and the extractor's name."""
     assert run.trajectories, f"run {run.run_id} has no exploration trajectories to search"
     context = ExtractorContext(kitchen=run.kitchen, data_dir=run.data_dir, device=run.world_model.device,

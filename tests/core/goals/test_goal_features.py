@@ -12,15 +12,23 @@ from core.goals.contrastive import (
     TimeContrastiveEncoder,
     augment,
     cache_path,
+    initial_encoder,
+    load_encoder,
+    provenance,
     sample_triplets,
+    save_encoder,
+    state_digest,
     train_encoder,
 )
 from core.goals.extractor import ExtractorContext, FeatureExtractor
 from core.goals.features import PixelFeatures, extractor_names, make_extractor, register_extractor
+from core.goals.playdata import PlayDataConfig
 from tests.core.goals.synthetic import synthetic_trajectories
 
 TINY = TimeContrastiveConfig(image_size=32, channels=(8, 16, 16), embed_dim=16, steps=60, batch=8,
                              learning_rate=1e-3)
+TINY_PLAY = PlayDataConfig(trajectories_per_target=1, episode_length=3, image_size=32)
+"""phi's random play at test size: the kitchen's 3 target resets, one trajectory of 3 steps each."""
 
 
 def _context(data_dir, world_model=None) -> ExtractorContext:
@@ -58,21 +66,97 @@ def test_training_lowers_the_time_contrastive_loss():
     np.testing.assert_allclose(np.linalg.norm(embeddings, axis=1), 1.0, atol=1e-5)
 
 
-def test_the_tcn_extractor_trains_once_then_loads_the_kitchen_cache(tmp_path):
-    trajectories = synthetic_trajectories(4, 6, size=32)
-    first = CachedTimeContrastive(_context(tmp_path), TINY)
+def test_the_tcn_extractor_trains_once_on_random_play_then_loads_the_kitchen_cache(tmp_path):
+    run_frames = synthetic_trajectories(4, 6, size=32)
+    first = CachedTimeContrastive(_context(tmp_path), TINY, data=TINY_PLAY)
     assert first.encoder is None
-    first.fit(trajectories)
+    first.fit(run_frames)
     path = cache_path(tmp_path, "kitchen1")
     assert path.exists()
-    assert first.metadata["kitchen"] == "kitchen1" and first.metadata["frames"] == 28
-    second = CachedTimeContrastive(_context(tmp_path), TINY)
+    # Trained on the kitchen's random play (3 targets x 1 trajectory of 3 steps), not on the run's 28 frames
+    assert first.metadata["kitchen"] == "kitchen1" and first.metadata["frames"] == 3 * 4
+    assert first.metadata["provenance"] == provenance("kitchen1", TINY, TINY_PLAY)
+    assert first.metadata["provenance"]["data"]["reset_seeds"] == [30_000, 30_001, 30_002]
+    assert first.metadata["weights_sha256"] == state_digest(first.encoder)
+    second = CachedTimeContrastive(_context(tmp_path), TINY, data=TINY_PLAY)
     assert second.encoder is not None and second.metadata == first.metadata
-    second.fit(trajectories)  # loaded from the cache: no retraining, same weights
-    frames = trajectories[0]
+    second.fit(run_frames)  # loaded from the cache: no retraining, same weights
+    frames = run_frames[0]
     np.testing.assert_allclose(first.embed(frames), second.embed(frames), atol=1e-6)
-    refit = CachedTimeContrastive(_context(tmp_path), TINY, refit=True)
+    refit = CachedTimeContrastive(_context(tmp_path), TINY, refit=True, data=TINY_PLAY)
     assert refit.encoder is None
+
+
+def test_a_cache_of_another_provenance_is_retrained_not_reused(tmp_path):
+    import dataclasses
+
+    cached = CachedTimeContrastive(_context(tmp_path), TINY, data=TINY_PLAY)
+    cached.fit([])
+    other_seeds = dataclasses.replace(TINY_PLAY, seed=40_000)
+    other_steps = dataclasses.replace(TINY, steps=TINY.steps + 5)
+    previous = cached.metadata["provenance"]
+    for config, data in [(TINY, other_seeds), (other_steps, TINY_PLAY)]:
+        events = []
+        context = ExtractorContext(kitchen="kitchen1", data_dir=tmp_path, device=torch.device("cpu"),
+                                   progress=events.append)
+        stale = CachedTimeContrastive(context, config, data=data)
+        assert stale.encoder is None and stale.stale == previous
+        stale.fit([])
+        assert any("retraining phi" in event.get("message", "") for event in events)
+        assert stale.metadata["provenance"] == provenance("kitchen1", config, data)
+        reloaded = CachedTimeContrastive(_context(tmp_path), config, data=data)
+        assert reloaded.encoder is not None and reloaded.metadata == stale.metadata
+        previous = stale.metadata["provenance"]
+    assert CachedTimeContrastive(_context(tmp_path), other_steps, data=TINY_PLAY).metadata["frames"] == 3 * 4
+    # An old cache without provenance (trained on a run's data) is never reused either
+    save_encoder(initial_encoder(TINY), cache_path(tmp_path, "kitchen1"), {"kitchen": "kitchen1", "frames": 28})
+    assert CachedTimeContrastive(_context(tmp_path), TINY, data=TINY_PLAY).encoder is None
+
+
+def test_phi_is_the_same_whichever_methods_run_reaches_first(tmp_path, monkeypatch):
+    """Two runs of different methods reach in one data directory, in both orders: the cached phi's weights
+    hash the same, equal to phi trained with no run at all, and the second run's reach reuses the cache."""
+    from core.goals import features
+    from core.goals.goal import GoalSpec
+    from core.goals.reach import ReachConfig, RunContext, retrieve_for_goal
+    from core.models import WorldModel
+    from core.models.config import WorldModelConfig
+    from core.types import Trajectory
+
+    monkeypatch.setitem(features._REGISTRY, "tcn", lambda context: CachedTimeContrastive(context, TINY, data=TINY_PLAY))
+    torch.manual_seed(0)
+    model = WorldModel(WorldModelConfig.tiny())
+
+    def run(method: str, seed: int) -> RunContext:
+        trajectories = []
+        for index, frames in enumerate(synthetic_trajectories(3, 4, size=32, seed=seed)):
+            steps = len(frames) - 1
+            trajectories.append((index, Trajectory(
+                frames=frames, actions=np.zeros((steps, 7), np.float32), proprio=np.zeros((steps + 1, 15), np.float32),
+                change=np.zeros((steps + 1, 1, 1), bool), change_sum=np.zeros(steps + 1, np.float32),
+                object_state=np.zeros((steps + 1, 4), np.float32), phase="explore")))
+        return RunContext(run_id=seed, kitchen="kitchen1", target="cabinet", method=method, seed=0, world_model=model,
+                          cem=None, labeller=lambda frames: frames, make_env=lambda: None, trajectories=trajectories,
+                          data_dir=data_dir)
+
+    goal = GoalSpec(image=synthetic_trajectories(1, 2, size=32, seed=5)[0][-1], kitchen="kitchen1", target="cabinet",
+                    source="uploaded")
+    digests = []
+    for order in (("alan", "random"), ("random", "alan")):
+        data_dir = tmp_path / "-".join(order)
+        torch.manual_seed(len(digests) + 7)  # the global RNG's state must not matter either
+        for method in order:
+            events = []
+            retrieve_for_goal(goal, run(method, seed={"alan": 1, "random": 2}[method]), ReachConfig(), events.append)
+            trained = [event for event in events if event.get("kind") == "features"]
+            assert bool(trained) == (method == order[0]), "only the first reach trains phi"
+        encoder, metadata = load_encoder(cache_path(data_dir, "kitchen1"))
+        assert metadata["weights_sha256"] == state_digest(encoder)
+        digests.append(metadata["weights_sha256"])
+    assert digests[0] == digests[1]
+    alone = CachedTimeContrastive(_context(tmp_path / "no-run"), TINY, data=TINY_PLAY)
+    alone.fit([])
+    assert alone.metadata["weights_sha256"] == digests[0]
 
 
 def test_the_registry_builds_the_builtin_and_plugged_in_extractors(tmp_path):
@@ -125,7 +209,7 @@ def test_feature_training_stops_when_asked(tmp_path):
     calls = iter(range(3))
     context = ExtractorContext(kitchen="kitchen2", data_dir=tmp_path, device=torch.device("cpu"),
                                should_stop=lambda: next(calls, None) is None)
-    extractor = CachedTimeContrastive(context, TINY)
+    extractor = CachedTimeContrastive(context, TINY, data=TINY_PLAY)
     with pytest.raises(Cancelled):
         extractor.fit(synthetic_trajectories(3, 4, size=32))
     assert not cache_path(tmp_path, "kitchen2").exists(), "a cancelled fit caches nothing"
