@@ -88,7 +88,9 @@ def collect_play_data(kitchen: str, config: PlayDataConfig = PlayDataConfig(),
                 trajectory, _ = collect_trajectory(env, actor, _no_change, "random",
                                                    seed=reset_seed if index == 0 else None)
                 trajectories.append(np.asarray(trajectory.frames))
-                emit({"kind": "status", "message": f"phi's random play in {kitchen}: {len(trajectories)}/{total}"})
+                if len(trajectories) % 8 == 0 or len(trajectories) == total:
+                    emit({"kind": "status",
+                          "message": f"phi's random play in {kitchen}: {len(trajectories)}/{total} trajectories"})
         finally:
             env.close()
     return trajectories
