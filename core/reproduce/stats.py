@@ -70,3 +70,34 @@ def exact_bootstrap(values: Sequence[float], level: float = LEVEL) -> Interval:
     means = np.array([array[list(rows)].mean() for rows in itertools.product(range(len(array)), repeat=len(array))])
     low, high = _quantiles(means, level)
     return Interval(float(array.mean()), float(low), float(high), len(array), level)
+
+
+@dataclass(frozen=True)
+class Agreement:
+    """Two raters' binary verdicts on the same items (here the operators' and the oracle's).
+
+    ``kappa`` is Cohen's kappa, (p_o - p_e) / (1 - p_e) with p_e from each rater's own success rate;
+    None when it is undefined (no items, or both raters gave one and the same class to every item).
+    """
+
+    count: int
+    agree: int
+    human_success: int
+    oracle_success: int
+    rate: float | None
+    kappa: float | None
+
+
+def agreement(pairs: Sequence[tuple[bool, bool]]) -> Agreement:
+    """Agreement of (human, oracle) verdict pairs: the count, the agreeing fraction and Cohen's kappa
+    (the formula of ``storage.crud.agreement.agreement_stats``, behind ``/api/labels/agreement``)."""
+    count = len(pairs)
+    human = sum(bool(h) for h, _ in pairs)
+    oracle = sum(bool(o) for _, o in pairs)
+    agree = sum(bool(h) == bool(o) for h, o in pairs)
+    kappa = None
+    if count:
+        expected = (human * oracle + (count - human) * (count - oracle)) / count**2
+        if expected < 1:
+            kappa = (agree / count - expected) / (1 - expected)
+    return Agreement(count, agree, human, oracle, agree / count if count else None, kappa)

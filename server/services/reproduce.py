@@ -265,7 +265,8 @@ def _goal_result(sessions: sessionmaker[Session], entry: RunEntry, goal_id: int)
 
 def _records(engine: sa.Engine, config: ReproduceConfig, manifest: Manifest
              ) -> tuple[list[ExplorationRecord], list[GoalTrialRecord]]:
-    """The report's records of every run in the manifest, read back from the store."""
+    """The report's records of every run in the manifest, read back from the store (a trajectory's
+    ``human_success``: the majority of its current labels, as ``/api/labels/agreement`` counts it)."""
     from core.reproduce import ExplorationRecord, GoalTrialRecord
 
     exploration_records, trials = [], []
@@ -275,9 +276,11 @@ def _records(engine: sa.Engine, config: ReproduceConfig, manifest: Manifest
             if entry is None or not entry.explored:
                 continue
             count = crud.count_trajectories(session, TrajectoryFilter(run_id=entry.run_id))
+            human = crud.human_verdicts(session, entry.run_id)
             for row in crud.list_trajectory_summaries(session, TrajectoryFilter(run_id=entry.run_id), limit=count):
                 exploration_records.append(ExplorationRecord(key.target, key.method, key.seed, entry.run_id,
-                                                             row._mapping["index"], row.phase, bool(row.success)))
+                                                             row._mapping["index"], row.phase, bool(row.success),
+                                                             human.get(row.id)))
             goal_id = manifest.goals.get(key.target)
             if goal_id is None or not entry.reached:
                 continue
