@@ -1,8 +1,10 @@
-"""The results file summarised: per (preset, object, method), the mean successes over seeds with a
-bootstrap 90 % interval, and issue 14's pre-registered bar judged on it (docs/science.md, "The plan").
+"""The results files summarised: per (preset, object, method), the mean successes over seeds with a
+bootstrap 90 % interval, and issue 14's pre-registered bar judged on it (docs/science.md, "The plan");
+and the goal-reaching success rate per seed with its mean and interval over seeds (Table I's cells).
 
 Reads ``docs/results/exploration.csv`` (one row per finished run, written by ``alan reproduce --results``
-from the store); nothing here is typed in by hand. ``alan results`` prints it.
+from the store) and ``docs/results/goals.csv`` (one row per run's goal trials, ``--goal-results``);
+nothing here is typed in by hand. ``alan results [--goals]`` prints them.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from core.goals.results import METHOD_ORDER, TARGET_ORDER
-from core.reproduce.report import RESULT_COLUMNS, RunResult
+from core.reproduce.report import GOAL_COLUMNS, RESULT_COLUMNS, GoalResult, RunResult
 from core.reproduce.stats import Interval, bootstrap_interval
 
 BAR_TARGETS = ("cabinet", "knife", "fridge")
@@ -114,4 +116,59 @@ def format_summary(cells: Sequence[Cell], verdicts: Sequence[Verdict] = ()) -> s
         lines += ["", "Bar (issue 14, pre-registered): ALAN's mean above LEXA's and random's on each object, "
                   "and ALAN lifting the knife.", ""]
         lines += [f"- {verdict.target}: {verdict.reason}" for verdict in verdicts]
+    return "\n".join(lines) + "\n"
+
+
+def read_goal_results(path: Path) -> list[GoalResult]:
+    with open(path, newline="") as handle:
+        reader = csv.DictReader(handle)
+        assert tuple(reader.fieldnames or ()) == GOAL_COLUMNS, (path, reader.fieldnames)
+        return [GoalResult(row["kitchen"], row["target"], row["method"], int(row["seed"]), row["preset"],
+                           int(row["trials"]), int(row["successes"])) for row in reader]
+
+
+@dataclass(frozen=True)
+class GoalCell:
+    """One (preset, object, method) of the goal table: each seed's trials, successes and success rate,
+    and the mean rate over seeds with its bootstrap interval. A seed with no trial has no rate and is
+    left out of the mean (``interval`` is None when no seed has a trial)."""
+
+    preset: str
+    kitchen: str
+    target: str
+    method: str
+    seeds: tuple[int, ...]
+    trials: tuple[int, ...]
+    successes: tuple[int, ...]
+    rates: tuple[float | None, ...]
+    interval: Interval | None = field(compare=False)
+
+
+def summarize_goals(results: Sequence[GoalResult]) -> list[GoalCell]:
+    groups: dict[tuple[str, str, str, str], list[GoalResult]] = {}
+    for result in results:
+        groups.setdefault((result.preset, result.kitchen, result.target, result.method), []).append(result)
+    cells = []
+    for (preset, kitchen, target, method), runs in groups.items():
+        runs = sorted(runs, key=lambda run: run.seed)
+        rates = tuple(run.successes / run.trials if run.trials else None for run in runs)
+        judged = [rate for rate in rates if rate is not None]
+        cells.append(GoalCell(preset, kitchen, target, method, tuple(run.seed for run in runs),
+                              tuple(run.trials for run in runs), tuple(run.successes for run in runs), rates,
+                              bootstrap_interval(judged) if judged else None))
+    return sorted(cells, key=lambda cell: (cell.preset, _rank(cell.target, TARGET_ORDER),
+                                           _rank(cell.method, METHOD_ORDER)))
+
+
+def format_goal_summary(cells: Sequence[GoalCell]) -> str:
+    """A Markdown table: per (preset, object, method) each seed's successes / trials and the mean success
+    rate over seeds with its bootstrap 90 % interval."""
+    lines = ["| preset | object | method | seeds | successes per seed | mean rate [90 % interval] |",
+             "|---|---|---|---|---|---|"]
+    for cell in cells:
+        per_seed = ", ".join(f"s{seed}: {count}/{trials}" for seed, count, trials
+                             in zip(cell.seeds, cell.successes, cell.trials, strict=True))
+        mean = "no trials" if cell.interval is None else cell.interval.format(2)
+        lines.append(f"| {cell.preset} | {cell.kitchen}/{cell.target} | {cell.method} | {len(cell.seeds)} | "
+                     f"{per_seed} | {mean} |")
     return "\n".join(lines) + "\n"

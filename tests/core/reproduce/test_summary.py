@@ -6,8 +6,17 @@ import sys
 
 import pytest
 
-from core.reproduce import RunResult, merge_results
-from core.reproduce.summary import format_summary, judge_bar, read_results, summarize
+from core.reproduce import GoalResult, RunResult, merge_goal_results, merge_results
+from core.reproduce.stats import exact_bootstrap
+from core.reproduce.summary import (
+    format_goal_summary,
+    format_summary,
+    judge_bar,
+    read_goal_results,
+    read_results,
+    summarize,
+    summarize_goals,
+)
 
 
 def _row(target, method, seed, successes, kitchen=None):
@@ -68,4 +77,53 @@ def test_alan_results_cli_prints_the_table_and_json(tmp_path):
     broken = tmp_path / "broken.csv"
     broken.write_text("a,b\n1,2\n")
     failed = subprocess.run([sys.executable, "-m", "server.cli", "results", str(broken)], capture_output=True, text=True)
+    assert failed.returncode != 0 and "is not a results file" in failed.stderr
+
+
+def _goal(target, method, seed, successes, trials=10, preset="paper"):
+    kitchen = "kitchen2" if target in ("fridge", "shelf") else "kitchen1"
+    return GoalResult(kitchen, target, method, seed, preset, trials, successes)
+
+
+def test_goal_results_give_each_seeds_rate_and_the_mean_with_its_interval(tmp_path):
+    path = tmp_path / "goals.csv"
+    merge_goal_results(path, [_goal("knife", "alan", 1, 7), _goal("knife", "alan", 0, 3), _goal("knife", "alan", 2, 5),
+                              _goal("cabinet", "random", 0, 0), _goal("cabinet", "random", 1, 0, trials=0),
+                              _goal("cabinet", "lexa", 0, 2, preset="small")])
+    cells = summarize_goals(read_goal_results(path))
+    assert [(cell.preset, cell.target, cell.method) for cell in cells] == [
+        ("paper", "cabinet", "random"), ("paper", "knife", "alan"), ("small", "cabinet", "lexa")]
+    knife = cells[1]
+    assert knife.seeds == (0, 1, 2) and knife.rates == (0.3, 0.7, 0.5)
+    # The known case: the exact bootstrap of (0.3, 0.7, 0.5) over all 27 resamples, which 10 000 draws approach.
+    exact = exact_bootstrap([0.3, 0.7, 0.5])
+    assert knife.interval.mean == pytest.approx(0.5)
+    assert knife.interval.low == pytest.approx(exact.low, abs=0.03) and knife.interval.high == pytest.approx(exact.high,
+                                                                                                              abs=0.03)
+    assert knife.interval.low < 0.5 < knife.interval.high
+    random = cells[0]
+    assert random.rates == (0.0, None) and random.interval.n == 1, "a seed without trials has no rate"
+    table = format_goal_summary(cells)
+    assert "| paper | kitchen1/knife | alan | 3 | s0: 3/10, s1: 7/10, s2: 5/10 | 0.50 [" in table
+    assert "| paper | kitchen1/cabinet | random | 2 | s0: 0/10, s1: 0/0 | 0.00 (1 seed) |" in table
+
+
+def test_alan_results_cli_summarises_the_goal_results(tmp_path):
+    exploration, goals = tmp_path / "exploration.csv", tmp_path / "goals.csv"
+    merge_goal_results(goals, [_goal("fridge", "alan", seed, count) for seed, count in enumerate([2, 4, 6])])
+    out = tmp_path / "summary.md"
+    command = [sys.executable, "-m", "server.cli", "results", "--goals", str(goals), "--json", "--out", str(out)]
+    only_goals = json.loads(subprocess.run(command, capture_output=True, text=True, check=True, cwd=tmp_path).stdout)
+    assert list(only_goals) == ["goals"], "no exploration.csv at the default path: the goals alone"
+    (fridge,) = only_goals["goals"]
+    assert fridge["rates"] == [0.2, 0.4, 0.6] and fridge["mean"] == pytest.approx(0.4)
+    assert fridge["low"] < 0.4 < fridge["high"] and fridge["level"] == 0.9
+    assert "| paper | kitchen2/fridge | alan | 3 | s0: 2/10, s1: 4/10, s2: 6/10 | 0.40 [" in out.read_text()
+
+    merge_results(exploration, _grid([3, 2, 4], [1, 0, 2], [0, 1, 0]))
+    both = subprocess.run([sys.executable, "-m", "server.cli", "results", str(exploration), "--goals", str(goals)],
+                          capture_output=True, text=True, check=True).stdout
+    assert "- cabinet: met" in both and "Goal reaching" in both and "kitchen2/fridge | alan" in both
+    failed = subprocess.run([sys.executable, "-m", "server.cli", "results", "--goals", str(exploration)],
+                            capture_output=True, text=True, cwd=tmp_path)
     assert failed.returncode != 0 and "is not a results file" in failed.stderr
