@@ -28,7 +28,9 @@ class PlayDataConfig:
     """How many random-play trajectories per target reset, their length and image size, and the seeds.
 
     The default is 16 trajectories per target, 3 targets per kitchen: 48 trajectories of 20 steps
-    (1 008 frames) at the paper preset's 128 x 128, about 100 s to render on one core. Target ``t``
+    (1 008 frames) at the paper preset's 128 x 128. Measured on the shared 2-core machine at load
+    average about 9 (one torch thread): 258 s to render, 253 s to train the default encoder on it,
+    once per kitchen. Target ``t``
     (its index in ``core.kitchen.layout.KITCHENS``) starts a fresh kitchen with reset seed
     ``seed + t``; trajectory ``i`` of it acts with ``np.random.SeedSequence([seed + t, i, 7])``.
     """
