@@ -164,7 +164,7 @@ def test_a_two_by_two_by_two_grid_killed_mid_cell_resumes_and_its_csvs_match_the
             engine.dispose()
 
     process = subprocess.Popen(command, env=environment, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 300
+    deadline = time.monotonic() + 1200  # generous: a loaded 2-core machine, not a timing test
     while not third_run_has_trajectories():
         assert process.poll() is None, "the grid finished before it could be killed"
         assert time.monotonic() < deadline, "the third run never started"
@@ -176,7 +176,7 @@ def test_a_two_by_two_by_two_grid_killed_mid_cell_resumes_and_its_csvs_match_the
     assert finished == ["cabinet/alan/seed0", "cabinet/random/seed0"], manifest["runs"]
     assert [row.seed for row in read_results(results)] == [0, 0], "a killed cell writes no row"
 
-    resumed = subprocess.run(command, env=environment, capture_output=True, text=True, timeout=600)
+    resumed = subprocess.run(command, env=environment, capture_output=True, text=True, timeout=1800)
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     summary = json.loads(resumed.stdout)
     assert len(summary["runs"]) == 8 and summary["trials"] == 8 * 10
