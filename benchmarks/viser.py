@@ -1,4 +1,4 @@
-"""How much the Viser view slows the sampler: kitchen steps per second with and without the view watching.
+"""How much the Viser view slows the sampler: kitchen steps per second with and without a browser watching.
 
 Run: ``MUJOCO_GL=egl .venv/bin/python -m benchmarks.viser --json`` (not one of ``alan bench``'s figures).
 """
@@ -17,11 +17,13 @@ from typing import Any
 import numpy as np
 
 from benchmarks.live import free_port
+from benchmarks.viser_client import HeadlessClient, wait_for_session
 
 
 def sampler_rate(data_dir: Path, with_view: bool, trajectories: int = 4, image_size: int = 128) -> dict[str, Any]:
     """Run the sampler (random actions, 20-step trajectories into the store) on a worker thread, as a lab
-    job does, with the Viser view watching the run (``with_view``) or off; return its rates.
+    job does, with one (headless) browser of the Viser view watching the run (``with_view``) or the view
+    off; return its rates.
 
     The change labeller is left out (all-False change images): it costs the same with or without the
     view, and the figure of interest is what the view takes from the kitchen's stepping and rendering.
@@ -37,6 +39,7 @@ def sampler_rate(data_dir: Path, with_view: bool, trajectories: int = 4, image_s
     lab = Lab.open(settings)
     view = ViserView(settings, lab)
     result: dict[str, Any] = {}
+    client: HeadlessClient | None = None
     try:
         with lab.sessions() as session:
             run_id = crud.create_run(session, kitchen="kitchen1", target="cabinet", method="random", preset="smoke").id
@@ -46,7 +49,8 @@ def sampler_rate(data_dir: Path, with_view: bool, trajectories: int = 4, image_s
             while view.status == "starting" and time.monotonic() < deadline:
                 time.sleep(0.2)
             assert view.status == "ready", view.status
-            view.watch(run_id)
+            client = HeadlessClient(settings.viser_port)
+            wait_for_session(view, set()).watch(run_id)
 
         def sample() -> None:
             env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=image_size)
@@ -80,6 +84,8 @@ def sampler_rate(data_dir: Path, with_view: bool, trajectories: int = 4, image_s
         result["view_updates"] = view.updates
         result["view_loop_cpu_fraction"] = view.busy_seconds / result["wall_seconds"]
     finally:
+        if client is not None:
+            client.close()
         view.stop()
         lab.close()
     return {"with_view": with_view, **result}

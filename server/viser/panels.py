@@ -1,11 +1,11 @@
-"""The Viser view's side panels: kitchen and object, new run, jobs, goals, replay with labels, successes chart."""
+"""One browser's side panels in the Viser view: operator, kitchen and object, new run, jobs, goals, replay with labels, chart."""
 
 from __future__ import annotations
 
 import io
 import logging
 import threading
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 import viser
@@ -15,6 +15,8 @@ from core.catalog import catalog
 from server.errors import Conflict, TooLarge, Unprocessable, UnsupportedMedia
 from server.schemas import RunCreate
 from server.viser.replay import ReplayHost, ReplayPanel
+from server.viser.scene import PREVIEW_SIZE
+from server.viser.signin import SignIn
 
 if TYPE_CHECKING:
     # viser does not export the progress bar's handle type at its top level.
@@ -28,8 +30,26 @@ log = logging.getLogger("alan.viser")
 NO_RUN = "(preview)"
 
 
+class JobRow(NamedTuple):
+    """What a job's progress bar shows."""
+
+    kind: str
+    run_id: int | None
+    status: str
+    progress: float
+
+
+def live_jobs(lab: Lab) -> dict[int, JobRow]:
+    """The queued and running jobs by id, from the Job table (which the workers throttle-write)."""
+    from storage.models import Job, Status
+
+    with lab.read_sessions() as session:
+        live = session.query(Job).filter(Job.status.in_((Status.QUEUED, Status.RUNNING))).order_by(Job.id).all()
+        return {job.id: JobRow(job.kind, job.run_id, job.status.value, float(job.progress)) for job in live}
+
+
 class PanelHost(ReplayHost, Protocol):
-    """What the panels need of the view (``server.viser.view.ViserView``), so that they need not import it."""
+    """What the panels need of their browser's session (``server.viser.session.ClientSession``)."""
 
     kitchen: str
     picked: str | None
@@ -43,24 +63,31 @@ class PanelHost(ReplayHost, Protocol):
 
 
 class OperatorPanels:
-    """The GUI of the Viser view. Every action goes through the same server code as the HTTP API
-    (``server.services`` and ``server.schemas`` validation), so both surfaces agree."""
+    """One browser's GUI (``gui`` is its ``client.gui``). Every action goes through the same server code
+    as the HTTP API (``server.services`` and ``server.schemas`` validation), so both surfaces agree.
 
-    def __init__(self, server: viser.ViserServer, lab: Lab, view: PanelHost) -> None:
-        self.server = server
+    Looking is open to anyone who reaches the port; acting (starting runs, adding goals, labelling)
+    needs the browser's operator (``SignIn``): the controls stay disabled until a token works, and each
+    action checks the token again and is done as that operator.
+    """
+
+    def __init__(self, gui: viser.GuiApi, lab: Lab, view: PanelHost) -> None:
         self.lab = lab
         self.view = view
-        self.gui = server.gui
+        self.gui = gui
         self._job_bars: dict[int, GuiProgressBarHandle] = {}
         self._jobs_lock = threading.Lock()
+        self._last_jobs: set[int] = set()
         self.status = self.gui.add_markdown("Pick an object: click it in 3D or choose it below.")
+        self.signin = SignIn(gui, lab, self.on_operator)
         self._build_scene_panel()
         self._build_run_panel()
         self.jobs_folder = self.gui.add_folder("Jobs")
         with self.jobs_folder:
             self.no_jobs = self.gui.add_markdown("No running jobs.")
-        self.replay = ReplayPanel(server, lab, view, self.say)
+        self.replay = ReplayPanel(gui, lab, view, self.say, self.require_operator)
         self._build_goal_panel()
+        self.on_operator(None)
         self.refresh_runs()
         if view.picked is not None:
             self.on_pick(view.picked)
@@ -71,6 +98,24 @@ class OperatorPanels:
         """The one-line status shown at the top of the panel (also what the browser test reads)."""
         self.status.content = text
 
+    # Operator
+
+    def on_operator(self, name: str | None) -> None:
+        """The browser signed in as ``name`` (None: signed out): enable or disable what mutates the lab."""
+        signed_in = name is not None
+        self.start_button.disabled = not signed_in or self.view.picked is None
+        self.goal_upload.disabled = self.goal_capture.disabled = not signed_in
+        self.replay.set_signed_in(signed_in)
+        self.run_note.content = "" if signed_in else "Sign in (top of the panel) to start runs."
+        self.goal_note.content = "" if signed_in else "Sign in (top of the panel) to add goals."
+
+    def require_operator(self, action: str) -> str | None:
+        """The signed-in operator's name, its token checked again now; None, with the reason shown, otherwise."""
+        name = self.signin.operator()
+        if name is None:
+            self.say(f"Read-only: sign in with an operator token to {action}.")
+        return name
+
     # Kitchen, object and camera
 
     def _build_scene_panel(self) -> None:
@@ -78,7 +123,9 @@ class OperatorPanels:
             self.kitchen = self.gui.add_dropdown("Kitchen", catalog().kitchen_names, initial_value=self.view.kitchen)
             self.watch = self.gui.add_dropdown("Watch run", (NO_RUN,), initial_value=NO_RUN)
             self.object = self.gui.add_dropdown("Object", ("(none)", *catalog().targets[self.view.kitchen]), initial_value="(none)")
-            self.camera = self.gui.add_image(np.zeros((128, 128, 3), dtype=np.uint8), label="policy camera, masks overlaid")
+            self.camera = self.gui.add_image(
+                np.zeros((PREVIEW_SIZE, PREVIEW_SIZE, 3), dtype=np.uint8), label="picked object's mask (policy camera)"
+            )
 
         @self.kitchen.on_update
         def _(_event: viser.GuiEvent) -> None:
@@ -108,7 +155,7 @@ class OperatorPanels:
         """An object was picked (in 3D or in the dropdown): it becomes the mask of new runs."""
         self.object.value = label
         self.run_target.content = f"Target (mask): **{self.view.kitchen} / {label}**"
-        self.start_button.disabled = False
+        self.start_button.disabled = self.signin.operator_name is None
         self.say(f"Picked **{label}**: its point cloud and the arm's reset target are shown.")
         self.refresh_camera()
 
@@ -119,10 +166,12 @@ class OperatorPanels:
 
     def refresh_runs(self) -> None:
         """Fill the "watch run" dropdown from the runs table."""
+        from server.services.runs import is_reach_run
         from storage.crud.runs import list_runs
 
         with self.lab.read_sessions() as session:
-            runs = list_runs(session, limit=200)
+            # Goal-reaching trials sit in hidden companion runs: nothing to watch there.
+            runs = [run for run in list_runs(session, limit=200) if not is_reach_run(run)]
             options = [f"#{run.id} {run.method} {run.kitchen}/{run.target} seed {run.seed}" for run in runs]
         current = self.watch.value
         self.watch.options = (NO_RUN, *options)
@@ -133,6 +182,7 @@ class OperatorPanels:
     def _build_run_panel(self) -> None:
         with self.gui.add_folder("New run"):
             self.run_target = self.gui.add_markdown("Target (mask): pick an object first.")
+            self.run_note = self.gui.add_markdown("")
             self.methods = {
                 method.name: self.gui.add_checkbox(method.name, initial_value=method.name == "alan", hint=method.description)
                 for method in catalog().methods
@@ -158,6 +208,9 @@ class OperatorPanels:
         if self.view.picked is None:
             self.say("Pick an object first.")
             return []
+        operator = self.require_operator("start runs")
+        if operator is None:
+            return []
         try:
             seeds = [int(part) for part in self.seeds.value.replace(" ", "").split(",") if part]
             request = RunCreate(
@@ -175,7 +228,8 @@ class OperatorPanels:
         except (Conflict, Unprocessable) as error:
             self.say(f"Not started ({error.status}): {error.detail}")
             return []
-        self.say(f"Started run(s) {', '.join(f'#{run_id}' for run_id in run_ids)}.")
+        log.info("operator %s started run(s) %s from the Viser view", operator, run_ids)
+        self.say(f"Started run(s) {', '.join(f'#{run_id}' for run_id in run_ids)} as {operator}.")
         self.refresh_runs()
         self.watch.value = next(option for option in self.watch.options if option.startswith(f"#{run_ids[0]} "))
         return run_ids
@@ -183,12 +237,10 @@ class OperatorPanels:
     # Jobs
 
     def refresh_jobs(self) -> None:
-        """One progress bar per live job, updated from the Job table (which the workers throttle-write)."""
-        from storage.models import Job, Status
+        self.show_jobs(live_jobs(self.lab))
 
-        with self.lab.read_sessions() as session:
-            live = session.query(Job).filter(Job.status.in_((Status.QUEUED, Status.RUNNING))).order_by(Job.id).all()
-            rows = {job.id: (job.kind, job.run_id, job.status.value, job.progress) for job in live}
+    def show_jobs(self, rows: dict[int, JobRow]) -> None:
+        """One progress bar per live job (``live_jobs``); the watch list follows when jobs come or go."""
         with self._jobs_lock:
             for job_id in set(self._job_bars) - set(rows):
                 self._job_bars.pop(job_id).remove()
@@ -200,7 +252,7 @@ class OperatorPanels:
                     bar.value = 100.0 * float(progress)
                     bar.label = f"job {job_id} {kind} run #{run_id} {status} {100 * progress:.0f} %"
             self.no_jobs.visible = not rows
-        if set(rows) != getattr(self, "_last_jobs", set()):
+        if set(rows) != self._last_jobs:
             self._last_jobs = set(rows)
             self.refresh_runs()
 
@@ -208,6 +260,7 @@ class OperatorPanels:
 
     def _build_goal_panel(self) -> None:
         with self.gui.add_folder("Goal image", expand_by_default=False):
+            self.goal_note = self.gui.add_markdown("")
             self.goal_upload = self.gui.add_upload_button("Upload goal image", mime_type="image/*", icon=viser.Icon.UPLOAD)
             self.goal_capture = self.gui.add_button("Capture goal in simulator", icon=viser.Icon.CAMERA)
             self.goal_image = self.gui.add_image(np.zeros((128, 128, 3), dtype=np.uint8), label="latest goal")
@@ -234,6 +287,9 @@ class OperatorPanels:
         target = self._goal_target()
         if target is None:
             return None
+        operator = self.require_operator("add goals")
+        if operator is None:
+            return None
         suffix = name.rsplit(".", 1)[-1].lower()
         by_suffix = {kind.split("/")[1]: kind for kind in ACCEPTED_TYPES} | {"jpg": "image/jpeg"}
         content_type = by_suffix.get(suffix, f"application/x-{suffix}")
@@ -244,7 +300,8 @@ class OperatorPanels:
             self.say(f"Goal refused ({error.status}): {error.detail}")
             return None
         self.goal_image.image = _decode_png(goal.image_png)
-        self.say(f"Goal #{goal.id} uploaded for {self.view.kitchen}/{target}.")
+        log.info("operator %s uploaded goal #%s from the Viser view", operator, goal.id)
+        self.say(f"Goal #{goal.id} uploaded for {self.view.kitchen}/{target} by {operator}.")
         return goal.id
 
     def capture_goal(self) -> int | None:
@@ -254,6 +311,9 @@ class OperatorPanels:
         target = self._goal_target()
         if target is None:
             return None
+        operator = self.require_operator("add goals")
+        if operator is None:
+            return None
         self.say(f"Capturing a {target} goal…")
         try:
             goal = store_capture(self.lab, self.view.kitchen, target)
@@ -261,7 +321,8 @@ class OperatorPanels:
             self.say(f"Capture failed ({error.status}): {error.detail}")
             return None
         self.goal_image.image = _decode_png(goal.image_png)
-        self.say(f"Goal #{goal.id} captured for {self.view.kitchen}/{target}.")
+        log.info("operator %s captured goal #%s from the Viser view", operator, goal.id)
+        self.say(f"Goal #{goal.id} captured for {self.view.kitchen}/{target} by {operator}.")
         return goal.id
 
     def on_new_trajectory(self, run_id: int, count: int) -> None:

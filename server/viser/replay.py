@@ -14,15 +14,12 @@ if TYPE_CHECKING:
     from core.types import Trajectory
     from server.lab import Lab
 
-VIEW_LABELLER = "viser"
-"""Labeller name used when the operator does not type one (the Viser view has no token)."""
-
 CURVES: tuple[tuple[Literal["oracle", "human"], str], ...] = (("oracle", "solid"), ("human", "dot"))
 """The chart's two curves: whose verdicts count, and the line's dash."""
 
 
 class ReplayHost(Protocol):
-    """What the replay panel needs of the view (``server.viser.view.ViserView``), so it need not import it."""
+    """What the replay panel needs of its browser's session (``server.viser.session.ClientSession``)."""
 
     watched_run: int | None
 
@@ -33,22 +30,27 @@ class ReplayHost(Protocol):
 class ReplayPanel:
     """Replays the watched run's trajectories in the mirror and the frame image, and labels them.
 
-    Labels go through ``storage.crud.set_label``, the code behind ``PUT /api/trajectories/{id}/label``.
+    Labels go through ``storage.crud.set_label``, the code behind ``PUT /api/trajectories/{id}/label``,
+    under the signed-in operator's name: ``operator(action)`` checks the browser's token again and
+    returns that name, or None (and says why) when nobody is signed in.
     """
 
-    def __init__(self, server: viser.ViserServer, lab: Lab, view: ReplayHost, say: Callable[[str], None]) -> None:
+    def __init__(self, gui: viser.GuiApi, lab: Lab, view: ReplayHost, say: Callable[[str], None],
+                 operator: Callable[[str], str | None]) -> None:
         self.lab = lab
         self.view = view
         self.say = say
-        self.gui = server.gui
+        self.operator = operator
+        self.gui = gui
         self.trajectory: Trajectory | None = None
         self.trajectory_id: int | None = None
+        self.signed_in = False
         self._lock = threading.Lock()
         with self.gui.add_folder("Replay and label"):
             self.which = self.gui.add_slider("Trajectory", min=0, max=1, step=1, initial_value=0, disabled=True)
             self.step = self.gui.add_slider("Step", min=0, max=1, step=1, initial_value=0, disabled=True)
             self.frame = self.gui.add_image(np.zeros((128, 128, 3), dtype=np.uint8), label="stored frame")
-            self.labeller = self.gui.add_text("Labeller", initial_value=VIEW_LABELLER)
+            self.label_note = self.gui.add_markdown("Sign in to label.")
             self.success = self.gui.add_button("Success", color="green", disabled=True)
             self.failure = self.gui.add_button("No success", color="red", disabled=True)
             self.verdicts = self.gui.add_markdown("")
@@ -101,9 +103,15 @@ class ReplayPanel:
             self.trajectory_id = trajectory_id
         self.step.max = self.trajectory.length
         self.step.disabled = False
-        self.success.disabled = self.failure.disabled = False
+        self.set_signed_in(self.signed_in)
         self._set_slider(self.step, 0, self.show_step)
         self.show_verdicts()
+
+    def set_signed_in(self, signed_in: bool) -> None:
+        """Label buttons work only for a signed-in operator and a shown trajectory."""
+        self.signed_in = signed_in
+        self.success.disabled = self.failure.disabled = not signed_in or self.trajectory_id is None
+        self.label_note.content = "" if signed_in else "Sign in to label."
 
     @staticmethod
     def _set_slider(slider: viser.GuiSliderHandle, value: int, apply: Callable[[int], None]) -> None:
@@ -139,7 +147,9 @@ class ReplayPanel:
         if self.trajectory_id is None:
             self.say("No trajectory to label.")
             return
-        labeller = self.labeller.value.strip() or VIEW_LABELLER
+        labeller = self.operator("label")
+        if labeller is None:
+            return
         with self.lab.sessions() as session:
             crud.set_label(session, self.trajectory_id, labeller, success, note="labelled in the Viser view")
         self.say(f"Saved: trajectory {self.trajectory_id} **{'success' if success else 'no success'}** by {labeller}.")

@@ -11,6 +11,7 @@ import pytest
 from PIL import Image
 
 from benchmarks.live import LiveServer
+from server.auth import add_operator
 from server.lab import Lab
 from server.settings import Settings
 from server.viser.panels import OperatorPanels
@@ -100,6 +101,11 @@ def viser_panels(tmp_path):
         goal_image=types.SimpleNamespace(image=None), messages=messages,
     )
     panel._goal_target = lambda: OperatorPanels._goal_target(panel)
+    # Uploading needs a signed-in operator (tests/server/viser/test_signin.py checks the token itself).
+    with lab.sessions() as session:
+        operator, _token = add_operator(session, "uploader")
+        name = operator.name
+    panel.require_operator = lambda _action: name
     panel.add_goal_upload = lambda name, content: OperatorPanels.add_goal_upload(panel, name, content)
     yield panel
     lab.close()

@@ -8,42 +8,50 @@ import pytest
 from benchmarks.live import free_port
 
 
-def test_overlay_tints_only_masked_pixels_and_the_picked_object_more():
-    from server.viser.scene import overlay_masks
+def test_the_preview_tints_and_outlines_only_the_picked_mask():
+    from server.viser.scene import mask_preview
 
-    rgb = np.full((4, 4, 3), 100, dtype=np.uint8)
-    first = np.zeros((4, 4), dtype=bool)
-    first[0, 0] = True
-    second = np.zeros((4, 4), dtype=bool)
-    second[3, 3] = True
-    image = overlay_masks(rgb, {"a": first, "b": second}, ("a", "b"), picked="b")
-    untouched = ~(first | second)
-    assert (image[untouched] == 100).all()
-    assert not (image[0, 0] == 100).all() and not (image[3, 3] == 100).all()
-    # The picked object's tint is stronger: farther from the original pixel.
-    assert np.abs(image[3, 3].astype(int) - 100).sum() > np.abs(image[0, 0].astype(int) - 100).sum() * 1.5
+    rgb = np.full((6, 6, 3), 100, dtype=np.uint8)
+    mask = np.zeros((6, 6), dtype=bool)
+    mask[1:5, 1:5] = True
+    colour = np.array([230.0, 57.0, 70.0], dtype=np.float32)
+    image = mask_preview(rgb, mask, colour)
+    assert (image[~mask] == 100).all()
+    # The mask's border is white, its inside pulled toward the colour.
+    border = mask.copy()
+    border[2:4, 2:4] = False
+    assert (image[border] == 255).all()
+    np.testing.assert_allclose(image[2:4, 2:4].reshape(-1, 3), np.tile(0.45 * 100 + 0.55 * colour, (4, 1)), atol=1)
+    # No picked mask (or an empty one): the camera image as it is.
+    assert (mask_preview(rgb, None, colour) == rgb).all()
+    assert (mask_preview(rgb, np.zeros((6, 6), dtype=bool), colour) == rgb).all()
 
 
 @pytest.fixture(scope="module")
 def scene():
     import viser
 
-    from server.viser.scene import KitchenScene
+    from server.viser.scene import KitchenRenderer, KitchenScene
 
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     picks: list[str] = []
-    kitchen = KitchenScene(server, "kitchen1", on_pick=picks.append)
+    renderer = KitchenRenderer("kitchen1")
+    # Shown to every browser of the server (the view gives each browser its own, on its client handle).
+    kitchen = KitchenScene(server, renderer, on_pick=picks.append)
     kitchen.picks = picks
     yield kitchen
     kitchen.remove()
     server.stop()
+    renderer.close()
 
 
 def test_clicking_an_object_mesh_picks_it_and_shows_its_prior(scene):
     from core.kitchen.priors import PriorConfig, locate
 
+    env = scene.renderer.env
+
     def kitchen_prior(label):
-        return locate(scene.env.prior_frames(PriorConfig()), label, scene.env.detector)
+        return locate(env.prior_frames(PriorConfig()), label, env.detector)
 
     for label in scene.labels:
         handles = scene.pick_handles[label]
@@ -56,9 +64,9 @@ def test_clicking_an_object_mesh_picks_it_and_shows_its_prior(scene):
         points = scene.prior_nodes[0].points
         assert points.ndim == 2 and points.shape[1] == 3 and len(points) > 0
         # The cloud sits on the object's prior part, and the target is the kitchen's own reset target.
-        part = scene.env.part_position(label)
+        part = env.part_position(label)
         assert np.linalg.norm(points.mean(axis=0) - part) < 0.08, (label, points.mean(axis=0), part)
-        prior = scene.call(kitchen_prior, label)
+        prior = scene.renderer.call(kitchen_prior, label)
         target = np.asarray(scene.prior_nodes[1].position)
         np.testing.assert_allclose(target, prior.centre + prior.standoff, atol=1e-4)
 
@@ -72,9 +80,9 @@ def _random_steps(env, seed: int, steps: int) -> dict:
 
 
 def test_the_mirror_follows_stored_records(scene):
-    env = scene.env
-    # The scene's env renders on the scene's render thread (EGL contexts are per thread).
-    info = scene.call(_random_steps, env, 3, 4)
+    env = scene.renderer.env
+    # The kitchen's env renders on its renderer's thread (EGL contexts are per thread).
+    info = scene.renderer.call(_random_steps, env, 3, 4)
     scene.show_record(info["proprio"], info["object_state"])
     # Stored records are float32: the mirror matches the simulation to that precision.
     np.testing.assert_allclose(scene.mirror.qpos[env.ik.qpos_index], env.data.qpos[env.ik.qpos_index], atol=1e-5)
@@ -84,14 +92,14 @@ def test_the_mirror_follows_stored_records(scene):
     np.testing.assert_allclose(scene.mirror.xpos, env.data.xpos, atol=2e-3)
 
 
-def test_the_camera_image_shows_the_detected_masks(scene):
+def test_the_camera_image_shows_the_picked_mask_as_the_detector_finds_it(scene):
+    from server.viser.scene import PREVIEW_SIZE
+
     scene.pick("cabinet")
-    raw, masks = scene.call(scene._camera)
+    raw, masks = scene.renderer.camera(scene.mirror.qpos.copy(), PREVIEW_SIZE)
     image = scene.camera_image()
-    assert image.shape == raw.shape and image.dtype == np.uint8
-    covered = np.zeros(raw.shape[:2], dtype=bool)
-    for mask in masks.values():
-        covered |= mask
-    assert covered.any()
-    assert (image[~covered] == raw[~covered]).all()
-    assert (image[covered] != raw[covered]).any(axis=-1).mean() > 0.9
+    assert image.shape == raw.shape == (PREVIEW_SIZE, PREVIEW_SIZE, 3) and image.dtype == np.uint8
+    picked = masks["cabinet"]
+    assert picked.any()
+    assert (image[~picked] == raw[~picked]).all()
+    assert (image[picked] != raw[picked]).any(axis=-1).mean() > 0.9
