@@ -123,9 +123,9 @@ class OperatorPanels:
             self.kitchen = self.gui.add_dropdown("Kitchen", catalog().kitchen_names, initial_value=self.view.kitchen)
             self.watch = self.gui.add_dropdown("Watch run", (NO_RUN,), initial_value=NO_RUN)
             self.object = self.gui.add_dropdown("Object", ("(none)", *catalog().targets[self.view.kitchen]), initial_value="(none)")
-            self.camera = self.gui.add_image(
-                np.zeros((PREVIEW_SIZE, PREVIEW_SIZE, 3), dtype=np.uint8), label="picked object's mask (policy camera)"
-            )
+            blank = np.zeros((PREVIEW_SIZE, PREVIEW_SIZE, 3), dtype=np.uint8)
+            self.camera = self.gui.add_image(blank, label="picked object's mask (policy camera)")
+            self.closeup = self.gui.add_image(blank, label="its close-up")
 
         @self.kitchen.on_update
         def _(_event: viser.GuiEvent) -> None:
@@ -162,7 +162,7 @@ class OperatorPanels:
     def refresh_camera(self) -> None:
         scene = self.view.scene
         if scene is not None:
-            self.camera.image = scene.camera_image()
+            self.camera.image, self.closeup.image = scene.camera_image()
 
     def refresh_runs(self) -> None:
         """Fill the "watch run" dropdown from the runs table."""

@@ -47,6 +47,23 @@ def mask_preview(rgb: np.ndarray, mask: np.ndarray | None, colour: np.ndarray) -
     return image.clip(0, 255).astype(np.uint8)
 
 
+def mask_closeup(image: np.ndarray, mask: np.ndarray | None, size: int, least: int = 64) -> np.ndarray:
+    """A ``size`` x ``size`` close-up of ``image`` around the mask (its box with as much margin again, at least
+    ``least`` pixels a side), so a thin handle fills the view; the whole image when there is no mask."""
+    from PIL import Image
+
+    height, width = image.shape[:2]
+    if mask is None or not mask.any():
+        box = (0, 0, width, height)
+    else:
+        rows, cols = np.nonzero(mask)
+        side = min(max(least, 2 * int(np.ptp(rows) + 1), 2 * int(np.ptp(cols) + 1)), height, width)
+        top = int(np.clip((rows.min() + rows.max()) // 2 - side // 2, 0, height - side))
+        left = int(np.clip((cols.min() + cols.max()) // 2 - side // 2, 0, width - side))
+        box = (left, top, left + side, top + side)
+    return np.asarray(Image.fromarray(image).crop(box).resize((size, size), Image.Resampling.BICUBIC))
+
+
 def pose_from_record(model: mujoco.MjModel, objects: SceneObjects, data: mujoco.MjData, proprio: np.ndarray,
                      object_state: np.ndarray) -> None:
     """Set ``data.qpos`` from one stored step: arm joints and gripper from proprioception, objects from their state.
@@ -210,13 +227,16 @@ class KitchenScene:
         self.on_pick(label)
         return {"points": points, "reset_target": target}
 
-    def camera_image(self, size: int = PREVIEW_SIZE) -> np.ndarray:
-        """The policy camera's view of the mirror at ``size`` with the picked object's mask (as the detector finds it)."""
+    def camera_image(self, size: int = PREVIEW_SIZE) -> tuple[np.ndarray, np.ndarray]:
+        """The policy camera's view of the mirror at ``size`` with the picked object's mask (as the detector
+        finds it), and a close-up of that mask at the same size."""
         with self.lock:
             picked = self.picked
             rgb, masks = self.renderer.camera(self.mirror.qpos.copy(), size)
+        mask = masks.get(picked) if picked is not None else None
         colour = MASK_COLOURS[self.labels.index(picked)] if picked is not None else MASK_COLOURS[0]
-        return mask_preview(rgb, masks.get(picked) if picked is not None else None, colour)
+        preview = mask_preview(rgb, mask, colour)
+        return preview, mask_closeup(preview, mask, size)
 
     def show_record(self, proprio: np.ndarray, object_state: np.ndarray) -> None:
         """Pose the mirror at one stored step and send it to the browser."""

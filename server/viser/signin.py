@@ -23,9 +23,9 @@ EMPTY = "Not signed in: an operator token is required. Paste it in the *Token* b
 REJECTED = "Sign-in refused: this token belongs to no operator. The token was not kept; the view stays read-only."
 REVOKED = "Signed out: your token no longer belongs to an operator (revoked or rotated). The view is read-only."
 
-# Viser's text input has no password type; Chromium (and Safari, Firefox) mask an input with this CSS,
-# and the input carries the handle's uuid as its id.
-MASK_STYLE = "<style>[id='{uuid}'] {{ -webkit-text-security: disc; }}</style>"
+# Viser's text input has no password type; browsers mask an input with this CSS. The input's own id is
+# Mantine's, but its label points at the handle's uuid, and both sit in one row.
+MASK_STYLE = "<style>div:has(> div > p > label[for='{uuid}']) input {{ -webkit-text-security: disc; }}</style>"
 
 
 class SignIn:

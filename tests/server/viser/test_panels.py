@@ -193,3 +193,11 @@ def test_the_mask_preview_shows_the_picked_object_large(view, connect):
     # The tint pulls the picked pixels toward the pan's colour.
     colour = MASK_COLOURS[session.scene.labels.index("pan")]
     assert np.abs(image[picked] - colour).mean() < np.abs(raw[picked].astype(float) - colour).mean()
+    # The close-up beside it is mostly the pan: its tinted pixels cover far more of it than of the full view.
+    closeup = session.panels.closeup.image
+    assert closeup.shape == image.shape
+
+    def tinted(pixels):
+        return (np.abs(pixels.astype(float) - colour).sum(axis=-1) < 120).mean()
+
+    assert tinted(closeup) > 4 * tinted(image), (tinted(closeup), tinted(image))

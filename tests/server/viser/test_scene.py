@@ -27,6 +27,26 @@ def test_the_preview_tints_and_outlines_only_the_picked_mask():
     assert (mask_preview(rgb, np.zeros((6, 6), dtype=bool), colour) == rgb).all()
 
 
+def test_the_closeup_frames_the_mask_large():
+    from server.viser.scene import mask_closeup
+
+    image = np.zeros((100, 100, 3), dtype=np.uint8)
+    mask = np.zeros((100, 100), dtype=bool)
+    mask[40:50, 60:65] = True
+    image[mask] = 255
+    closeup = mask_closeup(image, mask, size=200, least=20)
+    # A 10 x 5 mask in a 20-pixel square crop, shown at 200: the mask now spans about half the close-up.
+    bright = closeup[..., 0] > 128
+    rows, cols = np.nonzero(bright)
+    assert closeup.shape == (200, 200, 3)
+    assert 90 <= np.ptp(rows) + 1 <= 110 and 40 <= np.ptp(cols) + 1 <= 60, (np.ptp(rows), np.ptp(cols))
+    # Near the image's edge the crop stays inside the image; without a mask the whole image is shown.
+    edge = np.zeros((100, 100), dtype=bool)
+    edge[0:3, 97:100] = True
+    assert mask_closeup(image, edge, size=50, least=20).shape == (50, 50, 3)
+    assert mask_closeup(image, None, size=50).shape == (50, 50, 3)
+
+
 @pytest.fixture(scope="module")
 def scene():
     import viser
@@ -97,8 +117,8 @@ def test_the_camera_image_shows_the_picked_mask_as_the_detector_finds_it(scene):
 
     scene.pick("cabinet")
     raw, masks = scene.renderer.camera(scene.mirror.qpos.copy(), PREVIEW_SIZE)
-    image = scene.camera_image()
-    assert image.shape == raw.shape == (PREVIEW_SIZE, PREVIEW_SIZE, 3) and image.dtype == np.uint8
+    image, closeup = scene.camera_image()
+    assert image.shape == closeup.shape == raw.shape == (PREVIEW_SIZE, PREVIEW_SIZE, 3) and image.dtype == np.uint8
     picked = masks["cabinet"]
     assert picked.any()
     assert (image[~picked] == raw[~picked]).all()
