@@ -159,7 +159,9 @@ def test_two_browsers_one_signs_in_and_picks_in_3d_the_other_stays_read_only(exp
 
         # A run of the picked object, started as the signed-in operator.
         assert lab.api("GET", "/runs") == []
-        start.click()
+        # The button is enabled (waited for above); a dispatched click skips playwright's wait for a still
+        # page, which software WebGL on a loaded machine can hold off for minutes.
+        start.dispatch_event("click")
         runs = lab.wait_for(lambda: lab.api("GET", "/runs"), 120, "the run started from the Viser view")
         assert [(run["kitchen"], run["target"], run["method"], run["preset"]) for run in runs] == [
             ("kitchen1", "knife", "alan", "smoke")
@@ -173,6 +175,12 @@ def test_two_browsers_one_signs_in_and_picks_in_3d_the_other_stays_read_only(exp
         assert _read_only(second)
         pair = np.concatenate([shot, np.asarray(Image.open(io.BytesIO(second.screenshot(timeout=120_000))).convert("RGB"))], axis=1)
         save_screenshot(pair, "viser-two-browsers")
+
+        # The picked mask large: the panel's close-up of the knife, under the policy camera's view.
+        closeup = first.locator("xpath=//*[text()=\"its close-up\"]/following::img[1]")
+        closeup.scroll_into_view_if_needed()
+        assert closeup.bounding_box()["width"] >= 300, closeup.bounding_box()
+        save_screenshot(first, "viser-mask")
 
         run = lab.api("GET", f"/runs/{runs[0]['id']}")
         if run["status"] in ("queued", "running"):
