@@ -110,11 +110,13 @@ class ClientSession:
         count = self.lab.store.count(run_id)
         if count > self._seen:
             trajectory = self.lab.store.load(run_id, count - 1)
-            with self._lock:
-                self._playback = (trajectory, 0)
             self._seen = count
+            # The panels first: showing a run's first trajectory in the replay poses the mirror (which
+            # stops a playback), and the live playback should win.
             if self.panels is not None:
                 self.panels.on_new_trajectory(run_id, count)
+            with self._lock:
+                self._playback = (trajectory, 0)
 
     def advance_playback(self) -> str | None:
         """Show the next step of the live playback: "step", "ended" at its last step, None when idle."""
