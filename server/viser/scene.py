@@ -16,9 +16,8 @@ from mjviser import ViserMujocoScene
 
 from core.kitchen import KITCHENS, AlanKitchenEnv
 from core.kitchen.layout import CAMERAS
-from core.kitchen.objects import SceneObjects
 from core.kitchen.priors import PriorConfig, detect_points, locate
-from core.kitchen.scene import ARM_JOINTS, FINGER_JOINTS
+from core.kitchen.replay import pose_from_record
 
 log = logging.getLogger("alan.viser")
 T = TypeVar("T")
@@ -62,22 +61,6 @@ def mask_closeup(image: np.ndarray, mask: np.ndarray | None, size: int, least: i
         left = int(np.clip((cols.min() + cols.max()) // 2 - side // 2, 0, width - side))
         box = (left, top, left + side, top + side)
     return np.asarray(Image.fromarray(image).crop(box).resize((size, size), Image.Resampling.BICUBIC))
-
-
-def pose_from_record(model: mujoco.MjModel, objects: SceneObjects, data: mujoco.MjData, proprio: np.ndarray,
-                     object_state: np.ndarray) -> None:
-    """Set ``data.qpos`` from one stored step: arm joints and gripper from proprioception, objects from their state.
-
-    Proprioception ends with the 7 arm joint angles and holds the gripper width at index 7 (after the
-    end-effector position and quaternion); each finger opens by half the width.
-    """
-    arm = [model.joint(name).qposadr[0] for name in ARM_JOINTS]
-    fingers = [model.joint(name).qposadr[0] for name in FINGER_JOINTS]
-    assert proprio.ndim == 1 and proprio.shape[0] >= 8 + len(arm), proprio.shape
-    data.qpos[arm] = proprio[-len(arm):]
-    data.qpos[fingers] = proprio[7] / 2.0
-    for label, values in objects.split(np.asarray(object_state, dtype=np.float64)).items():
-        data.qpos[objects.qpos_slices[objects.labels.index(label)]] = values
 
 
 class KitchenRenderer:
