@@ -1,4 +1,10 @@
-"""API latency: labelling trajectories with many concurrent clients against a live ``alan serve`` on loopback."""
+"""API latency: label writes from many operators against a live ``alan serve`` on loopback, closed and open loop.
+
+The load clients are threads of the bench process, a different process from the server (as a real client
+is); each client is its own operator with its own token and keep-alive connection, so that what the server
+stored can be checked afterwards: every label kept in the history, and the current label of each
+(trajectory, labeller) the last one that labeller sent.
+"""
 
 from __future__ import annotations
 
@@ -16,13 +22,31 @@ from benchmarks.live import LiveServer
 
 @dataclass(frozen=True)
 class ApiBench:
-    """``clients`` threads, each on its own keep-alive connection, each sending ``requests_per_client``
-    ``PUT /api/trajectories/{id}/label`` calls over ``trajectories`` stored trajectories."""
+    """``clients`` operators. Closed loop: each sends ``requests_per_client`` ``PUT /api/trajectories/{id}/label``
+    back to back over ``trajectories`` stored trajectories. Open loop: each sends ``open_rate_per_client``
+    labels a second on a fixed schedule for ``open_seconds``, without and then with an exploration job
+    (``open_job_preset``, method ``alan``) writing trajectories in the server beside them."""
 
     clients: int = 50
     requests_per_client: int = 20
     trajectories: int = 100
+    open_rate_per_client: float = 2.0
+    open_seconds: float = 15.0
+    open_job_preset: str | None = "small"
+    job_start_timeout_s: float = 300.0
     startup_timeout_s: float = 120.0
+
+
+@dataclass
+class _Client:
+    """One operator's connection and what it sent and saw."""
+
+    token: str
+    name: str
+    latencies: list[float]
+    errors: list[str]
+    sent: dict[int, tuple[bool, str]]
+    count: int = 0
 
 
 def _fill_store(data_dir: Path, count: int) -> list[int]:
@@ -44,58 +68,176 @@ def _fill_store(data_dir: Path, count: int) -> list[int]:
     return ids
 
 
-def _client(port: int, token: str, ids: list[int], start: threading.Barrier, latencies: list[float],
-            errors: list[str]) -> None:
+def _add_operators(data_dir: Path, count: int, prefix: str) -> list[tuple[str, str]]:
+    """``count`` new operators (name, token), written straight into the lab's database while it serves."""
+    from storage import crud
+    from storage.db import make_engine, session_factory
+
+    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+    with session_factory(engine)() as session:
+        made = [crud.create_operator(session, f"{prefix}{number:03d}") for number in range(count)]
+    engine.dispose()
+    return [(operator.name, token) for operator, token in made]
+
+
+def _label(connection: http.client.HTTPConnection, client: _Client, trajectory_id: int) -> None:
+    """One label write: the verdict alternates and the note numbers it, so the last one sent is known."""
+    success = client.count % 2 == 0
+    note = f"{client.name}#{client.count}"
+    client.count += 1
+    connection.request("PUT", f"/api/trajectories/{trajectory_id}/label",
+                       body=json.dumps({"success": success, "note": note}),
+                       headers={"Authorization": f"Bearer {client.token}", "Content-Type": "application/json"})
+    response = connection.getresponse()
+    payload = response.read()
+    if response.status != 200:
+        client.errors.append(f"{response.status}: {payload[:200]!r}")
+    else:
+        client.sent[trajectory_id] = (success, note)
+
+
+def _closed(port: int, client: _Client, ids: list[int], start: threading.Barrier) -> None:
     connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
-    headers = {"Authorization": f"Bearer {token}", "Content-Type": "application/json"}
     start.wait()
     try:
-        for number, trajectory_id in enumerate(ids):
-            body = json.dumps({"success": number % 2 == 0, "note": "bench"})
+        for trajectory_id in ids:
             began = time.perf_counter()
-            connection.request("PUT", f"/api/trajectories/{trajectory_id}/label", body=body, headers=headers)
-            response = connection.getresponse()
-            payload = response.read()
-            latencies.append(time.perf_counter() - began)
-            if response.status != 200:
-                errors.append(f"{response.status}: {payload[:200]!r}")
+            _label(connection, client, trajectory_id)
+            client.latencies.append(time.perf_counter() - began)
     finally:
         connection.close()
 
 
+def _open(port: int, client: _Client, ids: list[int], schedule: list[float], start: threading.Barrier,
+          origin: list[float]) -> None:
+    """Send on ``schedule`` (seconds after the common origin); the latency counts from the scheduled time,
+    so a server that falls behind is charged for the queue it causes (no coordinated omission)."""
+    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    start.wait()
+    try:
+        for trajectory_id, offset in zip(ids, schedule, strict=True):
+            due = origin[0] + offset
+            wait = due - time.perf_counter()
+            if wait > 0:
+                time.sleep(wait)
+            _label(connection, client, trajectory_id)
+            client.latencies.append(time.perf_counter() - due)
+    finally:
+        connection.close()
+
+
+def _run_clients(targets: list[threading.Thread], start: threading.Barrier, origin: list[float]) -> float:
+    for thread in targets:
+        thread.start()
+    origin.append(time.perf_counter() + 0.05)
+    start.wait()
+    began = time.perf_counter()
+    for thread in targets:
+        thread.join()
+    return time.perf_counter() - began
+
+
+def _verify(data_dir: Path, clients: list[_Client]) -> None:
+    """Every label a client saw answered 200 is in the history, and each (trajectory, labeller)'s current
+    label is the last one that labeller sent."""
+    import sqlalchemy as sa
+
+    from storage.db import make_engine, session_factory
+    from storage.models import Label, LabelRevision
+
+    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+    names = [client.name for client in clients]
+    with session_factory(engine, read_only=True)() as session:
+        current = {(label.trajectory_id, label.labeller): (label.success, label.note)
+                   for label in session.scalars(sa.select(Label).where(Label.labeller.in_(names)))}
+        revisions = session.scalar(
+            sa.select(sa.func.count()).select_from(LabelRevision).where(LabelRevision.labeller.in_(names)))
+    engine.dispose()
+    expected = {(trajectory_id, client.name): verdict for client in clients for trajectory_id, verdict in client.sent.items()}
+    wrong = [key for key, verdict in expected.items() if current.get(key) != verdict]
+    assert not wrong and len(current) == len(expected), (
+        f"{len(wrong)} current labels differ from the last one sent, e.g. {wrong[:3]}; "
+        f"{len(current)} stored for {len(expected)} pairs")
+    sent = sum(client.count for client in clients)
+    assert revisions == sent, f"{revisions} label revisions stored for {sent} labels sent"
+
+
+def _figures(clients: list[_Client], prefix: str) -> dict[str, float]:
+    errors = [error for client in clients for error in client.errors]
+    assert not errors, f"{len(errors)} label requests failed, first: {errors[0]}"
+    milliseconds = 1000.0 * np.asarray([latency for client in clients for latency in client.latencies])
+    return {f"{prefix}_p50_ms": float(np.percentile(milliseconds, 50)),
+            f"{prefix}_p99_ms": float(np.percentile(milliseconds, 99))}
+
+
+def _closed_loop(bench: ApiBench, server: LiveServer, ids: list[int], operators: list[tuple[str, str]]) -> dict[str, float]:
+    rng = np.random.default_rng(1)
+    clients = [_Client(token, name, [], [], {}) for name, token in operators]
+    plans = [[int(ids[i]) for i in rng.integers(len(ids), size=bench.requests_per_client)] for _ in clients]
+    start = threading.Barrier(len(clients) + 1)
+    threads = [threading.Thread(target=_closed, args=(server.port, client, plan, start))
+               for client, plan in zip(clients, plans, strict=True)]
+    cpu = server.cpu_seconds()
+    elapsed = _run_clients(threads, start, [])
+    cpu = server.cpu_seconds() - cpu
+    _verify(server.data_dir, clients)
+    expected = bench.clients * bench.requests_per_client
+    assert sum(len(client.latencies) for client in clients) == expected
+    return {**_figures(clients, "api_label"), "api_label_requests_per_s": expected / elapsed,
+            "api_label_server_cpu_ms": 1000.0 * cpu / expected,
+            "api_clients": float(bench.clients), "api_requests": float(expected)}
+
+
+def _open_loop(bench: ApiBench, server: LiveServer, ids: list[int], operators: list[tuple[str, str]],
+               prefix: str, seed: int) -> dict[str, float]:
+    rng = np.random.default_rng(seed)
+    period = 1.0 / bench.open_rate_per_client
+    count = max(1, int(bench.open_seconds * bench.open_rate_per_client))
+    clients = [_Client(token, name, [], [], {}) for name, token in operators]
+    # Each labeller keeps its own steady pace, the phases spread over one period.
+    schedules = [[float(rng.uniform(0, period)) + number * period for number in range(count)] for _ in clients]
+    plans = [[int(ids[i]) for i in rng.integers(len(ids), size=count)] for _ in clients]
+    start = threading.Barrier(len(clients) + 1)
+    origin: list[float] = []
+    threads = [threading.Thread(target=_open, args=(server.port, client, plan, schedule, start, origin))
+               for client, plan, schedule in zip(clients, plans, schedules, strict=True)]
+    elapsed = _run_clients(threads, start, origin)
+    _verify(server.data_dir, clients)
+    return {**_figures(clients, prefix), f"{prefix}_offered_per_s": len(clients) * count / elapsed}
+
+
+def _start_job(server: LiveServer, preset: str, timeout: float) -> int:
+    """Start an exploration run and wait until it has stored a trajectory (its job writes beside the clients)."""
+    run = server.api("POST", "/runs", {"kitchen": "kitchen1", "target": "cabinet", "method": "alan",
+                                       "preset": preset, "seed": 0})[0]
+
+    def writing() -> bool:
+        detail = server.api("GET", f"/runs/{run['id']}")
+        assert detail["status"] not in ("failed", "stopped", "interrupted"), detail
+        return detail["status"] == "running" and server.api("GET", f"/trajectories?run_id={run['id']}&limit=1")["total"] > 0
+
+    server.wait_for(writing, timeout, "the exploration job's first trajectory", every=1.0)
+    return int(run["id"])
+
+
 def measure_api_labels(bench: ApiBench, work_dir: Path) -> dict[str, float]:
-    """Latency percentiles of label writes under ``bench.clients`` concurrent clients, the throughput,
-    and the server process's peak RSS. Every request must succeed (200)."""
+    """Closed-loop latency percentiles and throughput of label writes under ``bench.clients`` concurrent
+    operators, open-loop percentiles at the offered rate without and with an exploration job, and the server
+    process's peak RSS. Every request must succeed (200) and every label be stored as sent."""
     work_dir.mkdir(parents=True, exist_ok=True)
     ids = _fill_store(work_dir, bench.trajectories)
-    rng = np.random.default_rng(1)
-    plans = [[int(ids[i]) for i in rng.integers(len(ids), size=bench.requests_per_client)] for _ in range(bench.clients)]
+    figures: dict[str, float] = {}
     with LiveServer(work_dir, startup_timeout=bench.startup_timeout_s) as server:
-        port, token = server.port, server.token
-        warm: list[float] = []
-        _client(port, token, ids[:5], threading.Barrier(1), warm, [])
-        latencies: list[float] = []
-        errors: list[str] = []
-        start = threading.Barrier(bench.clients + 1)
-        threads = [threading.Thread(target=_client, args=(port, token, plan, start, latencies, errors))
-                   for plan in plans]
-        for thread in threads:
-            thread.start()
-        start.wait()
-        began = time.perf_counter()
-        for thread in threads:
-            thread.join()
-        elapsed = time.perf_counter() - began
-        server_rss = server.peak_rss_mb()
-    assert not errors, f"{len(errors)} label requests failed, first: {errors[0]}"
-    expected = bench.clients * bench.requests_per_client
-    assert len(latencies) == expected, (len(latencies), expected)
-    milliseconds = 1000.0 * np.asarray(latencies)
-    return {
-        "api_label_p50_ms": float(np.percentile(milliseconds, 50)),
-        "api_label_p99_ms": float(np.percentile(milliseconds, 99)),
-        "api_label_requests_per_s": expected / elapsed,
-        "api_clients": float(bench.clients),
-        "api_requests": float(expected),
-        "api_server_peak_rss_mb": server_rss,
-    }
+        warm = _Client(server.token, "operator", [], [], {})
+        _closed(server.port, warm, ids[:5], threading.Barrier(1))
+        figures.update(_closed_loop(bench, server, ids, _add_operators(work_dir, bench.clients, "closed")))
+        if bench.open_seconds > 0:
+            figures.update(_open_loop(bench, server, ids, _add_operators(work_dir, bench.clients, "idle"),
+                                      "api_label_open_idle", seed=2))
+            if bench.open_job_preset is not None:
+                run_id = _start_job(server, bench.open_job_preset, bench.job_start_timeout_s)
+                figures.update(_open_loop(bench, server, ids, _add_operators(work_dir, bench.clients, "busy"),
+                                          "api_label_open", seed=3))
+                server.api("POST", f"/runs/{run_id}/stop")
+        figures["api_server_peak_rss_mb"] = server.peak_rss_mb()
+    return figures

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import socket
 import subprocess
@@ -130,6 +131,14 @@ class LiveServer:
     def peak_rss_mb(self) -> float:
         """The server process's high-water resident set (VmHWM) in MiB."""
         return self._status_kib("VmHWM") / 1024.0
+
+    def cpu_seconds(self) -> float:
+        """The server process's CPU time so far (user + system, all its threads)."""
+        assert self.process is not None
+        # Linux only: utime and stime are fields 14 and 15 of /proc/<pid>/stat, in clock ticks; the command
+        # name (field 2) may hold spaces, so count from its closing parenthesis.
+        fields = Path(f"/proc/{self.process.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
     def _status_kib(self, field: str) -> int:
         # Linux only: /proc/<pid>/status gives these in KiB.

@@ -8,8 +8,10 @@ from pathlib import Path
 import sqlalchemy as sa
 from sqlalchemy.orm import Session, sessionmaker
 
+from server.auth import FailureLimit, OperatorCache, SessionCookies, session_key
 from server.events import EventBus
 from server.jobs import JobManager
+from server.label_writer import LabelWriter
 from server.ledger import JobLedger
 from server.settings import Settings
 from storage.db import make_engine, session_factory, upgrade
@@ -18,7 +20,8 @@ from storage.store import TrajectoryStore
 
 @dataclass
 class Lab:
-    """Engine, sessions, trajectory store, event bus and job manager of one server process.
+    """Engine, sessions, trajectory store, event bus, job manager and label writer of one server process, and
+    what authenticates its requests (the operator cache, the session cookies, the failed-attempt limit).
 
     ``open`` upgrades the database; the app's lifespan then starts the job manager and the Viser view.
     """
@@ -31,10 +34,20 @@ class Lab:
     bus: EventBus = field(default_factory=EventBus)
     ledger: JobLedger = field(init=False)
     jobs: JobManager = field(init=False)
+    operators: OperatorCache = field(init=False)
+    cookies: SessionCookies = field(init=False)
+    failures: FailureLimit = field(init=False)
+    labels: LabelWriter = field(init=False)
 
     def __post_init__(self) -> None:
+        settings = self.settings
         self.ledger = JobLedger(self.sessions)
-        self.jobs = JobManager(self, self.ledger, self.bus, self.settings.workers, self.settings.heartbeat_seconds)
+        self.jobs = JobManager(self, self.ledger, self.bus, settings.workers, settings.heartbeat_seconds)
+        self.operators = OperatorCache(self.read_sessions, settings.auth_cache_seconds)
+        self.cookies = SessionCookies(session_key(settings.session_key_path, settings.session_key),
+                                      settings.session_lifetime_seconds)
+        self.failures = FailureLimit(settings.auth_failure_limit, settings.auth_failure_window_seconds)
+        self.labels = LabelWriter(self.sessions, self.read_sessions)
 
     @property
     def data_dir(self) -> Path:
@@ -53,6 +66,7 @@ class Lab:
         )
 
     def close(self) -> None:
+        self.labels.close()
         self.engine.dispose()
 
 

@@ -9,7 +9,7 @@ before anything imports MuJoCo.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 
@@ -23,14 +23,26 @@ def _int(name: str, default: int) -> int:
         raise ValueError(f"{name} must be an integer, got {raw!r}") from error
 
 
+def _float(name: str, default: float) -> float:
+    raw = os.environ.get(name)
+    if raw is None or raw == "":
+        return default
+    try:
+        return float(raw)
+    except ValueError as error:
+        raise ValueError(f"{name} must be a number, got {raw!r}") from error
+
+
 @dataclass(frozen=True)
 class Settings:
     """Everything the app, the job manager and the CLI need to know about where and how to run.
 
     ``from_env`` reads ``ALAN_DATA`` (default ``./data``), ``ALAN_DB_URL`` (default SQLite in the data
     directory), ``ALAN_HOST``, ``ALAN_PORT``, ``ALAN_VISER_PORT``, ``ALAN_WORKERS``,
-    ``ALAN_CORS_ORIGINS`` (comma separated; empty means CORS off) and ``ALAN_VISER`` (``0`` disables
-    the Viser view, e.g. in tests). ``mujoco_gl`` records ``MUJOCO_GL`` (the rendering backend) for
+    ``ALAN_CORS_ORIGINS`` (comma separated; empty means CORS off), ``ALAN_VISER`` (``0`` disables
+    the Viser view, e.g. in tests), ``ALAN_SESSION_KEY`` (the session cookies' signing key; generated
+    per data directory otherwise) and ``ALAN_AUTH_CACHE_SECONDS`` (how long an authenticated operator
+    is trusted without asking the database: a revoked token works at most that much longer). ``mujoco_gl`` records ``MUJOCO_GL`` (the rendering backend) for
     ``alan bench``'s machine description.
     """
 
@@ -49,9 +61,17 @@ class Settings:
     keepalive_seconds: float = 15.0
     shutdown_timeout_seconds: float = 60.0
     mujoco_gl: str = ""
+    auth_cache_seconds: float = 5.0
+    session_key: str | None = field(default=None, repr=False)
+    session_lifetime_seconds: int = 12 * 3600
+    auth_failure_limit: int = 10
+    auth_failure_window_seconds: float = 60.0
 
     def __post_init__(self) -> None:
         assert self.workers >= 1, f"workers must be >= 1, got {self.workers}"
+        assert 0 < self.session_lifetime_seconds <= 12 * 3600, self.session_lifetime_seconds
+        assert self.auth_cache_seconds >= 0 and self.auth_failure_limit >= 1, (self.auth_cache_seconds,
+                                                                               self.auth_failure_limit)
         assert self.max_upload_bytes > 0 and self.max_upload_pixels > 0, (self.max_upload_bytes, self.max_upload_pixels)
 
     @classmethod
@@ -67,6 +87,8 @@ class Settings:
             workers=_int("ALAN_WORKERS", 2),
             cors_origins=origins,
             mujoco_gl=os.environ.get("MUJOCO_GL", ""),
+            session_key=os.environ.get("ALAN_SESSION_KEY") or None,
+            auth_cache_seconds=_float("ALAN_AUTH_CACHE_SECONDS", 5.0),
         )
         return replace(settings, **overrides) if overrides else settings
 
@@ -79,6 +101,11 @@ class Settings:
     def token_path(self) -> Path:
         """Where the first operator's token is written on first start."""
         return self.data_dir / "operator-token"
+
+    @property
+    def session_key_path(self) -> Path:
+        """Where the session cookies' signing key is kept when ``ALAN_SESSION_KEY`` does not give one."""
+        return self.data_dir / "session-key"
 
 
 def child_environment(data_dir: Path, **variables: str) -> dict[str, str]:

@@ -15,12 +15,14 @@ from storage.crud.goals import (
 )
 from storage.crud.jobs import create_job, get_job, heartbeat, interrupt_live_jobs, list_jobs, update_job
 from storage.crud.labels import (
+    LabelWrite,
     current_labels,
     delete_label,
     get_label,
     label_history,
     run_labels,
     set_label,
+    set_labels,
 )
 from storage.crud.operators import (
     create_operator,
@@ -54,6 +56,7 @@ from storage.crud.trajectories import (
 
 __all__ = [
     "AgreementStats",
+    "LabelWrite",
     "TrajectoryFilter",
     "add_checkpoint",
     "add_goal_trial",
@@ -100,6 +103,7 @@ __all__ = [
     "rotate_token",
     "run_labels",
     "set_label",
+    "set_labels",
     "success_curve",
     "update_goal_trial",
     "update_job",

@@ -1,12 +1,28 @@
-"""Labels: set an operator's verdict on a trajectory (keeping history), read current labels and history."""
+"""Labels: set operators' verdicts on trajectories (one or a group in one transaction, keeping history),
+read current labels and history."""
 
 from __future__ import annotations
 
-import sqlalchemy as sa
-from sqlalchemy.orm import Session
+from collections.abc import Sequence
+from dataclasses import dataclass
 
-from storage.db import rows_affected
+import sqlalchemy as sa
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+from sqlalchemy.orm.util import identity_key
+
+from storage.db import dialect_insert, rows_affected
 from storage.models import Label, LabelRevision, Trajectory, utcnow
+
+
+@dataclass(frozen=True)
+class LabelWrite:
+    """One labeller's verdict on one trajectory, as ``set_labels`` takes it."""
+
+    trajectory_id: int
+    labeller: str
+    success: bool
+    note: str = ""
 
 
 def set_label(session: Session, trajectory_id: int, labeller: str, success: bool, note: str = "") -> Label:
@@ -15,25 +31,56 @@ def set_label(session: Session, trajectory_id: int, labeller: str, success: bool
     The previous current label of that labeller, if any, is replaced; every call is kept as a revision.
     Raises KeyError when the trajectory does not exist.
     """
-    if session.get(Trajectory, trajectory_id) is None:
-        raise KeyError(f"no trajectory {trajectory_id}")
+    return set_labels(session, [LabelWrite(trajectory_id, labeller, bool(success), note)])[0]
+
+
+def set_labels(session: Session, writes: Sequence[LabelWrite]) -> list[Label]:
+    """Apply ``writes`` in order in one short transaction; the current label each write leaves (the last write
+    of a (trajectory, labeller) pair wins, every write is kept as a revision).
+
+    Two statements whatever the count: the current labels are upserted first (``ON CONFLICT`` on the
+    pair, which SQLite and PostgreSQL both have; PostgreSQL refuses one pair twice in one statement, so
+    only each pair's last write goes in), so that on PostgreSQL the row locks they take order concurrent
+    writers of a pair and their revisions follow in that order. The trajectories' existence is the
+    foreign key's to check: raises KeyError (and writes nothing) when one does not exist.
+    """
+    if not writes:
+        return []
     now = utcnow()
-    label = session.scalar(
-        sa.select(Label).where(Label.trajectory_id == trajectory_id, Label.labeller == labeller)
-    )
-    if label is None:
-        label = Label(trajectory_id=trajectory_id, labeller=labeller, created_at=now)
-        session.add(label)
-    label.success = bool(success)
-    label.note = note
-    label.updated_at = now
-    session.add(
-        LabelRevision(
-            trajectory_id=trajectory_id, labeller=labeller, success=bool(success), note=note, created_at=now
-        )
-    )
-    session.commit()
-    return label
+    last = {(write.trajectory_id, write.labeller): write for write in writes}
+    insert = dialect_insert(session, Label.__table__)
+    upsert = insert.on_conflict_do_update(
+        index_elements=[Label.trajectory_id, Label.labeller],
+        set_={"success": insert.excluded.success, "note": insert.excluded.note, "updated_at": now},
+    ).returning(Label.trajectory_id, Label.labeller, Label.id, Label.created_at)
+    try:
+        stored = session.execute(upsert, [
+            {"trajectory_id": trajectory_id, "labeller": labeller, "success": bool(write.success), "note": write.note,
+             "created_at": now, "updated_at": now}
+            for (trajectory_id, labeller), write in last.items()
+        ]).all()
+        session.execute(sa.insert(LabelRevision.__table__), [
+            {"trajectory_id": write.trajectory_id, "labeller": write.labeller, "success": bool(write.success),
+             "note": write.note, "created_at": now}
+            for write in writes
+        ])
+        session.commit()
+    except IntegrityError as error:
+        session.rollback()
+        missing = sorted({write.trajectory_id for write in writes})
+        raise KeyError(f"no trajectory among {missing}") from error
+    rows = {(trajectory_id, labeller): (label_id, created_at) for trajectory_id, labeller, label_id, created_at in stored}
+    # The statements went around the ORM: an instance of these labels the session already holds is stale.
+    for label_id, _ in rows.values():
+        held = session.identity_map.get(identity_key(Label, label_id))
+        if held is not None:
+            session.expire(held)
+    labels = []
+    for write in writes:
+        label_id, created_at = rows[(write.trajectory_id, write.labeller)]
+        labels.append(Label(id=label_id, trajectory_id=write.trajectory_id, labeller=write.labeller,
+                            success=bool(write.success), note=write.note, created_at=created_at, updated_at=now))
+    return labels
 
 
 def current_labels(session: Session, trajectory_id: int) -> list[Label]:

@@ -5,6 +5,9 @@ from __future__ import annotations
 import json
 import os
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
 
 import numpy as np
 import pytest
@@ -42,10 +45,25 @@ def explorable(settings, install_segmenter) -> Settings:
     return settings
 
 
+@contextmanager
+def lab_client(settings: Settings, **options: Any) -> Iterator[TestClient]:
+    """A running app over ``settings`` whose requests carry its first operator's token (reads need one too)."""
+    with TestClient(create_app(settings), **options) as client:
+        client.headers["Authorization"] = f"Bearer {settings.token_path.read_text().strip()}"
+        yield client
+
+
 @pytest.fixture
 def client(settings) -> TestClient:
-    with TestClient(create_app(settings)) as client:
+    """The app with the first operator's token on every request; ``anonymous`` has none."""
+    with lab_client(settings) as client:
         yield client
+
+
+@pytest.fixture
+def anonymous(client) -> TestClient:
+    """The same running app, without credentials."""
+    return TestClient(client.app)
 
 
 @pytest.fixture

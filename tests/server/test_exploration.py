@@ -6,10 +6,9 @@ import io
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 from PIL import Image
 
-from server.app import create_app
+from tests.server.conftest import lab_client
 
 from .conftest import read_events
 
@@ -29,7 +28,7 @@ def stored_one(kind: str, data: dict) -> bool:
 
 
 def test_a_smoke_exploration_end_to_end(explorable, auth):
-    with TestClient(create_app(explorable)) as client:
+    with lab_client(explorable) as client:
         run = create_run(client, auth, start=False)
         assert run["status"] == "queued" and run["total_trajectories"] == 4 and run["job_id"] is None
         started = client.post(f"/api/runs/{run['id']}/start", headers=auth)
@@ -84,7 +83,7 @@ def test_a_smoke_exploration_end_to_end(explorable, auth):
 
 
 def test_stop_then_resume_continues_without_duplicates(explorable, auth):
-    with TestClient(create_app(explorable)) as client:
+    with lab_client(explorable) as client:
         run = create_run(client, auth, trajectories=6)
         read_events(client, auth, run["job_id"], until=stored_one)
         stopped = client.post(f"/api/runs/{run['id']}/stop", headers=auth)
@@ -107,11 +106,11 @@ def test_stop_then_resume_continues_without_duplicates(explorable, auth):
 
 
 def test_a_restart_interrupts_the_run_and_resume_finishes_it(explorable, auth):
-    with TestClient(create_app(explorable)) as client:
+    with lab_client(explorable) as client:
         run = create_run(client, auth, trajectories=6)
         read_events(client, auth, run["job_id"], until=stored_one)
     # The lifespan's shutdown stopped the job at a safe point; the next server finds it interrupted.
-    with TestClient(create_app(explorable)) as client:
+    with lab_client(explorable) as client:
         interrupted = client.get(f"/api/runs/{run['id']}").json()
         assert interrupted["status"] == "interrupted"
         assert client.get(f"/api/jobs/{run['job_id']}").json()["status"] == "interrupted"
@@ -124,7 +123,7 @@ def test_a_restart_interrupts_the_run_and_resume_finishes_it(explorable, auth):
 
 
 def test_a_segmenter_job_loads_the_lab_segmenter(explorable, auth):
-    with TestClient(create_app(explorable)) as client:
+    with lab_client(explorable) as client:
         started = client.post("/api/jobs", json={"kind": "segmenter"}, headers=auth)
         assert started.status_code == 202 and started.json()["kind"] == "segmenter"
         events = read_events(client, auth, started.json()["id"])

@@ -9,6 +9,7 @@ import pytest
 from server.jobs import JOB_KINDS, JobContext, JobKind, register_job_kind
 from storage import crud
 from storage.models import Status
+from tests.server.conftest import lab_client
 
 from .conftest import WAIT, add_run
 
@@ -93,16 +94,14 @@ def test_unknown_kinds_are_refused(lab):
 
 
 def test_shutdown_interrupts_running_jobs(settings, run_gate):
-    from fastapi.testclient import TestClient
 
-    from server.app import create_app
 
-    with TestClient(create_app(settings)) as client:
+    with lab_client(settings) as client:
         lab = client.app.state.lab
         run, _ = add_run(lab, status="queued")
         job_id = lab.jobs.submit(run_gate.name, {}, run_id=run.id)
         assert run_gate.started.acquire(timeout=WAIT)
-    with TestClient(create_app(settings)) as client:
+    with lab_client(settings) as client:
         lab = client.app.state.lab
         ended = job(lab, job_id)
         assert ended.status == Status.INTERRUPTED and ended.finished_at is not None
@@ -127,11 +126,9 @@ def test_running_jobs_keep_a_heartbeat(lab, gate):
 
 
 def test_start_marks_jobs_a_dead_server_left_live_as_interrupted(settings):
-    from fastapi.testclient import TestClient
 
-    from server.app import create_app
 
-    with TestClient(create_app(settings)) as client:
+    with lab_client(settings) as client:
         lab = client.app.state.lab
         run, _ = add_run(lab, status="running")
         with lab.sessions() as session:
@@ -139,7 +136,7 @@ def test_start_marks_jobs_a_dead_server_left_live_as_interrupted(settings):
             running = crud.create_job(session, "explore", {}, run_id=run.id)
             crud.update_job(session, running.id, status=Status.RUNNING)
             queued = crud.create_job(session, "segmenter", {})
-    with TestClient(create_app(settings)) as client:
+    with lab_client(settings) as client:
         lab = client.app.state.lab
         assert job(lab, running.id).status == Status.INTERRUPTED
         assert job(lab, queued.id).status == Status.INTERRUPTED

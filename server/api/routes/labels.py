@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter
 
 from server.api.params import PathId, QueryIds
-from server.deps import OperatorDep, ReadSessionDep, SessionDep
+from server.deps import LabDep, OperatorDep, ReadSessionDep
 from server.schemas import Agreement, LabellerAgreement, LabelPublic, LabelSet, PairAgreement
 from server.services import labels as service
 from server.services.trajectories import get_trajectory
@@ -15,10 +15,11 @@ router = APIRouter(tags=["labels"])
 
 
 @router.put("/trajectories/{trajectory_id}/label", response_model=LabelPublic)
-def set_label(trajectory_id: PathId, body: LabelSet, session: SessionDep, operator: OperatorDep) -> LabelPublic:
-    """The calling operator's verdict: coincidental success or not, with an optional note."""
-    get_trajectory(session, trajectory_id)
-    return LabelPublic.model_validate(crud.set_label(session, trajectory_id, operator.name, body.success, body.note))
+async def set_label(trajectory_id: PathId, body: LabelSet, lab: LabDep, operator: OperatorDep) -> LabelPublic:
+    """The calling operator's verdict: coincidental success or not, with an optional note. Answered once
+    committed (the server's label writer commits concurrent writes together)."""
+    write = crud.LabelWrite(trajectory_id, operator.name, body.success, body.note)
+    return LabelPublic.model_validate(await lab.labels.write(write))
 
 
 @router.get("/trajectories/{trajectory_id}/labels", response_model=list[LabelPublic])

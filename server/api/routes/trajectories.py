@@ -8,7 +8,7 @@ from fastapi import APIRouter, Query, Response
 
 from server import media
 from server.api.params import MAX_ID, Fps, PathId, QueryId, Step
-from server.deps import OptionalOperatorDep, ReadSessionDep, StoreDep
+from server.deps import OperatorDep, ReadSessionDep, StoreDep
 from server.errors import NotFound
 from server.schemas import LabelPublic, Method, TrajectoryDetail, TrajectoryPage, TrajectoryPublic
 from server.services import trajectories as service
@@ -21,18 +21,18 @@ PNG = {"content": {"image/png": {}}, "description": "a PNG image"}
 @router.get("", response_model=TrajectoryPage)
 def list_trajectories(
     session: ReadSessionDep,
-    operator: OptionalOperatorDep,
+    operator: OperatorDep,
     run_id: QueryId = None,
     method: Method | None = None,
     phase: Literal["random", "explore", "goal"] | None = None,
-    labelled: bool | None = Query(default=None, description="by the calling operator when a token is sent"),
+    labelled: bool | None = Query(default=None, description="by the calling operator"),
     success: bool | None = Query(default=None, description="the oracle's verdict"),
     order: Literal["index", "change", "newest"] = "index",
     limit: int = Query(default=100, ge=1, le=1000),
     offset: int = Query(default=0, ge=0, le=MAX_ID),
 ) -> TrajectoryPage:
     """Trajectory metadata, by run and index (or by total change, or newest first)."""
-    labeller = operator.name if operator is not None else None
+    labeller = operator.name
     where = crud.TrajectoryFilter(
         run_id=run_id, method=method, phase=phase, labelled=labelled, labeller=labeller, success=success
     )
@@ -41,7 +41,7 @@ def list_trajectories(
     ids = [row.id for row in rows]
     methods = service.methods_of(session, [row.run_id for row in rows])
     counts = service.label_counts(session, ids)
-    mine = service.labels_of(session, ids, labeller) if labeller else {}
+    mine = service.labels_of(session, ids, labeller)
     items = [
         TrajectoryPublic.model_validate(row).model_copy(
             update={
@@ -57,12 +57,12 @@ def list_trajectories(
 
 @router.get("/{trajectory_id}", response_model=TrajectoryDetail)
 def get_trajectory(
-    trajectory_id: PathId, session: ReadSessionDep, store: StoreDep, operator: OptionalOperatorDep
+    trajectory_id: PathId, session: ReadSessionDep, store: StoreDep, operator: OperatorDep
 ) -> TrajectoryDetail:
     row = service.get_trajectory(session, trajectory_id)
     record = store.get(trajectory_id)
     labels = [LabelPublic.model_validate(label) for label in crud.current_labels(session, trajectory_id)]
-    mine = next((label for label in labels if operator is not None and label.labeller == operator.name), None)
+    mine = next((label for label in labels if label.labeller == operator.name), None)
     predicted = record.predicted_reward
     return TrajectoryDetail(
         **TrajectoryPublic.model_validate(row).model_dump(exclude={"method", "labels", "my_label"}),

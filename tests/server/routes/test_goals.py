@@ -7,10 +7,9 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 from PIL import Image
 
-from server.app import create_app
+from tests.server.conftest import lab_client
 
 
 def encoded(image: np.ndarray | Image.Image, format: str = "PNG") -> bytes:
@@ -46,9 +45,9 @@ def test_upload_reads_jpeg_and_converts_to_rgb(client, auth):
     assert pixels.shape == (128, 128, 3)
 
 
-def test_upload_errors(client, auth):
+def test_upload_errors(client, auth, anonymous):
     good = encoded(np.zeros((32, 32, 3), dtype=np.uint8))
-    assert upload(client, {}, good).status_code == 401
+    assert upload(anonymous, {}, good).status_code == 401
     unsupported = upload(client, auth, b"hello", content_type="text/plain")
     assert unsupported.status_code == 415 and "unsupported image type" in unsupported.json()["detail"]
     corrupt = upload(client, auth, b"\x89PNG\r\n\x1a\n" + b"garbage" * 20)
@@ -73,7 +72,7 @@ def test_a_decompression_bomb_is_refused_before_decoding(client, auth):
 
 
 def test_an_upload_over_the_byte_cap_is_413(settings, auth):
-    with TestClient(create_app(replace(settings, max_upload_bytes=1000))) as client:
+    with lab_client(replace(settings, max_upload_bytes=1000)) as client:
         token = settings.token_path.read_text().strip()
         noise = np.random.default_rng(0).integers(0, 256, (64, 64, 3), dtype=np.uint8)
         response = upload(client, {"Authorization": f"Bearer {token}"}, encoded(noise))
@@ -95,9 +94,9 @@ def test_list_get_and_404(client, auth):
     assert client.get("/api/goals/999/image.png").status_code == 404
 
 
-def test_capture_errors(client, auth):
+def test_capture_errors(client, auth, anonymous):
     body = {"kitchen": "kitchen1", "target": "cabinet"}
-    assert client.post("/api/goals/capture", json=body).status_code == 401
+    assert anonymous.post("/api/goals/capture", json=body).status_code == 401
     assert client.post("/api/goals/capture", json={**body, "target": "pot"}, headers=auth).status_code == 422
     assert client.post("/api/goals/capture", json={**body, "seed": -1}, headers=auth).status_code == 422
 

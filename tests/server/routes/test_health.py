@@ -19,9 +19,9 @@ def test_openapi_documents_every_resource(client):
         assert path in paths, path
 
 
-def test_me_needs_a_token(client, auth):
-    assert client.get("/api/operators/me").status_code == 401
-    assert client.get("/api/operators/me", headers={"Authorization": "Bearer wrong"}).status_code == 403
+def test_me_needs_a_token(client, auth, anonymous):
+    assert anonymous.get("/api/operators/me").status_code == 401
+    assert anonymous.get("/api/operators/me", headers={"Authorization": "Bearer wrong"}).status_code == 403
     response = client.get("/api/operators/me", headers=auth)
     assert response.status_code == 200 and response.json()["name"] == "operator"
 

@@ -20,11 +20,11 @@ def test_list_and_get_jobs(client, lab, gate):
     assert body["result"] == {"answer": 42, "params": {"n": 1}} and body["progress"] == 1.0
 
 
-def test_job_errors(client, auth):
+def test_job_errors(client, auth, anonymous):
     assert client.get("/api/jobs/999").status_code == 404
     assert client.get("/api/jobs", params={"status": "bogus"}).status_code == 422
     assert client.post("/api/jobs/999/cancel", headers=auth).status_code == 404
-    assert client.post("/api/jobs", json={"kind": "segmenter"}).status_code == 401
+    assert anonymous.post("/api/jobs", json={"kind": "segmenter"}).status_code == 401
     assert client.post("/api/jobs", json={"kind": "explore"}, headers=auth).status_code == 422
     refused = client.post("/api/jobs", json={"kind": "segmenter", "params": {"epochs": 3}}, headers=auth)
     assert refused.status_code == 422 and "no parameters" in refused.json()["detail"]
@@ -32,14 +32,14 @@ def test_job_errors(client, auth):
     assert client.post("/api/jobs", json=bad_reproduction, headers=auth).status_code == 422
     assert client.post("/api/jobs", json={"kind": "reproduce", "params": {"colour": 1}}, headers=auth).status_code == 422
     assert client.get("/api/jobs").json() == []
-    assert client.get("/api/jobs/events").status_code == 401
+    assert anonymous.get("/api/jobs/events").status_code == 401
     assert client.get("/api/jobs/events", params={"job_id": 999}, headers=auth).status_code == 404
 
 
-def test_cancel_route(client, lab, auth, gate):
+def test_cancel_route(client, lab, auth, gate, anonymous):
     job_id = lab.jobs.submit(gate.name, {})
     assert gate.started.acquire(timeout=WAIT)
-    assert client.post(f"/api/jobs/{job_id}/cancel").status_code == 401
+    assert anonymous.post(f"/api/jobs/{job_id}/cancel").status_code == 401
     response = client.post(f"/api/jobs/{job_id}/cancel", headers=auth)
     assert response.status_code == 202 and response.json()["id"] == job_id
     lab.jobs.wait(job_id, timeout=WAIT)

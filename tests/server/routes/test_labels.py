@@ -31,9 +31,9 @@ def test_set_and_change_a_label(client, lab, auth):
     assert [(label["success"], label["note"]) for label in history] == [(False, "door ajar"), (True, "")]
 
 
-def test_label_errors(client, lab, auth):
+def test_label_errors(client, lab, auth, anonymous):
     _, ids = add_run(lab, successes=(True,))
-    assert client.put(f"/api/trajectories/{ids[0]}/label", json={"success": True}).status_code == 401
+    assert anonymous.put(f"/api/trajectories/{ids[0]}/label", json={"success": True}).status_code == 401
     assert client.put("/api/trajectories/999/label", json={"success": True}, headers=auth).status_code == 404
     for body in ({}, {"success": "perhaps"}, {"success": True, "note": "x" * 3000}, {"success": True, "who": "me"}):
         response = client.put(f"/api/trajectories/{ids[0]}/label", json=body, headers=auth)

@@ -17,14 +17,14 @@ def goal(client, auth, kitchen: str = "kitchen1", target: str = "cabinet") -> in
     return response.json()["id"]
 
 
-def test_reach_refuses_what_it_cannot_do(client, lab, auth):
+def test_reach_refuses_what_it_cannot_do(client, lab, auth, anonymous):
     goal_id = goal(client, auth)
     other_kitchen = goal(client, auth, kitchen="kitchen2", target="shelf")
     finished, _ = add_run(lab, successes=(False,))
     running, _ = add_run(lab, successes=(False,), status="running")
     empty, _ = add_run(lab, successes=())
     body = {"goal_id": goal_id, "run_ids": [finished.id]}
-    assert client.post("/api/reach", json=body).status_code == 401
+    assert anonymous.post("/api/reach", json=body).status_code == 401
     assert client.post("/api/reach", json={**body, "goal_id": 999}, headers=auth).status_code == 404
     assert client.post("/api/reach", json={**body, "run_ids": [999]}, headers=auth).status_code == 404
     mismatch = client.post("/api/reach", json={**body, "goal_id": other_kitchen}, headers=auth)
@@ -38,7 +38,7 @@ def test_reach_refuses_what_it_cannot_do(client, lab, auth):
     assert client.get("/api/jobs").json() == [], "no job starts when any check fails"
 
 
-def test_trials_list_and_operator_verdicts(client, lab, auth):
+def test_trials_list_and_operator_verdicts(client, lab, auth, anonymous):
     goal_id = goal(client, auth)
     run, ids = add_run(lab, successes=(False, True))
     with lab.sessions() as session:
@@ -50,7 +50,7 @@ def test_trials_list_and_operator_verdicts(client, lab, auth):
     assert client.get("/api/reach", params={"run_id": 999}).json() == []
     judged = client.put(f"/api/reach/trials/{trials[1]['id']}/label", json={"success": True}, headers=auth)
     assert judged.status_code == 200 and judged.json()["human_success"] is True
-    assert client.put(f"/api/reach/trials/{trials[1]['id']}/label", json={"success": True}).status_code == 401
+    assert anonymous.put(f"/api/reach/trials/{trials[1]['id']}/label", json={"success": True}).status_code == 401
     assert client.put("/api/reach/trials/999/label", json={"success": True}, headers=auth).status_code == 404
     with lab.read_sessions() as session:
         assert session.get(Goal, goal_id).trials[1].human_success is True

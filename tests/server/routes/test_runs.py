@@ -9,8 +9,8 @@ from ..conftest import add_run
 BODY = {"kitchen": "kitchen1", "target": "cabinet", "preset": "smoke", "start": False}
 
 
-def test_create_needs_an_operator(client):
-    assert client.post("/api/runs", json={**BODY, "method": "alan"}).status_code == 401
+def test_create_needs_an_operator(client, anonymous):
+    assert anonymous.post("/api/runs", json={**BODY, "method": "alan"}).status_code == 401
     wrong = client.post("/api/runs", json={**BODY, "method": "alan"}, headers={"Authorization": "Bearer nope"})
     assert wrong.status_code == 403
     assert client.get("/api/runs").json() == []
@@ -86,10 +86,10 @@ def test_wrong_states_are_409(client, lab, auth):
     assert client.post(f"/api/runs/{queued['id']}/resume", headers=auth).status_code == 409
 
 
-def test_actions_need_an_operator(client, lab):
+def test_actions_need_an_operator(client, lab, anonymous):
     run, _ = add_run(lab, status="stopped")
     for action in ("start", "stop", "resume"):
-        assert client.post(f"/api/runs/{run.id}/{action}").status_code == 401
+        assert anonymous.post(f"/api/runs/{run.id}/{action}").status_code == 401
 
 
 def test_stopping_a_run_that_was_never_started(client, auth):
