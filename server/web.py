@@ -10,6 +10,7 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
 WEB_ROOT = Path(__file__).resolve().parent.parent / "web"
+"""The repository's ``web/`` in a checkout; the ``web`` package the wheel installs next to ``server`` otherwise."""
 PLOTLY_JS = Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
 """The charts' plotly.js comes from the installed plotly package (MIT), so the pages need no CDN."""
 

@@ -21,8 +21,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=_handle)
 
 
+LOOPBACK = ("127.0.0.1", "::1", "localhost")
+
+
+def plain_http_warning(host: str) -> str | None:
+    """What ``alan serve`` says at start when it listens beyond loopback: plain HTTP carries the operator
+    tokens and the session cookie in clear; put a TLS-terminating reverse proxy in front (docs/server.md)."""
+    if host in LOOPBACK or host.startswith("127."):
+        return None
+    return (
+        f"WARNING: serving plain HTTP on {host}, beyond loopback: operator tokens and session cookies cross the "
+        "network unencrypted. Bind 127.0.0.1 and put a reverse proxy that terminates TLS in front of it, e.g. "
+        "Caddy: `caddy reverse-proxy --from lab.example.org --to 127.0.0.1:8000` (see 'Serving beyond "
+        "loopback' in docs/server.md for nginx and Caddy configurations)."
+    )
+
+
 def _handle(args: argparse.Namespace) -> int:
     import logging
+    import sys
 
     import uvicorn
 
@@ -44,5 +61,8 @@ def _handle(args: argparse.Namespace) -> int:
     settings = Settings.from_env(**overrides)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     print(f"ALAN Lab on http://{settings.host}:{settings.port} (data: {settings.data_dir})", flush=True)
+    warning = plain_http_warning(settings.host)
+    if warning is not None:
+        print(warning, file=sys.stderr, flush=True)
     uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")
     return 0

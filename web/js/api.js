@@ -17,6 +17,22 @@ export function setToken(token) {
   localStorage.setItem(TOKEN_KEY, token.trim());
 }
 
+/**
+ * Checks the token and trades it for the session cookie (HttpOnly, SameSite=Strict, Path=/api, at most
+ * 12 h) that <img> sources and the event stream then carry, so that no token goes into a URL.
+ * Resolves to the operator; rejects with ApiError 401/403 when the token is refused.
+ */
+export const openSession = () => request("POST", "/session");
+
+/** Signs out: the server clears the session cookie, and the token is forgotten. */
+export async function signOut() {
+  try {
+    await fetch("/api/session", { method: "DELETE" });
+  } finally {
+    localStorage.removeItem(TOKEN_KEY);
+  }
+}
+
 function headers(extra = {}) {
   const token = getToken();
   return token ? { Authorization: `Bearer ${token}`, ...extra } : extra;
@@ -63,7 +79,7 @@ export function query(params) {
   return text ? `?${text}` : "";
 }
 
-/** Image URLs: <img> cannot send headers, so these endpoints are read without a token. */
+/** Image URLs: <img> cannot send headers; the session cookie (openSession) authenticates them. */
 export const frameUrl = (trajectoryId, t) => `/api/trajectories/${trajectoryId}/frames/${t}.png`;
 export const overlayUrl = (trajectoryId, t) => `/api/trajectories/${trajectoryId}/change/${t}/overlay.png`;
 export const goalImageUrl = (goalId) => `/api/goals/${goalId}/image.png`;

@@ -1,6 +1,6 @@
 // Entry point of the dashboard: the operator token, page routing, the shared event stream.
 
-import { ApiError, followEvents, get, getToken, setToken } from "./api.js";
+import { ApiError, followEvents, get, getToken, openSession, setToken, signOut } from "./api.js";
 import { GoalsPage } from "./goals.js";
 import { ExplorePage } from "./explore.js";
 import { LabelPage } from "./label.js";
@@ -13,11 +13,11 @@ async function checkToken() {
   const token = getToken();
   if (token) {
     try {
-      const me = await get("/operators/me");
+      const me = await openSession();
       document.getElementById("operator").textContent = `operator: ${me.name}`;
       return;
     } catch (caught) {
-      if (!(caught instanceof ApiError && caught.status === 401)) throw caught;
+      if (!(caught instanceof ApiError && (caught.status === 401 || caught.status === 403))) throw caught;
       error.textContent = "The saved token was refused.";
     }
   }
@@ -54,8 +54,7 @@ async function main() {
     })
     .catch(() => toast("The lab's API does not answer."));
   document.getElementById("token-change").addEventListener("click", () => {
-    localStorage.removeItem("alan.operatorToken");
-    location.reload();
+    signOut().finally(() => location.reload());
   });
   // The catalogue is public: it is fetched while the operator's token is checked.
   await Promise.all([checkToken(), loadCatalog()]);

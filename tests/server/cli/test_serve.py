@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from benchmarks.live import free_port
+from server.cli.serve import plain_http_warning
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -49,3 +50,35 @@ def test_serve_brings_the_lab_up_and_down(tmp_path):
         output, _ = process.communicate(timeout=120)
     assert process.returncode == 0, output
     assert token not in output.split("first operator token", 1)[-1].split("\n", 2)[-1], "the token is printed once"
+
+
+@pytest.mark.parametrize("host", ["127.0.0.1", "127.0.1.1", "::1", "localhost"])
+def test_loopback_serves_without_a_warning(host):
+    assert plain_http_warning(host) is None
+
+
+@pytest.mark.parametrize("host", ["0.0.0.0", "192.168.1.20", "::", "lab.example.org"])
+def test_serving_beyond_loopback_warns_and_says_how_to_proxy(host):
+    warning = plain_http_warning(host)
+    assert warning is not None and host in warning and "TLS" in warning and "reverse proxy" in warning
+    assert "docs/server.md" in warning
+
+
+@pytest.mark.slow
+def test_serve_on_all_interfaces_warns_at_start(tmp_path):
+    port = free_port()
+    env = {**os.environ, "ALAN_DATA": str(tmp_path), "ALAN_TORCH_THREADS": "1", "MUJOCO_GL": "egl"}
+    process = subprocess.Popen(
+        [sys.executable, "-m", "server.cli", "serve", "--host", "0.0.0.0", "--port", str(port), "--no-viser"],
+        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )
+    try:
+        before_running = []
+        for line in process.stdout:
+            if "Uvicorn running on" in line:
+                break
+            before_running.append(line)
+        assert "WARNING: serving plain HTTP on 0.0.0.0" in "".join(before_running)
+    finally:
+        process.send_signal(signal.SIGINT)
+        process.communicate(timeout=120)
