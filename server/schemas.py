@@ -3,21 +3,25 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import TYPE_CHECKING, Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from core.catalog import catalog
 
 if TYPE_CHECKING:
     # A Literal built at run time is opaque to type checkers: they see the closed sets as strings.
     Kitchen = str
+    Target = str
     Method = str
     Preset = str
 else:
     Kitchen = Literal[catalog().kitchen_names]
+    Target = Literal[tuple(dict.fromkeys(t for targets in catalog().targets.values() for t in targets))]
     Method = Literal[catalog().method_names]
     Preset = Literal[catalog().preset_names]
+Phase = Literal["random", "explore", "goal"]
+Features = Literal["tcn", "world_model", "pixels"]
 StatusName = Literal["queued", "running", "stopped", "interrupted", "finished", "failed"]
 
 
@@ -33,6 +37,18 @@ def _check_target(kitchen: str, target: str) -> None:
     targets = catalog().targets[kitchen]
     if target not in targets:
         raise ValueError(f"target {target!r} is not in {kitchen}; choose one of {', '.join(targets)}")
+
+
+def per_kitchen(model: type[BaseModel]) -> Any:
+    """``model`` as a union discriminated by ``kitchen``, one member per kitchen whose ``target`` is that
+    kitchen's own: the OpenAPI document then allows exactly the (kitchen, target) pairs the lab accepts.
+    Each member is a subclass of ``model``, so the services take them as ``model``."""
+    members = []
+    for kitchen, targets in catalog().targets.items():
+        fields: dict[str, Any] = {"kitchen": (Literal[kitchen], ...), "target": (Literal[targets], ...)}
+        members.append(create_model(f"{model.__name__}{kitchen.capitalize()}", __base__=model,
+                                    __doc__=model.__doc__, **fields))
+    return Annotated[Union[tuple(members)], Field(discriminator="kitchen")]  # noqa: UP007 - a union built at run time
 
 
 class Health(BaseModel):
@@ -76,7 +92,7 @@ class RunCreate(_Strict):
     """One run per (method, seed) pair: several methods or seeds at once give a side-by-side comparison."""
 
     kitchen: Kitchen
-    target: str = Field(min_length=1, max_length=32)
+    target: Target
     method: Method | None = None
     methods: list[Method] = Field(default_factory=list, max_length=5)
     preset: Preset = "smoke"
@@ -101,6 +117,12 @@ class RunCreate(_Strict):
         methods = list(dict.fromkeys(([self.method] if self.method else []) + self.methods))
         seeds = list(dict.fromkeys(([self.seed] if self.seed is not None else []) + self.seeds)) or [0]
         return [(method, seed) for method in methods for seed in seeds]
+
+
+if TYPE_CHECKING:
+    RunCreateBody = RunCreate
+else:
+    RunCreateBody = per_kitchen(RunCreate)
 
 
 class RunPublic(_Public):
@@ -204,7 +226,7 @@ class GoalCapture(_Strict):
     """Capture a goal in the simulator: the scripted expert drives the target object to its goal state."""
 
     kitchen: Kitchen
-    target: str = Field(min_length=1, max_length=32)
+    target: Target
     name: str = Field(default="", max_length=128)
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
 
@@ -212,6 +234,12 @@ class GoalCapture(_Strict):
     def _consistent(self) -> GoalCapture:
         _check_target(self.kitchen, self.target)
         return self
+
+
+if TYPE_CHECKING:
+    GoalCaptureBody = GoalCapture
+else:
+    GoalCaptureBody = per_kitchen(GoalCapture)
 
 
 class GoalPublic(_Public):
@@ -231,7 +259,7 @@ class ReachCreate(_Strict):
     run_ids: list[Annotated[int, Field(ge=1, le=2**63 - 1)]] = Field(min_length=1, max_length=16)
     top_trajectories: int = Field(default=2, ge=1, le=10)
     executions: int = Field(default=5, ge=1, le=20)
-    features: Literal["tcn", "world_model", "pixels"] = Field(
+    features: Features = Field(
         default="tcn", description="goal features phi: time-contrastive encoder, the world model's embedding, pixels"
     )
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
@@ -252,9 +280,35 @@ class GoalTrialPublic(_Public):
 # Jobs and metrics
 
 
-class JobCreate(_Strict):
-    kind: Literal["segmenter", "reproduce"]
-    params: dict[str, Any] = Field(default_factory=dict)
+class SegmenterParams(_Strict):
+    """Training the robot segmenter takes no parameters."""
+
+
+class ReproduceParams(_Strict):
+    """A reproduction (``alan reproduce``'s): what is left out takes ``core.reproduce.ReproduceConfig``'s default."""
+
+    preset: Preset | None = None
+    targets: list[Target] | None = Field(default=None, min_length=1, max_length=6)
+    methods: list[Method] | None = Field(default=None, min_length=1, max_length=5)
+    seeds: int | None = Field(default=None, ge=1, le=16)
+    trajectories: int | None = Field(default=None, ge=1, le=10_000)
+    features: Features | None = None
+    name: str | None = Field(default=None, pattern=r"^[A-Za-z0-9_-]{1,64}$",
+                             description="the output folder under the data directory (the preset's name by default)")
+
+
+class SegmenterJobCreate(_Strict):
+    kind: Literal["segmenter"]
+    params: SegmenterParams = Field(default_factory=SegmenterParams)
+
+
+class ReproduceJobCreate(_Strict):
+    kind: Literal["reproduce"]
+    params: ReproduceParams = Field(default_factory=ReproduceParams)
+
+
+JobCreate = Annotated[SegmenterJobCreate | ReproduceJobCreate, Field(discriminator="kind")]
+"""A job that belongs to no run, its parameters typed per kind (runs and goal reaching have their own routes)."""
 
 
 class JobPublic(_Public):

@@ -25,23 +25,59 @@ def install_error_handler(app: FastAPI) -> None:
         return JSONResponse(status_code=error.status, content={"detail": error.detail})
 
 
+ERRORS = {
+    401: "No credentials; or the session cookie is expired, revoked, or sent on a change (changes need the token).",
+    403: "The bearer token belongs to no operator.",
+    404: "An id in the path (or the body) names nothing.",
+    409: "The resource is in the wrong state for this request.",
+    413: "The request body (or the uploaded image's pixel count) is over the limit.",
+    415: "The upload is of a type the lab does not read.",
+    422: "The request is malformed, or well formed with content the lab refuses.",
+    429: "Too many failed authentications from this address; `Retry-After` says in how many seconds to try again.",
+}
+
+
+def errors(*statuses: int) -> dict[int | str, dict[str, Any]]:
+    """``responses=`` for a route that can answer these error statuses besides those every route of its kind
+    declares (``document_error_bodies`` adds the body schema)."""
+    return {status: {"description": ERRORS[status]} for status in statuses}
+
+
 def document_error_bodies(app: FastAPI) -> None:
-    """Make ``/openapi.json`` tell the truth about 422: besides FastAPI's list of validation errors, the
-    API answers ``{"detail": "message"}`` when a well-formed request's content is refused (``Unprocessable``)."""
+    """Make ``/openapi.json`` declare every status a route can answer, each error with its body:
+    401, 403 and 429 wherever an operator is asked for (the operation has a security requirement), 404
+    wherever the path names a resource, 413 wherever there is a request body, and what routes declare
+    themselves (409, 415, ...). An error body is ``{"detail": "message"}``; a 422 may instead be FastAPI's
+    list of validation errors."""
     generate = app.openapi
 
     def openapi() -> dict[str, Any]:
+        if app.openapi_schema is not None:
+            return app.openapi_schema
         schema = generate()
         components = schema.setdefault("components", {}).setdefault("schemas", {})
-        if "ErrorMessage" not in components:
-            components["ErrorMessage"] = ERROR_MESSAGE
-            either = {"anyOf": [{"$ref": "#/components/schemas/HTTPValidationError"},
-                                {"$ref": "#/components/schemas/ErrorMessage"}]}
-            for path in schema.get("paths", {}).values():
-                for operation in path.values():
-                    refused = operation.get("responses", {}).get("422", {}).get("content", {}).get("application/json")
-                    if refused is not None:
-                        refused["schema"] = either
+        components["ErrorMessage"] = ERROR_MESSAGE
+        message = {"application/json": {"schema": {"$ref": "#/components/schemas/ErrorMessage"}}}
+        either = {"anyOf": [{"$ref": "#/components/schemas/HTTPValidationError"},
+                            {"$ref": "#/components/schemas/ErrorMessage"}]}
+        for path, item in schema.get("paths", {}).items():
+            for operation in item.values():
+                responses = operation.setdefault("responses", {})
+                statuses = set()
+                if operation.get("security"):
+                    statuses |= {401, 403, 429}
+                if "{" in path:
+                    statuses.add(404)
+                if "requestBody" in operation:
+                    statuses.add(413)
+                for status in statuses:
+                    responses.setdefault(str(status), {"description": ERRORS[status]})
+                for status, response in responses.items():
+                    if status == "422" and "content" in response:
+                        response["content"]["application/json"]["schema"] = either
+                    elif int(status) >= 400 and "content" not in response:
+                        response["content"] = dict(message)
+        app.openapi_schema = schema
         return schema
 
     app.openapi = openapi  # type: ignore[method-assign]  # FastAPI's documented way to extend the schema

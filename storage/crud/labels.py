@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import sqlalchemy as sa
 from sqlalchemy.exc import IntegrityError
@@ -13,6 +14,10 @@ from sqlalchemy.orm.util import identity_key
 
 from storage.db import dialect_insert, rows_affected
 from storage.models import Label, LabelRevision, Trajectory, utcnow
+
+# The tables themselves: the writes go through Core, which costs less per row than the ORM's unit of work.
+LABELS = cast(sa.Table, Label.__table__)
+REVISIONS = cast(sa.Table, LabelRevision.__table__)
 
 
 @dataclass(frozen=True)
@@ -48,7 +53,7 @@ def set_labels(session: Session, writes: Sequence[LabelWrite]) -> list[Label]:
         return []
     now = utcnow()
     last = {(write.trajectory_id, write.labeller): write for write in writes}
-    insert = dialect_insert(session, Label.__table__)
+    insert = dialect_insert(session, LABELS)
     upsert = insert.on_conflict_do_update(
         index_elements=[Label.trajectory_id, Label.labeller],
         set_={"success": insert.excluded.success, "note": insert.excluded.note, "updated_at": now},
@@ -59,7 +64,7 @@ def set_labels(session: Session, writes: Sequence[LabelWrite]) -> list[Label]:
              "created_at": now, "updated_at": now}
             for (trajectory_id, labeller), write in last.items()
         ]).all()
-        session.execute(sa.insert(LabelRevision.__table__), [
+        session.execute(sa.insert(REVISIONS), [
             {"trajectory_id": write.trajectory_id, "labeller": write.labeller, "success": bool(write.success),
              "note": write.note, "created_at": now}
             for write in writes

@@ -1,5 +1,6 @@
 """Schemathesis over every operation of /openapi.json, with the operator's token and without one:
-never a 5xx, and every documented response matches its schema and content type."""
+never a 5xx, every status answered is declared, and every response matches its declared schema and
+content type. And a labelling round trip driven by the document alone."""
 
 from __future__ import annotations
 
@@ -7,14 +8,18 @@ import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
 from schemathesis.checks import not_a_server_error
-from schemathesis.specs.openapi.checks import content_type_conformance, response_schema_conformance
+from schemathesis.specs.openapi.checks import (
+    content_type_conformance,
+    response_schema_conformance,
+    status_code_conformance,
+)
 
 from .conftest import add_run
 
 pytestmark = pytest.mark.slow
 
 EXAMPLES = 8
-CHECKS = [not_a_server_error, response_schema_conformance, content_type_conformance]
+CHECKS = [not_a_server_error, status_code_conformance, response_schema_conformance, content_type_conformance]
 LONG_WORK = {
     ("POST", "/api/jobs"),
     ("POST", "/api/goals/capture"),

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, File, Form, Query, Response, UploadFile, status
+from fastapi import APIRouter, File, Form, Response, UploadFile, status
 from starlette.concurrency import run_in_threadpool
 
+from server.api.errors import errors
 from server.api.params import PathId
 from server.deps import LabDep, OperatorDep, ReadSessionDep
-from server.schemas import GoalCapture, GoalPublic, Kitchen
+from server.schemas import GoalCaptureBody, GoalPublic, Kitchen, Target
 from server.services import goal_intake as intake
 from server.services import goals as service
 from storage import crud
@@ -17,13 +18,13 @@ from storage import crud
 router = APIRouter(prefix="/goals", tags=["goals"])
 
 
-@router.post("", response_model=GoalPublic, status_code=status.HTTP_201_CREATED)
+@router.post("", response_model=GoalPublic, status_code=status.HTTP_201_CREATED, responses=errors(415))
 async def upload_goal(
     lab: LabDep,
     operator: OperatorDep,
     file: Annotated[UploadFile, File(description="PNG, JPEG, WebP or BMP")],
     kitchen: Annotated[Kitchen, Form()],
-    target: Annotated[str, Form(max_length=32)],
+    target: Annotated[Target, Form()],
     name: Annotated[str, Form(max_length=128)] = "",
 ) -> GoalPublic:
     """Store an operator's goal image, centre-cropped and resized to the policy camera's size.
@@ -38,14 +39,14 @@ async def upload_goal(
 
 
 @router.post("/capture", response_model=GoalPublic, status_code=status.HTTP_201_CREATED)
-def capture(body: GoalCapture, lab: LabDep, operator: OperatorDep) -> GoalPublic:
+def capture(body: GoalCaptureBody, lab: LabDep, operator: OperatorDep) -> GoalPublic:
     """Reset the kitchen, let the scripted expert reach the target's goal state, keep that frame."""
     return GoalPublic.model_validate(intake.store_capture(lab, body.kitchen, body.target, seed=body.seed, name=body.name))
 
 
 @router.get("", response_model=list[GoalPublic])
 def list_goals(
-    session: ReadSessionDep, kitchen: Kitchen | None = None, target: str | None = Query(default=None, max_length=32)
+    session: ReadSessionDep, kitchen: Kitchen | None = None, target: Target | None = None
 ) -> list[GoalPublic]:
     """Newest first."""
     return [GoalPublic.model_validate(goal) for goal in crud.list_goals(session, kitchen=kitchen, target=target)]

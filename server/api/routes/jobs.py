@@ -9,6 +9,7 @@ from typing import Annotated
 from fastapi import APIRouter, Header, Query, Request, status
 from fastapi.responses import StreamingResponse
 
+from server.api.errors import errors
 from server.api.params import MAX_ID, PathId, QueryId
 from server.deps import LabDep, OperatorDep, ReadSessionDep
 from server.errors import Conflict, NotFound, Unprocessable
@@ -45,18 +46,20 @@ def list_jobs(
 def start_job(body: JobCreate, lab: LabDep, operator: OperatorDep) -> JobPublic:
     """A job that belongs to no run (segmenter training, a reproduction); runs and goal reaching have
     their own routes. 422 for parameters the job kind refuses."""
+    params = body.params.model_dump(exclude_none=True)
     check = JOB_KINDS[body.kind].check_params
     if check is not None:
         try:
-            check(body.params)
+            check(params)
         except ValueError as error:
             raise Unprocessable(str(error)) from error
-    job_id = lab.jobs.submit(body.kind, body.params)
+    job_id = lab.jobs.submit(body.kind, params)
     with lab.read_sessions() as session:
         return JobPublic.model_validate(_get_job(session, job_id))
 
 
-@router.get("/events", response_class=StreamingResponse, responses={200: {"content": {"text/event-stream": {}}}})
+@router.get("/events", response_class=StreamingResponse,
+            responses={200: {"content": {"text/event-stream": {}}}, **errors(404)})
 async def events(
     request: Request,
     lab: LabDep,
@@ -64,7 +67,10 @@ async def events(
     job_id: int | None = Query(
         default=None, ge=0, le=MAX_ID, description="only this job's events; the stream ends when it does"
     ),
-    last_event_id: Annotated[int | None, Header(alias="Last-Event-ID", ge=0, le=MAX_ID)] = None,
+    last_event_id: Annotated[str | None, Header(
+        alias="Last-Event-ID", pattern=r"^[0-9]{1,18}$",
+        description="the `id:` of the last event received, as the stream sent it (what EventSource sends back)",
+    )] = None,
 ) -> StreamingResponse:
     """Progress and job state changes as Server-Sent Events (``event: progress`` / ``event: job``;
     ``event: dropped`` tells a client that fell too far behind how many events it lost).
@@ -73,7 +79,8 @@ async def events(
     With ``job_id`` the stream closes after that job's final state.
     """
     # Subscribe before reading the job's state, so that no state change falls between the two.
-    subscription, backlog = lab.bus.subscribe(after=last_event_id if last_event_id is not None else (0 if job_id else None))
+    after = int(last_event_id) if last_event_id is not None else (0 if job_id else None)
+    subscription, backlog = lab.bus.subscribe(after=after)
     final: dict | None = None
     if job_id is not None:
         try:
@@ -131,7 +138,7 @@ def get_job(job_id: PathId, session: ReadSessionDep) -> JobPublic:
     return JobPublic.model_validate(_get_job(session, job_id))
 
 
-@router.post("/{job_id}/cancel", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)
+@router.post("/{job_id}/cancel", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED, responses=errors(409))
 def cancel_job(job_id: PathId, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
     """Ask a live job to stop at its next safe point; 409 when it already ended."""
     job = _get_job(session, job_id)

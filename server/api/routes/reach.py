@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, status
 
+from server.api.errors import errors
 from server.api.params import PathId, QueryId
 from server.deps import LabDep, OperatorDep, ReadSessionDep, SessionDep
 from server.errors import NotFound
@@ -15,7 +16,7 @@ from storage.models import GoalTrial
 router = APIRouter(prefix="/reach", tags=["reach"])
 
 
-@router.post("", response_model=JobsStarted, status_code=status.HTTP_202_ACCEPTED)
+@router.post("", response_model=JobsStarted, status_code=status.HTTP_202_ACCEPTED, responses=errors(404, 409))
 def start_reach(body: ReachCreate, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobsStarted:
     """One "reach" job per run. 404 for an unknown goal or run, 422 for a run of another kitchen,
     409 for a run that is still exploring or has no trajectories to retrieve from."""

@@ -6,10 +6,11 @@ from collections.abc import Sequence
 
 from fastapi import APIRouter, Query, status
 
+from server.api.errors import errors
 from server.api.params import PathId
 from server.deps import LabDep, OperatorDep, ReadSessionDep, SessionDep
 from server.lab import Lab
-from server.schemas import JobPublic, Method, RunCreate, RunDetail, RunPublic, StatusName
+from server.schemas import JobPublic, Kitchen, Method, RunCreateBody, RunDetail, RunPublic, StatusName
 from server.services import run_launch as launch
 from server.services import runs as service
 from storage import crud
@@ -42,8 +43,8 @@ def _start(lab: Lab, run_id: int) -> JobPublic:
         return JobPublic.model_validate(reader.get_one(Job, job_id))
 
 
-@router.post("", response_model=list[RunPublic], status_code=status.HTTP_201_CREATED)
-def create_runs(body: RunCreate, session: SessionDep, lab: LabDep, operator: OperatorDep) -> list[RunPublic]:
+@router.post("", response_model=list[RunPublic], status_code=status.HTTP_201_CREATED, responses=errors(409))
+def create_runs(body: RunCreateBody, session: SessionDep, lab: LabDep, operator: OperatorDep) -> list[RunPublic]:
     """One run per (method, seed); with ``start`` (the default) each is queued for exploration at once."""
     return publish(session, launch.create_runs(session, lab, body))
 
@@ -52,7 +53,7 @@ def create_runs(body: RunCreate, session: SessionDep, lab: LabDep, operator: Ope
 def list_runs(
     session: ReadSessionDep,
     method: Method | None = None,
-    kitchen: str | None = Query(default=None, max_length=32),
+    kitchen: Kitchen | None = None,
     status: StatusName | None = None,
     include_reach: bool = Query(default=False, description="also the companion runs holding goal-reaching trials"),
     limit: int = Query(default=1000, ge=1, le=10_000),
@@ -69,7 +70,7 @@ def get_run(run_id: PathId, session: ReadSessionDep) -> RunDetail:
     return RunDetail(**public.model_dump(), config=run.config, checkpoints=len(crud.list_checkpoints(session, run_id)))
 
 
-@router.post("/{run_id}/start", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)
+@router.post("/{run_id}/start", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED, responses=errors(409))
 def start_run(run_id: PathId, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
     """Queue a run that was created without starting; 409 if it is live or has started before."""
     run = service.get_run(session, run_id)
@@ -77,7 +78,7 @@ def start_run(run_id: PathId, session: ReadSessionDep, lab: LabDep, operator: Op
     return _start(lab, run_id)
 
 
-@router.post("/{run_id}/resume", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)
+@router.post("/{run_id}/resume", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED, responses=errors(409))
 def resume_run(run_id: PathId, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
     """Continue a stopped, interrupted or failed run from its last checkpoint."""
     run = service.get_run(session, run_id)
@@ -85,7 +86,7 @@ def resume_run(run_id: PathId, session: ReadSessionDep, lab: LabDep, operator: O
     return _start(lab, run_id)
 
 
-@router.post("/{run_id}/stop", response_model=RunPublic, status_code=status.HTTP_202_ACCEPTED)
+@router.post("/{run_id}/stop", response_model=RunPublic, status_code=status.HTTP_202_ACCEPTED, responses=errors(409))
 def stop_run(run_id: PathId, session: SessionDep, lab: LabDep, operator: OperatorDep) -> RunPublic:
     """Ask a live run to stop at its next safe point (it checkpoints first); it then reads "stopped"."""
     run = service.get_run(session, run_id)

@@ -10,7 +10,7 @@ from server import media
 from server.api.params import MAX_ID, Fps, PathId, QueryId, Step
 from server.deps import OperatorDep, ReadSessionDep, StoreDep
 from server.errors import NotFound
-from server.schemas import LabelPublic, Method, TrajectoryDetail, TrajectoryPage, TrajectoryPublic
+from server.schemas import LabelPublic, Method, Phase, TrajectoryDetail, TrajectoryPage, TrajectoryPublic
 from server.services import trajectories as service
 from storage import crud
 
@@ -24,7 +24,7 @@ def list_trajectories(
     operator: OperatorDep,
     run_id: QueryId = None,
     method: Method | None = None,
-    phase: Literal["random", "explore", "goal"] | None = None,
+    phase: Phase | None = None,
     labelled: bool | None = Query(default=None, description="by the calling operator"),
     success: bool | None = Query(default=None, description="the oracle's verdict"),
     order: Literal["index", "change", "newest"] = "index",

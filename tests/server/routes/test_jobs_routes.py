@@ -27,7 +27,8 @@ def test_job_errors(client, auth, anonymous):
     assert anonymous.post("/api/jobs", json={"kind": "segmenter"}).status_code == 401
     assert client.post("/api/jobs", json={"kind": "explore"}, headers=auth).status_code == 422
     refused = client.post("/api/jobs", json={"kind": "segmenter", "params": {"epochs": 3}}, headers=auth)
-    assert refused.status_code == 422 and "no parameters" in refused.json()["detail"]
+    assert refused.status_code == 422  # the segmenter's parameters are an empty, closed object
+    assert [error["loc"] for error in refused.json()["detail"]] == [["body", "segmenter", "params", "epochs"]]
     bad_reproduction = {"kind": "reproduce", "params": {"preset": "smoke", "name": "../../etc"}}
     assert client.post("/api/jobs", json=bad_reproduction, headers=auth).status_code == 422
     assert client.post("/api/jobs", json={"kind": "reproduce", "params": {"colour": 1}}, headers=auth).status_code == 422
