@@ -28,7 +28,12 @@ ROWS = (
     ("bytes_per_trajectory", "`bytes_per_trajectory`", "{:,.0f} bytes", None, ""),
     ("api_label_p50_ms", "`api_label_p50_ms`", "{:.0f} ms", None, ""),
     ("api_label_p99_ms", "`api_label_p99_ms`", "{:.0f} ms", None, ""),
-    ("api_label_requests_per_s", "label requests per second", "{:.0f}", None, ""),
+    ("api_label_requests_per_s", "label requests per second", "{:.0f}", "api_label_server_cpu_ms",
+     "server {:.2f} ms a label"),
+    ("api_label_open_idle_p50_ms", "`api_label_open_idle_p50_ms` (100/s offered)", "{:.1f} ms", None, ""),
+    ("api_label_open_idle_p99_ms", "`api_label_open_idle_p99_ms`", "{:.1f} ms", None, ""),
+    ("api_label_open_p50_ms", "`api_label_open_p50_ms` (with a small job)", "{:.1f} ms", None, ""),
+    ("api_label_open_p99_ms", "`api_label_open_p99_ms`", "{:.1f} ms", None, ""),
     ("peak_rss_mb", "`peak_rss_mb`", "{:.0f} MiB", None, ""),
 )
 

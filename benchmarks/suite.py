@@ -57,7 +57,7 @@ QUICK = replace(
     cem_repeats=1,
     trajectory=TrajectoryBench(random_trajectories=2, pretrain_updates=4, explore_trajectories=2),
     store_appends=3,
-    api=ApiBench(requests_per_client=4, trajectories=50),
+    api=ApiBench(requests_per_client=4, trajectories=50, open_seconds=5.0),
 )
 
 

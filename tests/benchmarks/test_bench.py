@@ -34,13 +34,15 @@ TINY = suite.BenchSizes(
     trajectory=TrajectoryBench(preset="smoke", random_trajectories=1, pretrain_updates=1, explore_trajectories=2),
     store_appends=2,
     list_count=20,
-    api=ApiBench(clients=3, requests_per_client=2, trajectories=3),
+    api=ApiBench(clients=3, requests_per_client=2, trajectories=3, open_seconds=1.0, open_job_preset="smoke"),
 )
 
 FIGURES = {
     "env_hz", "franka_kitchen_v1_hz", "env_hz_ratio", "change_ms_per_frame", "wm_update_ms", "wm_samples_per_s",
     "cem_ms_per_action", "trajectory_s", "store_append_ms", "frame_read_ms", "list_10k_ms", "bytes_per_trajectory",
-    "api_label_p50_ms", "api_label_p99_ms", "peak_rss_mb",
+    "api_label_p50_ms", "api_label_p99_ms", "api_label_requests_per_s",
+    "api_label_open_idle_p50_ms", "api_label_open_idle_p99_ms", "api_label_open_p50_ms", "api_label_open_p99_ms",
+    "peak_rss_mb",
 }
 
 
@@ -66,6 +68,7 @@ def test_bench_quick_json_has_every_named_figure(tmp_path, monkeypatch, capsys):
     assert figures["env_hz_ratio"] == pytest.approx(figures["env_hz"] / figures["franka_kitchen_v1_hz"])
     assert figures["api_label_p50_ms"] <= figures["api_label_p99_ms"]
     assert figures["api_requests"] == 3 * 2 and figures["api_clients"] == 3
+    assert figures["api_label_server_cpu_ms"] >= 0  # clock ticks: a few requests may cost less than one
     assert figures["wm_samples_per_s"] == pytest.approx(2 * 4 / (figures["wm_update_ms"] / 1000))
     assert figures["cem_evaluations"] == 8
     if (os.cpu_count() or 1) > 1:  # CEM again on every core, eager and compiled (where a C++ compiler is)

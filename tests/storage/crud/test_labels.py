@@ -61,3 +61,31 @@ def test_run_labels(session, store, run, rng, trajectory_id):
 def test_label_on_missing_trajectory(session):
     with pytest.raises(KeyError):
         crud.set_label(session, 424242, "ada", True)
+
+
+def test_a_group_of_writes_is_applied_in_order(session, sessions, store, run, rng, trajectory_id):
+    other = store.append(run.id, 1, make_trajectory(rng))
+    Write = crud.LabelWrite
+    labels = crud.set_labels(session, [Write(trajectory_id, "ada", True, "1"), Write(other, "ada", True, "2"),
+                                       Write(trajectory_id, "ada", False, "3"), Write(trajectory_id, "bob", True, "4")])
+    assert [(label.trajectory_id, label.labeller, label.note) for label in labels] == [
+        (trajectory_id, "ada", "1"), (other, "ada", "2"), (trajectory_id, "ada", "3"), (trajectory_id, "bob", "4")]
+    assert labels[0].id == labels[2].id  # one current label per pair
+    with sessions() as reader:
+        assert [(label.labeller, label.note) for label in crud.current_labels(reader, trajectory_id)] == [
+            ("ada", "3"), ("bob", "4")]
+        assert [revision.note for revision in crud.label_history(reader, trajectory_id)] == ["1", "3", "4"]
+
+
+def test_a_group_naming_a_missing_trajectory_writes_nothing(session, sessions, trajectory_id):
+    with pytest.raises(KeyError):
+        crud.set_labels(session, [crud.LabelWrite(trajectory_id, "ada", True), crud.LabelWrite(424242, "ada", True)])
+    with sessions() as reader:
+        assert crud.current_labels(reader, trajectory_id) == [] and crud.label_history(reader, trajectory_id) == []
+
+
+def test_a_label_the_session_already_holds_is_refreshed(session, trajectory_id):
+    crud.set_label(session, trajectory_id, "ada", True)
+    held = crud.get_label(session, trajectory_id, "ada")
+    crud.set_label(session, trajectory_id, "ada", False)
+    assert held.success is False and crud.get_label(session, trajectory_id, "ada").success is False
