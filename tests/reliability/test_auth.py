@@ -1,4 +1,4 @@
-"""Auth and exposure: mutating endpoints need a token, tokens are compared in constant time and never
+"""Auth and exposure: every endpoint but the public ones needs a token, tokens are compared in constant time and never
 logged or stored in clear, CORS is off and the bind is loopback by default, traversal paths are 404."""
 
 from __future__ import annotations
@@ -40,34 +40,59 @@ TRAVERSALS = (
 @pytest.fixture
 def lab_client(tmp_path, monkeypatch):
     monkeypatch.delenv("ALAN_CORS_ORIGINS", raising=False)
-    settings = Settings.from_env(data_dir=tmp_path, viser_enabled=False, workers=1)
+    # These tests send many wrong tokens on purpose; the limit on failed attempts has its own tests.
+    settings = Settings.from_env(data_dir=tmp_path, viser_enabled=False, workers=1, auth_failure_limit=10_000)
     with TestClient(create_app(settings)) as client:
         add_run(client.app.state.lab, successes=(True, False))
         yield client, settings.token_path.read_text().strip()
 
 
-def mutating_operations(client: TestClient) -> list[tuple[str, str]]:
+PUBLIC = {("get", "/api/health"), ("get", "/api/catalog"), ("delete", "/api/session")}
+"""What needs no operator: the health check, the catalogue (the closed sets the public OpenAPI document
+lists too) and signing out (it only clears this browser's cookie)."""
+
+
+def operations_of(client: TestClient, methods: tuple[str, ...]) -> list[tuple[str, str]]:
     spec = client.get("/openapi.json").json()
     return [
         (method, re.sub(r"\{[^}]+\}", "1", path))
         for path, operations in spec["paths"].items()
         for method in operations
-        if method in MUTATING
+        if method in methods and (method, path) not in PUBLIC
     ]
+
+
+def mutating_operations(client: TestClient) -> list[tuple[str, str]]:
+    return operations_of(client, MUTATING)
 
 
 def test_every_mutating_endpoint_refuses_a_missing_or_wrong_token(lab_client):
     client, token = lab_client
     operations = mutating_operations(client)
     assert len(operations) >= 10, operations
-    runs_before = client.get("/api/runs").json()
+    auth = {"Authorization": f"Bearer {token}"}
+    runs_before = client.get("/api/runs", headers=auth).json()
+    assert isinstance(runs_before, list) and runs_before
     for method, path in operations:
         for headers, refused in (({}, 401), ({"Authorization": "Bearer " + "x" * len(token)}, 403),
                                  ({"Authorization": f"Bearer {token[:-1]}"}, 403),
                                  ({"Authorization": f"Basic {token}"}, 401), ({"Authorization": "Bearer "}, 401)):
             response = client.request(method, path, headers=headers, json={})
             assert response.status_code == refused, (method, path, headers, response.status_code, response.text)
-    assert client.get("/api/runs").json() == runs_before
+    assert client.get("/api/runs", headers=auth).json() == runs_before
+
+
+def test_every_read_endpoint_refuses_a_missing_or_wrong_token(lab_client):
+    client, token = lab_client
+    operations = operations_of(client, ("get",))
+    assert len(operations) >= 15, operations
+    for method, path in operations:
+        for headers, refused in (({}, 401), ({"Authorization": "Bearer " + "x" * len(token)}, 403),
+                                 ({"Authorization": f"Basic {token}"}, 401)):
+            response = client.request(method, path, headers=headers)
+            assert response.status_code == refused, (method, path, headers, response.status_code, response.text)
+    for method, path in sorted(PUBLIC):
+        assert client.request(method, path).status_code < 300, (method, path)
 
 
 def test_tokens_are_compared_in_constant_time_on_hashes(lab_client, monkeypatch):
