@@ -5,6 +5,7 @@ from fastapi import APIRouter, Depends
 
 from server.api.routes import (
     catalog,
+    exports,
     goals,
     health,
     jobs,
@@ -23,5 +24,5 @@ for public in (health, catalog):
     api_router.include_router(public.router)
 # The session router's POST asks for the operator itself; its DELETE, which only clears a cookie, does not.
 api_router.include_router(session.router)
-for module in (operators, runs, trajectories, labels, goals, reach, metrics, jobs):
+for module in (operators, runs, trajectories, labels, goals, reach, metrics, jobs, exports):
     api_router.include_router(module.router, dependencies=[Depends(get_operator)])

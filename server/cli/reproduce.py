@@ -20,7 +20,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="For each (object, method, seed): an exploration run (as alan explore), then zero-shot "
         "reaching of the object's captured goal (as alan reach, 10 trials). Writes into --out the "
         "exploration figure (cumulative oracle coincidental successes against explored trajectories, one "
-        "panel per object, mean and min-max band over seeds), the goal table (Markdown and CSV, Table I's "
+        "panel per object, mean and bootstrap 90 % band over seeds), the goal table (Markdown and CSV, Table I's "
         "shape) and raw CSVs. Runs live in the lab's store (visible in the dashboard); --out/manifest.json "
         "records them, so a second invocation skips what has finished and resumes what has not.",
     )
@@ -39,6 +39,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--results", type=Path, default=None,
                         help="a results CSV (docs/results/exploration.csv) that gets one row per explored run, "
                         "from the store, as each run finishes; rows of other runs are kept")
+    parser.add_argument("--goal-results", type=Path, default=None,
+                        help="a goal results CSV (docs/results/goals.csv) that gets one row per run's goal trials, "
+                        "from the store, as each run's reaching finishes; rows of other runs are kept")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.set_defaults(handler=_handle)
 
@@ -105,7 +108,7 @@ def _handle(args: argparse.Namespace) -> int:
     bars = _Bars((2 if config.reach else 1) * len(config.keys()))
     try:
         summary = run_reproduction(engine, settings.data_dir, config, Path(args.out), bars.stage, bars.run,
-                                   results=args.results)
+                                   results=args.results, goal_results=args.goal_results)
     except (Cancelled, KeyboardInterrupt):
         print("reproduction stopped; run the same command again to continue", file=sys.stderr)
         return 130
