@@ -1,9 +1,9 @@
 """The label writer: one thread per server process that commits the API's label writes in groups.
 
-Measured under 50 concurrent labellers (docs/server.md), a label write cost the server about 3 ms of
-CPU when every request ran its own transaction on a worker thread: most of it handing requests to
-threads, waking the threads queued on the write lock and the session's per-transaction overhead, on
-two cores shared with an exploration job. The writer takes what has queued up while it was writing,
+Measured under 50 concurrent labellers (docs/server.md), a label write cost the server about 3.3 ms of
+CPU when every request ran its own transaction on a worker thread, even with the writers queued on a
+lock rather than in SQLite's busy handler: most of it handing requests to threads, waking the threads
+queued on the lock and the ORM's per-transaction work. The writer takes what has queued up while it was writing,
 checks the trajectories exist (a read, before the write lock), writes the group in one transaction of
 two statements (``crud.set_labels``) and answers each request's future. Requests queue on the event
 loop without a thread of their own. A label is answered only once it is committed.
