@@ -238,6 +238,8 @@ def measure_api_labels(bench: ApiBench, work_dir: Path) -> dict[str, float]:
                 run_id = _start_job(server, bench.open_job_preset, bench.job_start_timeout_s)
                 figures.update(_open_loop(bench, server, ids, _add_operators(work_dir, bench.clients, "busy"),
                                           "api_label_open", seed=3))
-                server.api("POST", f"/runs/{run_id}/stop")
+                assert server.client is not None
+                stopped = server.client.post(f"/runs/{run_id}/stop")
+                assert stopped.status_code in (202, 409), stopped.text  # 409: the run has already finished
         figures["api_server_peak_rss_mb"] = server.peak_rss_mb()
     return figures
