@@ -5,12 +5,12 @@ from __future__ import annotations
 import typing
 
 import pytest
-from pydantic import ValidationError
+from pydantic import TypeAdapter, ValidationError
 
 from core.catalog import catalog
 from core.explore import METHODS, PRESETS
 from core.kitchen import KITCHENS
-from server.schemas import GoalCapture, Kitchen, Method, Preset, RunCreate
+from server.schemas import GoalCapture, Kitchen, Method, Preset, RunCreate, RunCreateBody
 
 
 def test_kitchens_methods_and_presets_match_core():
@@ -34,11 +34,18 @@ def test_the_schemas_accept_exactly_the_catalogue():
                     RunCreate(kitchen=kitchen, target=target, method=method, preset=preset)
             GoalCapture(kitchen=kitchen, target=target)
         others = [target for other, more in offered.targets.items() if other != kitchen for target in more]
-        for target in [*others, "table"]:
+        for target in others:
             with pytest.raises(ValidationError, match="is not in"):
                 RunCreate(kitchen=kitchen, target=target, method="alan")
             with pytest.raises(ValidationError, match="is not in"):
                 GoalCapture(kitchen=kitchen, target=target)
+            # The request bodies are unions by kitchen: the other kitchens' targets are not even in the schema.
+            with pytest.raises(ValidationError, match="Input should be"):
+                TypeAdapter(RunCreateBody).validate_python({"kitchen": kitchen, "target": target, "method": "alan"})
+        with pytest.raises(ValidationError, match="Input should be"):
+            RunCreate(kitchen=kitchen, target="table", method="alan")
+        with pytest.raises(ValidationError, match="Input should be"):
+            GoalCapture(kitchen=kitchen, target="table")
     for field, value in (("kitchen", "kitchen3"), ("method", "plan2explore"), ("preset", "huge")):
         body = {"kitchen": "kitchen1", "target": "cabinet", "method": "alan", "preset": "smoke", field: value}
         with pytest.raises(ValidationError, match=field):
