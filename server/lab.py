@@ -13,6 +13,7 @@ from server.events import EventBus
 from server.jobs import JobManager
 from server.label_writer import LabelWriter
 from server.ledger import JobLedger
+from server.services.renders import FrameRenders
 from server.settings import Settings
 from storage.db import make_engine, session_factory, upgrade
 from storage.store import TrajectoryStore
@@ -38,10 +39,12 @@ class Lab:
     cookies: SessionCookies = field(init=False)
     failures: FailureLimit = field(init=False)
     labels: LabelWriter = field(init=False)
+    renders: FrameRenders = field(init=False)
 
     def __post_init__(self) -> None:
         settings = self.settings
         self.ledger = JobLedger(self.sessions)
+        self.renders = FrameRenders(self.settings.data_dir / "cache" / "renders")
         self.jobs = JobManager(self, self.ledger, self.bus, settings.workers, settings.heartbeat_seconds)
         self.operators = OperatorCache(self.read_sessions, settings.auth_cache_seconds)
         self.cookies = SessionCookies(session_key(settings.session_key_path, settings.session_key),
@@ -67,6 +70,7 @@ class Lab:
 
     def close(self) -> None:
         self.labels.close()
+        self.renders.close()
         self.engine.dispose()
 
 

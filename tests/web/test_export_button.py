@@ -42,8 +42,8 @@ def test_the_export_button_produces_a_downloadable_dataset(tmp_path):
         errors: list[str] = []
         page.on("pageerror", lambda error: errors.append(str(error)))
         page.goto(lab.url + "/")
-        page.fill("#token-input", lab.token)
-        page.click("#token-form button[type=submit]")
+        page.fill("#signin-token", lab.token)
+        page.click("#signin-submit")
         page.wait_for_selector("#operator:has-text('operator:')")
 
         page.click("#export")  # nothing selected yet: a hint, no job

@@ -17,20 +17,31 @@ export function setToken(token) {
   localStorage.setItem(TOKEN_KEY, token.trim());
 }
 
-/**
- * Checks the token and trades it for the session cookie (HttpOnly, SameSite=Strict, Path=/api, at most
- * 12 h) that <img> sources and the event stream then carry, so that no token goes into a URL.
- * Resolves to the operator; rejects with ApiError 401/403 when the token is refused.
- */
-export const openSession = () => request("POST", "/session");
+// Sign-in: a token is checked with POST /api/session before it is kept. That answers with the operator and
+// sets the session cookie (HttpOnly, SameSite=Strict, Path=/api, at most 12 h) which <img> sources and
+// the event stream then carry, so that no token goes into a URL; changes still send the token itself.
 
-/** Signs out: the server clears the session cookie, and the token is forgotten. */
-export async function signOut() {
+/** The lab did not answer at all (not running, or the network is down). */
+export class NetworkError extends Error {}
+
+export function clearToken() {
+  localStorage.removeItem(TOKEN_KEY);
+}
+
+/** Signing out: the server clears the session cookie (a refused token's cookie is refused anyway). */
+export const closeSession = () => fetch("/api/session", { method: "DELETE" }).catch(() => {});
+
+/** The operator ``token`` belongs to, without keeping it (its session cookie is set): ApiError (401 or 403 for a
+ * refused token) or NetworkError. */
+export async function operatorOf(token) {
+  let response;
   try {
-    await fetch("/api/session", { method: "DELETE" });
-  } finally {
-    localStorage.removeItem(TOKEN_KEY);
+    response = await fetch("/api/session", { method: "POST", headers: { Authorization: `Bearer ${token.trim()}` } });
+  } catch (error) {
+    throw new NetworkError(error.message);
   }
+  if (!response.ok) throw new ApiError(response.status, await errorMessage(response));
+  return response.json();
 }
 
 function headers(extra = {}) {
@@ -42,11 +53,39 @@ async function errorMessage(response) {
   try {
     const body = await response.json();
     if (typeof body.detail === "string") return body.detail;
-    if (Array.isArray(body.detail)) return body.detail.map((d) => `${(d.loc || []).join(".")}: ${d.msg}`).join("; ");
+    if (Array.isArray(body.detail)) return body.detail.map(humanise).join(" ");
     return JSON.stringify(body);
   } catch {
     return response.statusText;
   }
+}
+
+const LIMITS = {
+  less_than_equal: (ctx) => `must be at most ${ctx.le}`,
+  greater_than_equal: (ctx) => `must be at least ${ctx.ge}`,
+  less_than: (ctx) => `must be less than ${ctx.lt}`,
+  greater_than: (ctx) => `must be more than ${ctx.gt}`,
+  too_short: (ctx) => `needs at least ${ctx.min_length} ${ctx.min_length === 1 ? "entry" : "entries"}`,
+  too_long: (ctx) => `takes at most ${ctx.max_length} entries`,
+  string_too_short: (ctx) => `needs at least ${ctx.min_length} characters`,
+  string_too_long: (ctx) => `must be at most ${ctx.max_length} characters`,
+  missing: () => "is required",
+  int_parsing: () => "must be a whole number",
+  int_type: () => "must be a whole number",
+  int_from_float: () => "must be a whole number",
+  literal_error: (ctx) => `must be one of ${ctx.expected}`,
+  enum: (ctx) => `must be one of ${ctx.expected}`,
+};
+
+/** One FastAPI validation error as a sentence: "Trajectories must be at most 10000." */
+export function humanise(error) {
+  const place = (error.loc || []).filter((part) => !["body", "query", "path", "form"].includes(part));
+  const field = place.filter((part) => typeof part === "string").pop() || "The request";
+  const item = place.find((part) => typeof part === "number");
+  const name = field.replaceAll("_", " ").replace(/^./, (c) => c.toUpperCase()) + (item === undefined ? "" : ` (entry ${item + 1})`);
+  const phrase = LIMITS[error.type];
+  const text = phrase ? phrase(error.ctx || {}) : null;
+  return text ? `${name} ${text}.` : `${name}: ${String(error.msg || "is not valid").replace(/^Value error, /, "")}.`;
 }
 
 export async function request(method, path, body) {
@@ -88,10 +127,13 @@ export function query(params) {
   return text ? `?${text}` : "";
 }
 
-/** Image URLs: <img> cannot send headers; the session cookie (openSession) authenticates them. */
+/** Image URLs: <img> cannot send headers; the session cookie that operatorOf set authenticates them. */
 export const frameUrl = (trajectoryId, t) => `/api/trajectories/${trajectoryId}/frames/${t}.png`;
 export const overlayUrl = (trajectoryId, t) => `/api/trajectories/${trajectoryId}/change/${t}/overlay.png`;
 export const goalImageUrl = (goalId) => `/api/goals/${goalId}/image.png`;
+/** Step t re-rendered for people at ``size`` pixels, and the change heat map over it. */
+export const renderUrl = (trajectoryId, t, size = 384) => `/api/trajectories/${trajectoryId}/render/${t}.png?size=${size}`;
+export const heatUrl = (trajectoryId, t, size = 384) => `/api/trajectories/${trajectoryId}/change/${t}/heat.png?size=${size}`;
 
 /**
  * Follows the job event stream (Server-Sent Events) with the token in a header, which EventSource
