@@ -38,12 +38,12 @@ def test_sign_in_wrong_token_then_right(tmp_path):
         save_screenshot(page, "sign-in")
 
         # The lab not answering reads differently from a refusal.
-        page.route("**/api/operators/me", lambda route: route.abort())
+        page.route("**/api/session", lambda route: route.abort())  # sign-in opens the session there
         page.fill("#signin-token", lab.token)
         page.click("#signin-submit")
         page.wait_for_selector("#signin-error:has-text('did not answer')")
         assert stored_token(page) is None
-        page.unroute("**/api/operators/me")
+        page.unroute("**/api/session")
 
         # The right token: signed in, the app shows, the token is kept across a reload.
         sign_in(page, lab.token)
