@@ -61,7 +61,7 @@ QUICK = replace(
     paper_run=PaperRunBench(random_trajectories=1, pretrain_updates=3, explore_trajectories=2),
     store_appends=3,
     export_trajectories=20,
-    api=ApiBench(requests_per_client=4, trajectories=50),
+    api=ApiBench(requests_per_client=4, trajectories=50, open_seconds=5.0),
 )
 
 

@@ -36,13 +36,15 @@ TINY = suite.BenchSizes(
     store_appends=2,
     list_count=20,
     export_trajectories=2,
-    api=ApiBench(clients=3, requests_per_client=2, trajectories=3),
+    api=ApiBench(clients=3, requests_per_client=2, trajectories=3, open_seconds=1.0, open_job_preset="smoke"),
 )
 
 FIGURES = {
     "env_hz", "franka_kitchen_v1_hz", "env_hz_ratio", "change_ms_per_frame", "wm_update_ms", "wm_samples_per_s",
     "cem_ms_per_action", "trajectory_s", "store_append_ms", "frame_read_ms", "list_10k_ms", "bytes_per_trajectory",
-    "api_label_p50_ms", "api_label_p99_ms", "peak_rss_mb", "export_images_ms_per_trajectory",
+    "api_label_p50_ms", "api_label_p99_ms", "api_label_requests_per_s",
+    "api_label_open_idle_p50_ms", "api_label_open_idle_p99_ms", "api_label_open_p50_ms", "api_label_open_p99_ms",
+    "peak_rss_mb", "export_images_ms_per_trajectory",
     "export_video_ms_per_trajectory", "paper_run_s", "paper_run_update_s",
     "paper_run_random_trajectory_s", "paper_run_explore_trajectory_s", "loop_cem_ms_per_action",
 }
@@ -70,6 +72,7 @@ def test_bench_quick_json_has_every_named_figure(tmp_path, monkeypatch, capsys):
     assert figures["env_hz_ratio"] == pytest.approx(figures["env_hz"] / figures["franka_kitchen_v1_hz"])
     assert figures["api_label_p50_ms"] <= figures["api_label_p99_ms"]
     assert figures["api_requests"] == 3 * 2 and figures["api_clients"] == 3
+    assert figures["api_label_server_cpu_ms"] >= 0  # clock ticks: a few requests may cost less than one
     assert figures["wm_samples_per_s"] == pytest.approx(2 * 4 / (figures["wm_update_ms"] / 1000))
     assert figures["cem_evaluations"] == 8
     assert figures["export_trajectories"] == 2 and figures["export_frames"] == 2 * 4

@@ -17,7 +17,9 @@ export function setToken(token) {
   localStorage.setItem(TOKEN_KEY, token.trim());
 }
 
-// Sign-in: a token is checked against GET /api/operators/me before it is kept.
+// Sign-in: a token is checked with POST /api/session before it is kept. That answers with the operator and
+// sets the session cookie (HttpOnly, SameSite=Strict, Path=/api, at most 12 h) which <img> sources and
+// the event stream then carry, so that no token goes into a URL; changes still send the token itself.
 
 /** The lab did not answer at all (not running, or the network is down). */
 export class NetworkError extends Error {}
@@ -26,11 +28,15 @@ export function clearToken() {
   localStorage.removeItem(TOKEN_KEY);
 }
 
-/** The operator ``token`` belongs to, without keeping it: ApiError (401 for a refused token) or NetworkError. */
+/** Signing out: the server clears the session cookie (a refused token's cookie is refused anyway). */
+export const closeSession = () => fetch("/api/session", { method: "DELETE" }).catch(() => {});
+
+/** The operator ``token`` belongs to, without keeping it (its session cookie is set): ApiError (401 or 403 for a
+ * refused token) or NetworkError. */
 export async function operatorOf(token) {
   let response;
   try {
-    response = await fetch("/api/operators/me", { headers: { Authorization: `Bearer ${token.trim()}` } });
+    response = await fetch("/api/session", { method: "POST", headers: { Authorization: `Bearer ${token.trim()}` } });
   } catch (error) {
     throw new NetworkError(error.message);
   }
@@ -121,7 +127,7 @@ export function query(params) {
   return text ? `?${text}` : "";
 }
 
-/** Image URLs: <img> cannot send headers, so these endpoints are read without a token. */
+/** Image URLs: <img> cannot send headers; the session cookie that operatorOf set authenticates them. */
 export const frameUrl = (trajectoryId, t) => `/api/trajectories/${trajectoryId}/frames/${t}.png`;
 export const overlayUrl = (trajectoryId, t) => `/api/trajectories/${trajectoryId}/change/${t}/overlay.png`;
 export const goalImageUrl = (goalId) => `/api/goals/${goalId}/image.png`;

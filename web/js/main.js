@@ -1,6 +1,16 @@
 // Entry point of the dashboard: sign-in, page routing, the shared event stream.
 
-import { ApiError, clearToken, followEvents, get, getToken, NetworkError, operatorOf, setToken } from "./api.js";
+import {
+  ApiError,
+  clearToken,
+  closeSession,
+  followEvents,
+  get,
+  getToken,
+  NetworkError,
+  operatorOf,
+  setToken,
+} from "./api.js";
 import { GoalsPage } from "./goals.js";
 import { ExplorePage } from "./explore.js";
 import { LabelPage } from "./label.js";
@@ -84,7 +94,7 @@ async function main() {
   const signOut = document.getElementById("sign-out");
   signOut.addEventListener("click", () => {
     clearToken();
-    location.reload();
+    closeSession().finally(() => location.reload());
   });
   // The catalogue is public: it is fetched while the operator signs in.
   const [operator] = await Promise.all([signIn(), loadCatalog()]);

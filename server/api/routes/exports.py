@@ -5,6 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, status
 from fastapi.responses import FileResponse
 
+from server.api.errors import errors
 from server.api.params import PathId
 from server.deps import LabDep, OperatorDep, ReadSessionDep
 from server.errors import NotFound
@@ -15,7 +16,7 @@ from storage import crud
 router = APIRouter(prefix="/exports", tags=["exports"])
 
 
-@router.post("", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED)
+@router.post("", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED, responses=errors(404))
 def start_export(body: ExportCreate, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> JobPublic:
     """Queue an "export_lerobot" job; its progress streams on ``/api/jobs/events``. 404 for an unknown run,
     422 for repeated ids, a goal-reaching run, runs of different image sizes or nothing stored yet."""
@@ -29,7 +30,7 @@ def start_export(body: ExportCreate, session: ReadSessionDep, lab: LabDep, opera
 
 
 @router.get("/{job_id}/archive", response_class=FileResponse,
-            responses={200: {"content": {"application/x-tar": {}}}})
+            responses={200: {"content": {"application/x-tar": {}}}, **errors(409)})
 def download_archive(job_id: PathId, session: ReadSessionDep, lab: LabDep, operator: OperatorDep) -> FileResponse:
     """The finished export's dataset as a tar (every member under ``<name>/``). 404 for no such export,
     409 while it is still running or when it failed."""

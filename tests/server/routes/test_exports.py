@@ -27,7 +27,7 @@ def _run_with_trajectories(lab, count: int = 3):
     return run, records, ids
 
 
-def test_an_export_job_reports_progress_and_serves_a_tar_that_lerobot_reads(client, auth, lab, tmp_path):
+def test_an_export_job_reports_progress_and_serves_a_tar_that_lerobot_reads(client, auth, lab, tmp_path, anonymous):
     run, records, ids = _run_with_trajectories(lab)
     with lab.sessions() as session:
         _, second = crud.create_operator(session, "ben")
@@ -48,7 +48,7 @@ def test_an_export_job_reports_progress_and_serves_a_tar_that_lerobot_reads(clie
     result = client.get(f"/api/jobs/{job['id']}", headers=auth).json()["result"]
     assert (result["episodes"], result["name"], result["archive"]) == (3, "pan-run", f"exports/job-{job['id']}/pan-run.tar")
 
-    assert client.get(f"/api/exports/{job['id']}/archive").status_code == 401
+    assert anonymous.get(f"/api/exports/{job['id']}/archive").status_code == 401
     download = client.get(f"/api/exports/{job['id']}/archive", headers=auth)
     assert download.status_code == 200
     assert download.headers["content-type"] == "application/x-tar"
@@ -75,11 +75,11 @@ def test_an_export_job_reports_progress_and_serves_a_tar_that_lerobot_reads(clie
     assert stored == [[], labels[1], []]
 
 
-def test_bad_export_requests_are_refused(client, auth, lab):
+def test_bad_export_requests_are_refused(client, auth, lab, anonymous):
     run, _, _ = _run_with_trajectories(lab, count=1)
     with lab.sessions() as session:
         empty = crud.create_run(session, kitchen="kitchen1", target="pan", method="ec", preset="smoke")
-    assert client.post("/api/exports", json={"runs": [run.id]}).status_code == 401
+    assert anonymous.post("/api/exports", json={"runs": [run.id]}).status_code == 401
     missing = client.post("/api/exports", json={"runs": [run.id, 987654]}, headers=auth)
     assert (missing.status_code, missing.json()) == (404, {"detail": "no run with id 987654"})
     nothing = client.post("/api/exports", json={"runs": [empty.id]}, headers=auth)
