@@ -75,7 +75,7 @@ def test_the_installed_wheel_serves_the_dashboard(tmp_path):
         page = httpx.get(f"{url}/", timeout=30)
         assert page.status_code == 200 and "<html" in page.text.lower()
         script = httpx.get(f"{url}/js/api.js", timeout=30)
-        assert script.status_code == 200 and "openSession" in script.text
+        assert script.status_code == 200 and "export async function operatorOf" in script.text  # the source tree's file
         assert "javascript" in script.headers["content-type"]
     finally:
         process.terminate()
