@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from core.goals.results import METHOD_ORDER, TARGET_ORDER
-from core.reproduce.report import GOAL_COLUMNS, RESULT_COLUMNS, GoalResult, RunResult
+from core.reproduce.report import GOAL_COLUMNS, RESULT_COLUMNS, GoalResult, RunResult, _rank
 from core.reproduce.stats import Interval, bootstrap_interval
 
 BAR_TARGETS = ("cabinet", "knife", "fridge")
@@ -44,10 +44,6 @@ class Cell:
     explored: tuple[int, ...]
     wall_s: tuple[float, ...]
     interval: Interval = field(compare=False)
-
-
-def _rank(name: str, order: Sequence[str]) -> int:
-    return order.index(name) if name in order else len(order)
 
 
 def summarize(results: Sequence[RunResult]) -> list[Cell]:
