@@ -200,10 +200,12 @@ def explore_config(
     trajectories: int | None = None,
     device: str | None = None,
     compile_planner: bool = False,
+    settings: dict[str, Any] | None = None,
 ) -> ExploreConfig:
     """The resolved config of one run, as ``alan explore`` builds it: ``trajectories`` is the total,
     the preset's random phase included (a total below it shortens the random phase); ``compile_planner``
-    compiles the planner's imagined rollouts (``CEMConfig.compile``)."""
+    compiles the planner's imagined rollouts (``CEMConfig.compile``); ``settings`` is a nested overlay
+    applied last (``parse_settings`` builds one from ``--set`` arguments)."""
     overrides: dict[str, Any] = {"kitchen": kitchen, "target": target, "method": method, "seed": seed, "device": device}
     if compile_planner:
         overrides["planner"] = {"cem": {"compile": True}}
@@ -211,4 +213,47 @@ def explore_config(
         base = resolve(preset)
         random_count = min(base.schedule.random_trajectories, trajectories)
         overrides["schedule"] = {"random_trajectories": random_count, "explore_trajectories": trajectories - random_count}
+    for key, value in (settings or {}).items():
+        if isinstance(value, dict) and isinstance(overrides.get(key), dict):
+            _merge_free(overrides[key], value)
+        else:
+            overrides[key] = value
     return resolve(preset, **overrides)
+
+
+def parse_settings(assignments: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """``["planner.weights.normalize=true", "schedule.synchronous=true"]`` -> the nested overlay. Values are
+    JSON (``true``, ``0.5``, ``"conv"``); a bare word that is not JSON is taken as a string. Raises
+    ``ValueError`` naming the assignment and the keys a level offers when a path is not a config field."""
+    overlay: dict[str, Any] = {}
+    known: dict[str, Any] = ExploreConfig().to_dict()
+    for assignment in assignments:
+        path, equals, text = assignment.partition("=")
+        if not equals or not path.strip():
+            raise ValueError(f"--set {assignment!r}: expected KEY=VALUE, e.g. planner.weights.normalize=true")
+        keys = path.strip().split(".")
+        level, target = known, overlay
+        for depth, key in enumerate(keys):
+            if not isinstance(level, dict) or key not in level:
+                offered = ", ".join(sorted(level)) if isinstance(level, dict) else "none (not a section)"
+                raise ValueError(f"--set {assignment!r}: {'.'.join(keys[:depth + 1])!r} is not a config field; "
+                                 f"known here: {offered}")
+            if depth == len(keys) - 1:
+                if isinstance(level[key], dict):
+                    raise ValueError(f"--set {assignment!r}: {path!r} is a section; set one of its fields: "
+                                     f"{', '.join(sorted(level[key]))}")
+                try:
+                    target[key] = json.loads(text)
+                except json.JSONDecodeError:
+                    target[key] = text
+            else:
+                level, target = level[key], target.setdefault(key, {})
+    return overlay
+
+
+def _merge_free(base: dict[str, Any], overlay: dict[str, Any]) -> None:
+    for key, value in overlay.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            _merge_free(base[key], value)
+        else:
+            base[key] = value

@@ -38,6 +38,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--compile", action="store_true",
                         help="compile the planner's imagined rollouts with torch.compile (about 1.2x faster CEM on "
                         "CPU; needs a C++ compiler; up to a minute on the first plan)")
+    parser.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one config field of the preset, e.g. planner.weights.normalize=true or "
+                        "schedule.synchronous=true (repeatable; the value is JSON; saved with the run)")
     parser.add_argument("--name", default="", help="a name for the run")
     parser.add_argument("--resume", type=int, default=None, metavar="RUN", help="resume run RUN from its checkpoint")
     parser.add_argument("--json", action="store_true", help="print the run's summary as one JSON object")
@@ -56,10 +59,19 @@ def _handle(args: argparse.Namespace) -> int:
         print("alan explore: --compile needs a C++ compiler for torch.compile on CPU (g++ was not found)",
               file=sys.stderr)
         return 2
+    if args.resume is not None and args.settings:
+        print("alan explore: --set applies to a new run; a resumed run keeps the config it was started with",
+              file=sys.stderr)
+        return 2
+    try:
+        overlay = _overlay(args.settings)
+    except (ValueError, KeyError, AssertionError, TypeError) as error:
+        print(f"alan explore: {error}", file=sys.stderr)
+        return 2
     settings = Settings.from_env()
     engine = open_database(settings)
     sessions = session_factory(engine)
-    run_id, config = _run_to_explore(args, settings.data_dir, sessions)
+    run_id, config = _run_to_explore(args, settings.data_dir, sessions, overlay)
     bar = _Bar(f"run {run_id} {config.method} {config.target}", config.schedule.total_trajectories)
     try:
         summary = explore_run(sessions, TrajectoryStore(engine), settings.data_dir, run_id, config,
@@ -83,8 +95,22 @@ def _can_compile(device: str | None) -> bool:
     return can_compile(device or "cpu")
 
 
-def _run_to_explore(args: argparse.Namespace, data_dir: Path, sessions: sessionmaker[Session]
-                    ) -> tuple[int, ExploreConfig]:
+def _overlay(assignments: list[str]) -> dict[str, Any]:
+    """The ``--set`` overlay, checked by resolving it on the default preset (an invalid value fails here,
+    before a run is created)."""
+    from core.explore import resolve
+    from core.explore.presets import parse_settings
+
+    overlay = parse_settings(assignments)
+    try:
+        resolve("paper", **overlay)
+    except (AssertionError, TypeError, ValueError) as error:
+        raise ValueError(f"--set {' '.join(assignments)}: the config rejects this value ({error})") from None
+    return overlay
+
+
+def _run_to_explore(args: argparse.Namespace, data_dir: Path, sessions: sessionmaker[Session],
+                    overlay: dict[str, Any] | None = None) -> tuple[int, ExploreConfig]:
     """(run id, config): the run to resume with its saved config, or a new run from the preset."""
     from core.explore import explore_config
     from core.explore.checkpoint import load_config, run_dir
@@ -94,7 +120,7 @@ def _run_to_explore(args: argparse.Namespace, data_dir: Path, sessions: sessionm
         return args.resume, load_config(run_dir(data_dir, args.resume))
     config = explore_config(
         args.preset, args.kitchen, args.target, args.method, seed=args.seed,
-        trajectories=args.trajectories, device=args.device, compile_planner=args.compile,
+        trajectories=args.trajectories, device=args.device, compile_planner=args.compile, settings=overlay,
     )
     with sessions() as session:
         return create_run(session, config.to_dict(), args.name).id, config

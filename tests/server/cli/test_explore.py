@@ -91,3 +91,30 @@ def test_explore_compile_without_a_compiler_fails_before_making_a_run(cli_settin
     assert "C++ compiler" in capsys.readouterr().err
     data = cli_settings.data_dir
     assert not (data / "runs").exists() and not (data / "alan.db").exists()
+
+
+def test_explore_set_overrides_a_field_and_saves_it_with_the_run(lab, tmp_path, monkeypatch):
+    store, sessions = lab
+    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    assert main(["explore", "--preset", "smoke", "--trajectories", "2", "--method", "random",
+                 "--set", "planner.weights.normalize=true", "--set", "schedule.awr_every=3"]) == 0
+    from core.explore.checkpoint import load_config
+
+    config = load_config(run_dir(tmp_path, 1))
+    assert config.planner.weights.normalize is True and config.schedule.awr_every == 3
+    assert config.schedule.batch_size == 2  # the rest of the smoke preset is untouched
+    assert store.count(1) == 2
+
+
+@pytest.mark.parametrize("assignment, message", [
+    ("planner.weights.normalise=true", "'planner.weights.normalise' is not a config field"),
+    ("planner.weights", "expected KEY=VALUE"),
+    ("planner=1", "'planner' is a section"),
+    ("schedule.batch_size=0", "the config rejects this value"),
+])
+def test_explore_set_rejects_a_bad_assignment_before_making_a_run(cli_settings, capsys, assignment, message):
+    assert main(["explore", "--preset", "smoke", "--set", assignment]) == 2
+    assert message in capsys.readouterr().err
+    data = cli_settings.data_dir
+    assert not (data / "runs").exists() and not (data / "alan.db").exists()
