@@ -55,9 +55,9 @@ def evaluate(world_model: Any, trajectories: list[Any], batch: int = 25) -> dict
         actions = torch.from_numpy(np.stack([t.actions for t in chunk], 1)).float()  # (T, B, A)
         realised = np.stack([t.change.reshape(len(t.change), -1).sum(-1) for t in chunk], 1)  # (T+1, B)
         posterior = world_model.observe(frames, actions)
-        filtered = world_model.change(posterior).flatten(-2).sum(-1).numpy()  # (T+1, B)
         first = posterior[0]
-        imagined = world_model.change(world_model.imagine(first, actions)).flatten(-2).sum(-1).numpy()  # (T, B)
+        filtered = world_model.change(posterior, first).flatten(-2).sum(-1).numpy()  # (T+1, B)
+        imagined = world_model.change(world_model.imagine(first, actions), first).flatten(-2).sum(-1).numpy()  # (T, B)
         imagined_sums.append(imagined.sum(0))
         filtered_sums.append(filtered[1:].sum(0))
         realised_sums.append(realised[1:].sum(0))

@@ -16,7 +16,8 @@ measures that gap on development seeds only, as a learning curve, for world-mode
 Variants (``--variants``): ``base`` (the paper preset's world model), ``shift`` (random-shift augmentation
 of the frames, ±``SHIFT`` px replicate-padded, one shift per sequence, as DrQ and TD-MPC2 train their
 encoders; the change targets are left as they are), ``obs64`` (the encoder sees 64² frames), ``patch``
-(128² through the 8x8 / 4 stem, ``WorldModelConfig.stem``).
+(128² through the 8x8 / 4 stem, ``WorldModelConfig.stem``), ``start`` (the change head reads s_0 beside s_t,
+``WorldModelConfig.change_from_start``).
 
     MUJOCO_GL=egl python -m benchmarks.model_probe --setting kitchen1/cabinet --json
 """
@@ -38,7 +39,7 @@ import torch.nn.functional as F
 from benchmarks.change_prediction import evaluate
 
 SHIFT = 4
-VARIANTS = ("base", "shift", "obs64", "patch")
+VARIANTS = ("base", "shift", "obs64", "patch", "start")
 
 
 class NoisyExpert:
@@ -137,6 +138,8 @@ def probe(setting: str, train_seed: int, test_seed: int, train: int, test_random
             model_config = dataclasses.replace(model_config, obs_size=64)
         if variant == "patch":
             model_config = dataclasses.replace(model_config, stem="patch")
+        if variant == "start":
+            model_config = dataclasses.replace(model_config, change_from_start=True)
         model = WorldModel(model_config, "cpu")
         rng = np.random.default_rng([train_seed, 1])
         generator = torch.Generator().manual_seed(train_seed)

@@ -24,6 +24,7 @@ class _FilteredActor:
         self.generator = generator
         self.check_stop = check_stop
         self.state: RSSMState | None = None
+        self.origin: RSSMState | None = None  # s_0, the trajectory's first posterior (the change head's reference)
         self.last_action: torch.Tensor | None = None
         self.seconds: list[float] = []
         # Thread CPU time as well as wall time: on a shared machine it is the figure that holds up
@@ -40,6 +41,7 @@ class _FilteredActor:
         self.world_model.eval()
         zero = torch.zeros(1, self.world_model.config.action_dim, device=self.agent.device)
         self.state = self.world_model.obs_step(self.world_model.initial(1), zero, self._frame(observation))
+        self.origin = self.state
         self.last_action = None
         self.predicted_change = 0.0
 
@@ -57,7 +59,7 @@ class _FilteredActor:
         # What the model expects c_{t+1} to hold after this action (instrumentation: predicted against
         # realised change per trajectory), from the prior one step ahead of the filtered state.
         assert self.state is not None
-        expected = self.world_model.change(self.world_model.imagine_step(self.state, action[None]))
+        expected = self.world_model.change(self.world_model.imagine_step(self.state, action[None]), self.origin)
         self.predicted_change += float(expected.sum())
         return action.cpu().numpy().astype(np.float32)
 
@@ -136,9 +138,10 @@ class PlanningActor(_FilteredActor):
         weights = self.agent.config.planner.weights
         precision = objectives.Precision.of(self.cem)
         if method.objective == "change":
-            return objectives.environment_change(self.world_model, state, precision, steps)
+            return objectives.environment_change(self.world_model, state, precision, steps, self.origin)
         if method.objective == "change+disagreement":
-            return objectives.alan(self.world_model, networks["change_ensemble"], state, weights, precision, steps)
+            return objectives.alan(self.world_model, networks["change_ensemble"], state, weights, precision, steps,
+                                   self.origin)
         assert method.objective == "latent_disagreement", method.objective
         return objectives.latent_disagreement(self.world_model, networks["latent_ensemble"], state, weights,
                                               precision, steps)

@@ -49,7 +49,7 @@ class ExplorationAgent:
         if "change_ensemble" in self.networks:
             # p_psi is fit to the world model's own change predictions c_t = r_theta(s_t), as it is used in planning.
             with torch.no_grad():
-                predicted_change = self.world_model.change(posterior)
+                predicted_change = self.world_model.change(posterior, posterior[0])
             metrics.update(self.networks["change_ensemble"].update(predicted_change, posterior.stoch, actions))
         if "latent_ensemble" in self.networks:
             metrics.update(self.networks["latent_ensemble"].update(posterior.features(), posterior.stoch, actions))

@@ -98,6 +98,11 @@ class ExploreConfig:
             self.change.change_size,
             self.world_model.change_size,
         )
+        assert not self.world_model.change_from_start or self.schedule.batch_length == self.env.episode_length, (
+            "a change head that reads s_0 trains on whole trajectories: batch_length must be the episode length",
+            self.schedule.batch_length,
+            self.env.episode_length,
+        )
         assert self.env.episode_length >= self.schedule.batch_length, (
             "batch_length must fit in one trajectory",
             self.env.episode_length,

@@ -29,6 +29,9 @@ class WorldModelConfig:
     hidden_dim: int = 128
     change_hidden: int = 64
     change_prior_logit: float = -4.0
+    # The change head reads the trajectory's first state s_0 beside s_t: c_t = f_c(x_t, x_0) is a function
+    # of both frames, and in continual play x_0 differs between trajectories (a door left open stays open).
+    change_from_start: bool = False
     unimix: float = 0.01
     kl_balance: float = 0.8
     free_nats: float = 1.0

@@ -40,7 +40,8 @@ class WorldModel(nn.Module):
         self.rssm = RSSM(config)
         self.decoder = ImageDecoder(config.feature_dim, config.decode_size, config.conv_depth)
         self.embed_decoder = mlp(config.feature_dim, config.hidden_dim, config.embed_dim, layers=1)
-        self.change_head = mlp(config.feature_dim, config.change_hidden, config.change_size**2, layers=2)
+        change_inputs = config.feature_dim * (2 if config.change_from_start else 1)
+        self.change_head = mlp(change_inputs, config.change_hidden, config.change_size**2, layers=2)
         # Change images are sparse: start the head at a few percent per pixel, not at 50%.
         nn.init.constant_(self.change_head[-1].bias, config.change_prior_logit)
         self.device = torch.device(device)
@@ -82,13 +83,24 @@ class WorldModel(nn.Module):
         """The policy and ensemble input [deter, stoch], (..., F)."""
         return state.features()
 
-    def change_logits(self, state: RSSMState) -> torch.Tensor:
+    def change_logits(self, state: RSSMState, start: RSSMState | None = None) -> torch.Tensor:
         size = self.config.change_size
-        return self.change_head(state.features()).unflatten(-1, (size, size))
+        return self.change_head(self._change_input(state, start)).unflatten(-1, (size, size))
 
-    def change(self, state: RSSMState) -> torch.Tensor:
-        """r_theta(c_t | s_t): per-pixel change probabilities (..., C, C)."""
-        return torch.sigmoid(self.change_logits(state))
+    def change(self, state: RSSMState, start: RSSMState | None = None) -> torch.Tensor:
+        """r_theta(c_t | s_t): per-pixel change probabilities (..., C, C). With ``change_from_start`` the
+        head also reads ``start``, the trajectory's first posterior s_0 (shape (B,) or one state (1,)
+        broadcast over ``state``'s leading dimensions); without it ``start`` is ignored."""
+        return torch.sigmoid(self.change_logits(state, start))
+
+    def _change_input(self, state: RSSMState, start: RSSMState | None) -> torch.Tensor:
+        features = state.features()
+        if not self.config.change_from_start:
+            return features
+        assert start is not None, "this world model's change head reads the trajectory's first state s_0"
+        origin = start.features()
+        assert origin.shape[-1] == features.shape[-1] and origin.ndim <= features.ndim, (origin.shape, features.shape)
+        return torch.cat([features, origin.expand_as(features)], -1)
 
     def packed(self, dtype: torch.dtype, pooled_size: int) -> PackedWorldModel:
         """A snapshot of the prior and the change head in ``dtype``, the change pooled to ``pooled_size``²
@@ -127,8 +139,10 @@ class WorldModel(nn.Module):
         image_loss = (self.decoder(flat) - target).square().sum((1, 2, 3)).mean()
         # Embed decoder g(e_t | s_t) against the (stopped) encoder embedding.
         embed_loss = (self.embed_decoder(features) - embeds.detach()).square().sum(-1).mean()
-        # Change head r_theta(c_t | s_t): Bernoulli likelihood of the binary change image.
-        change_logits = self.change_logits(posterior)
+        # Change head r_theta(c_t | s_t[, s_0]): Bernoulli likelihood of the binary change image. With
+        # ``change_from_start`` the batches are whole trajectories (``ExploreConfig`` checks that
+        # batch_length is the episode length), so posterior[0] is s_0.
+        change_logits = self.change_logits(posterior, posterior[0])
         change_loss = F.binary_cross_entropy_with_logits(change_logits, change, reduction="none").sum((-1, -2)).mean()
         # KL balancing (DreamerV2) with free nats applied to each side's batch mean.
         kl_prior = categorical_kl(posterior.logits.detach(), prior.logits).mean()
@@ -196,10 +210,16 @@ class PackedWorldModel:
         """One prior step with the given uniforms (N, G) (see ``PackedRSSM.img_step``)."""
         return self.rssm.img_step(deter, stoch, action, uniform)
 
-    def pooled_change(self, deter: torch.Tensor, stoch: torch.Tensor) -> torch.Tensor:
-        """r_theta(c | s) average-pooled to cells (N, P*P), as ``ChangeEnsemble.pool(WorldModel.change(s))``;
-        their mean is the changed fraction of the image."""
-        return torch.sigmoid(self.change_head(torch.cat([deter, stoch], -1))) @ self.pool
+    def pooled_change(self, deter: torch.Tensor, stoch: torch.Tensor, origin: torch.Tensor | None = None
+                      ) -> torch.Tensor:
+        """r_theta(c | s[, s_0]) average-pooled to cells (N, P*P), as ``ChangeEnsemble.pool(WorldModel.change(s,
+        s_0))``; their mean is the changed fraction of the image. ``origin`` is s_0's features (1, F) in the
+        packing dtype, needed (and only read) when the head reads the start state."""
+        inputs = torch.cat([deter, stoch], -1)
+        if self.config.change_from_start:
+            assert origin is not None, "this world model's change head reads the trajectory's first state s_0"
+            inputs = torch.cat([inputs, origin.expand(inputs.shape[0], -1)], -1)
+        return torch.sigmoid(self.change_head(inputs)) @ self.pool
 
 
 def _entropy(logits: torch.Tensor) -> torch.Tensor:

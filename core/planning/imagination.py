@@ -79,13 +79,16 @@ class Imagination:
         self.latent_members = None if self.latent_ensemble is None else self.latent_ensemble.packed(self.dtype)
 
     def terms(self, start: RSSMState, actions: torch.Tensor, terms: tuple[str, ...],
-              uniform: torch.Tensor | None = None, steps: int | None = None) -> dict[str, torch.Tensor]:
+              uniform: torch.Tensor | None = None, steps: int | None = None,
+              origin: RSSMState | None = None) -> dict[str, torch.Tensor]:
         """Roll candidates actions (H, N, A) out from ``start`` (1,) -> the requested terms, each (N,).
 
         ``uniform`` (H, N, G) in [0, 1) fixes the categorical samples (tests); by default they are drawn,
         one draw per candidate, or one shared by every candidate (``shared_noise``: candidates are then
         ranked on the same imagined future, not on their luck). ``steps`` counts only the first
         ``steps`` imagined steps (the trajectory ends there: change is measured against its first frame).
+        ``origin`` (1,) is the trajectory's first posterior s_0, which a change head with
+        ``WorldModelConfig.change_from_start`` reads beside each imagined state.
         """
         unknown = set(terms) - set(TERMS)
         assert not unknown and terms, (terms, TERMS)
@@ -106,17 +109,29 @@ class Imagination:
             assert steps >= 1, steps
             counted[steps:] = 0.0
         start = start.to(self.device)
+        reads_origin = self.world_model.config.change_from_start and (
+            "change" in terms or "change_disagreement" in terms)
+        assert origin is not None or not reads_origin, "this world model's change head reads the trajectory's s_0"
+        origin_features = None
+        if reads_origin:
+            assert origin is not None and origin.shape == (1,), origin
+            origin_features = origin.to(self.device).features().to(self.dtype)
         with torch.no_grad():
-            first_pooled = self.model.pooled_change(start.deter.to(self.dtype), start.stoch.to(self.dtype))
+            if reads_origin or not self.world_model.config.change_from_start:
+                first_pooled = self.model.pooled_change(start.deter.to(self.dtype), start.stoch.to(self.dtype),
+                                                        origin_features)
+            else:  # no change term requested: the pooled change is never read
+                first_pooled = torch.zeros(1, self.model.pool.shape[1], device=self.device, dtype=self.dtype)
             rollout = _compiled_rollout() if self.compiled else _rollout
             values = rollout(self, start.deter.to(self.dtype), start.stoch.to(self.dtype), first_pooled,
-                             actions.to(self.device, self.dtype), uniform.to(self.device), counted, tuple(terms))
+                             actions.to(self.device, self.dtype), uniform.to(self.device), counted, tuple(terms),
+                             origin_features)
         return dict(zip(terms, values, strict=True))
 
 
 def _rollout(self: Imagination, deter: torch.Tensor, stoch: torch.Tensor, first_pooled: torch.Tensor,
              actions: torch.Tensor, uniform: torch.Tensor, counted: torch.Tensor,
-             terms: tuple[str, ...]) -> list[torch.Tensor]:
+             terms: tuple[str, ...], origin: torch.Tensor | None = None) -> list[torch.Tensor]:
     horizon, count, _ = actions.shape
     deter, stoch = deter.expand(count, -1), stoch.expand(count, -1)
     pooled = first_pooled.expand(count, -1)
@@ -132,7 +147,7 @@ def _rollout(self: Imagination, deter: torch.Tensor, stoch: torch.Tensor, first_
             if "change_disagreement" in terms:
                 # Eq. (disag_rew): Var_k p_psi(c_{t+1} | c_t, s_t, a_t), on the step just taken.
                 sums["change_disagreement"] += counted[t] * self.change_members.disagreement(*taken)
-            pooled = self.model.pooled_change(deter, stoch)
+            pooled = self.model.pooled_change(deter, stoch, origin)
             if "change" in terms:
                 sums["change"] += counted[t] * pooled.float().mean(-1)
     return [sums[name] for name in terms]

@@ -57,13 +57,13 @@ class Objective:
     """
 
     def __init__(self, imagination: Imagination, start: RSSMState, weights: dict[str, float],
-                 steps: int | None = None, normalize: bool = False) -> None:
+                 steps: int | None = None, normalize: bool = False, origin: RSSMState | None = None) -> None:
         self.imagination, self.start, self.weights = imagination, start, weights
-        self.steps, self.normalize = steps, normalize
+        self.steps, self.normalize, self.origin = steps, normalize, origin
         self.last_terms: dict[str, torch.Tensor] = {}
 
     def __call__(self, actions: torch.Tensor) -> torch.Tensor:
-        terms = self.imagination.terms(self.start, actions, tuple(self.weights), steps=self.steps)
+        terms = self.imagination.terms(self.start, actions, tuple(self.weights), steps=self.steps, origin=self.origin)
         self.last_terms = terms
         total = torch.zeros(actions.shape[1], device=actions.device)
         for name, weight in self.weights.items():
@@ -79,25 +79,27 @@ class Objective:
 
 
 def environment_change(world_model: WorldModel, start: RSSMState, precision: Precision | None = None,
-                       steps: int | None = None) -> Objective:
-    """Eq. (max_ec): the sum over the imagined rollout of predicted change r_theta(c_{t+1} | s_{t+1})."""
-    return Objective(_imagination(world_model, precision=precision), start, {"change": 1.0}, steps)
+                       steps: int | None = None, origin: RSSMState | None = None) -> Objective:
+    """Eq. (max_ec): the sum over the imagined rollout of predicted change r_theta(c_{t+1} | s_{t+1}).
+    ``origin``: the trajectory's s_0, for a change head that reads it (``WorldModelConfig.change_from_start``)."""
+    return Objective(_imagination(world_model, precision=precision), start, {"change": 1.0}, steps, origin=origin)
 
 
 def change_disagreement(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState,
-                        precision: Precision | None = None, steps: int | None = None) -> Objective:
+                        precision: Precision | None = None, steps: int | None = None,
+                        origin: RSSMState | None = None) -> Objective:
     """Eq. (disag_rew) alone: change-space ensemble variance along the imagined rollout."""
     return Objective(_imagination(world_model, ensemble, precision=precision), start,
-                     {"change_disagreement": 1.0}, steps)
+                     {"change_disagreement": 1.0}, steps, origin=origin)
 
 
 def alan(world_model: WorldModel, ensemble: ChangeEnsemble, start: RSSMState,
          weights: ObjectiveWeights = ObjectiveWeights(), precision: Precision | None = None,
-         steps: int | None = None) -> Objective:
+         steps: int | None = None, origin: RSSMState | None = None) -> Objective:
     """ALAN: environment change plus change-space disagreement, from one shared rollout."""
     return Objective(_imagination(world_model, ensemble, precision=precision), start,
                      {"change": weights.change, "change_disagreement": weights.change_disagreement}, steps,
-                     weights.normalize)
+                     weights.normalize, origin)
 
 
 def latent_disagreement(world_model: WorldModel, ensemble: LatentEnsemble, start: RSSMState,

@@ -1,4 +1,4 @@
-"""benchmarks/dense_figures.py reads a real explored run back from the store."""
+"""benchmarks/dense_figures.py and benchmarks/model_transfer.py read a real explored run back from the store."""
 
 import csv
 
@@ -34,3 +34,19 @@ def test_dense_figures_of_a_stored_run_agree_with_its_trajectories(explored, tmp
     assert tuple(written[0]) == COLUMNS and int(written[0]["explored"]) == explored_count
     assert main(["--db", str(data_dir / "alan.db"), "--out", str(tmp_path / "finished.csv")]) == 0
     assert len(list(csv.DictReader(open(tmp_path / "finished.csv")))) == 0, "an unfinished run is left out by default"
+
+
+def test_model_transfer_trains_both_variants_on_a_stored_run_and_scores_its_explored_trajectories(explored):
+    from benchmarks.model_transfer import transfer
+    from storage.store import TrajectoryStore
+
+    engine, _, run_id, _, data_dir = explored
+    store = TrajectoryStore(engine)
+    explored_count = sum(store.load(run_id, i).phase == "explore" for i in range(store.count(run_id)))
+    result = transfer(data_dir, run_id, [run_id], updates=3, eval_every=2, variants=["base", "start"])
+    assert set(result["variants"]) == {"base", "start"}
+    for curve in result["variants"].values():
+        assert [point["updates"] for point in curve] == [2, 3]
+        test = curve[-1]["test"][str(run_id)]
+        assert test["trajectories"] == explored_count
+        assert np.isfinite(test["realised_change_mean"]) and np.isfinite(test["imagined_change_mean"])

@@ -96,3 +96,16 @@ def test_should_stop_cancels_at_a_safe_point_and_the_run_resumes(lab, kitchen, t
     seeds = [store.load(run_id, index).info["reset_seed"] for index in range(total)]
     fresh = {0: trajectory_seed(config.seed, 0), 3: trajectory_seed(config.seed, 3)}
     assert seeds == [fresh.get(index) for index in range(total)]
+
+
+@pytest.mark.parametrize("method", ["alan", "ec"])
+def test_a_change_head_that_reads_s0_explores_end_to_end(lab, kitchen, tmp_path, method):
+    """``WorldModelConfig.change_from_start``: the planner hands the trajectory's s_0 to the change head."""
+    store = lab[0]
+    overrides = {"world_model": {"change_from_start": True}, "schedule": {"batch_length": 5}}
+    run_id, config, summary, _, metrics = _explore(lab, kitchen, tmp_path, method, **overrides)
+    assert config.world_model.change_from_start
+    assert store.count(run_id) == summary["stored"] == config.schedule.total_trajectories
+    assert np.isfinite(metrics["explore/predicted_change_sum"]) and metrics["loss/change"] > 0
+    with pytest.raises(AssertionError, match="whole trajectories"):
+        resolve("smoke", world_model={"change_from_start": True})  # smoke windows are 4 of 5 actions

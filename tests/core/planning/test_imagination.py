@@ -34,16 +34,16 @@ def _start(model: WorldModel, seed: int) -> RSSMState:
 
 
 @torch.no_grad()
-def _reference(model, change_ensemble, latent_ensemble, start, actions, uniform) -> dict[str, torch.Tensor]:
+def _reference(model, change_ensemble, latent_ensemble, start, actions, uniform, origin=None) -> dict[str, torch.Tensor]:
     """The objectives' terms written with the modules' own verbs."""
     count = actions.shape[1]
     first = start.expand(count)
     states = model.imagine(first, actions, uniform)
     taken = RSSMState(torch.cat([first.deter[None], states.deter[:-1]]), torch.cat([first.stoch[None], states.stoch[:-1]]),
                       torch.cat([first.logits[None], states.logits[:-1]]))
-    change_taken = torch.cat([model.change(first)[None], model.change(states)[:-1]])
+    change_taken = torch.cat([model.change(first, origin)[None], model.change(states, origin)[:-1]])
     return {
-        "change": model.change(states).mean((-1, -2)).sum(0),
+        "change": model.change(states, origin).mean((-1, -2)).sum(0),
         "change_disagreement": change_ensemble.disagreement(change_taken, taken.stoch, actions).sum(0),
         "latent_disagreement": latent_ensemble.disagreement(model.features(taken), actions).sum(0),
     }
@@ -63,6 +63,26 @@ def test_float32_rollout_matches_the_modules():
         for name, value in expected.items():
             assert value.shape == (40,) and value.std() > 0, name  # candidates differ, so the check has teeth
             torch.testing.assert_close(terms[name], value, rtol=1e-4, atol=1e-6, msg=name)
+
+
+def test_a_change_head_reading_s0_matches_the_modules_and_depends_on_the_origin():
+    model, change_ensemble, latent_ensemble = _networks(4, change_from_start=True)
+    imagination = Imagination(model, change_ensemble, latent_ensemble)
+    generator = torch.Generator().manual_seed(5)
+    start, origin, other = _start(model, 0), _start(model, 1), _start(model, 2)
+    actions = torch.rand(5, 30, model.config.action_dim, generator=generator) * 2 - 1
+    uniform = torch.rand(5, 30, model.config.stoch_groups, generator=generator)
+    names = ("change", "change_disagreement")
+    expected = _reference(model, change_ensemble, latent_ensemble, start, actions, uniform, origin)
+    terms = imagination.terms(start, actions, names, uniform, origin=origin)
+    elsewhere = imagination.terms(start, actions, names, uniform, origin=other)
+    for name in names:
+        torch.testing.assert_close(terms[name], expected[name], rtol=1e-4, atol=1e-6, msg=name)
+        assert not torch.allclose(terms[name], elsewhere[name], rtol=1e-3), name  # s_0 is read
+    with pytest.raises(AssertionError, match="s_0"):
+        imagination.terms(start, actions, ("change",), uniform)
+    # Latent disagreement alone never reads the change head, so it needs no origin.
+    assert imagination.terms(start, actions, ("latent_disagreement",), uniform)["latent_disagreement"].shape == (30,)
 
 
 def test_requested_terms_are_independent_of_each_other():
