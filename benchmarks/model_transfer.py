@@ -8,8 +8,9 @@ explored trajectories (the in-sample figure) with ``change_prediction.evaluate``
 correlations of the imagined (open loop from x_0, the planner's view) and filtered change against the
 realised Σ_t c_t. The runs should be development-seed runs; the evaluation seeds are for the grid.
 
-Variants (``--variants``): ``base`` (the training run's world model config) and ``start``
-(``WorldModelConfig.change_from_start``: the change head reads s_0 beside s_t).
+Variants (``--variants``): ``base`` (the training run's world model config), ``start``
+(``WorldModelConfig.change_from_start``: the change head reads s_0 beside s_t), ``patch`` (the 8x8 / 4 encoder
+stem, ``WorldModelConfig.stem``, about 2.5 times cheaper an update at 128²) and ``start_patch`` (both).
 
     python -m benchmarks.model_transfer --data data/dev --train-run 1 --test-runs 3 --json
 """
@@ -31,7 +32,7 @@ import torch
 from benchmarks.change_prediction import evaluate
 from benchmarks.model_probe import sample
 
-VARIANTS = ("base", "start")
+VARIANTS = ("base", "start", "patch", "start_patch")
 
 
 def transfer(data_dir: Path, train_run: int, test_runs: list[int], updates: int, eval_every: int,
@@ -63,8 +64,10 @@ def transfer(data_dir: Path, train_run: int, test_runs: list[int], updates: int,
     for variant in variants:
         torch.manual_seed(seed)
         model_config = config.world_model
-        if variant == "start":
+        if variant in ("start", "start_patch"):
             model_config = dataclasses.replace(model_config, change_from_start=True)
+        if variant in ("patch", "start_patch"):
+            model_config = dataclasses.replace(model_config, stem="patch")
         model = WorldModel(model_config, "cpu")
         rng = np.random.default_rng([seed, 1])
         curve: list[dict[str, Any]] = []

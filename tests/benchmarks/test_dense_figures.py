@@ -43,7 +43,7 @@ def test_model_transfer_trains_both_variants_on_a_stored_run_and_scores_its_expl
     engine, _, run_id, _, data_dir = explored
     store = TrajectoryStore(engine)
     explored_count = sum(store.load(run_id, i).phase == "explore" for i in range(store.count(run_id)))
-    result = transfer(data_dir, run_id, [run_id], updates=3, eval_every=2, variants=["base", "start"])
+    result = transfer(data_dir, run_id, [run_id], updates=3, eval_every=2, variants=["base", "start"])  # smoke frames are too small for the patch stem
     assert set(result["variants"]) == {"base", "start"}
     for curve in result["variants"].values():
         assert [point["updates"] for point in curve] == [2, 3]
