@@ -22,10 +22,12 @@ import sqlalchemy as sa
 
 COLUMNS = ("kitchen", "target", "method", "seed", "preset", "explored", "successes", "target_motion_mean",
            "target_motion_median", "target_motion_p90", "target_motion_max", "contact_steps_mean",
-           "grasp_hold_mean", "grasp_hold_max", "change_sum_mean", "acting_updates", "allowance")
+           "grasp_hold_mean", "grasp_hold_max", "change_sum_mean", "acting_updates", "allowance", "run", "name")
 
 
-def dense_rows(engine: sa.Engine, finished_only: bool = True) -> list[dict[str, object]]:
+def dense_rows(engine: sa.Engine, finished_only: bool = True, explored: int | None = None) -> list[dict[str, object]]:
+    """One row per run; ``explored`` keeps each run's first that many explored trajectories (runs of different
+    lengths compared on the same budget)."""
     from storage.models import Run, Trajectory
 
     rows = []
@@ -37,6 +39,8 @@ def dense_rows(engine: sa.Engine, finished_only: bool = True) -> list[dict[str, 
             trajectories = connection.execute(
                 sa.select(Trajectory.index, Trajectory.success, Trajectory.change_total, Trajectory.info)
                 .where(Trajectory.run_id == run.id, Trajectory.phase == "explore").order_by(Trajectory.index)).all()
+            if explored is not None:
+                trajectories = trajectories[:explored]
             if not trajectories:
                 continue
             info = [row.info or {} for row in trajectories]
@@ -46,11 +50,11 @@ def dense_rows(engine: sa.Engine, finished_only: bool = True) -> list[dict[str, 
 
             motion, hold = values("target_motion"), values("grasp_hold")
             schedule = run.config["schedule"]
-            explored = len(trajectories)
+            count = len(trajectories)
             last_version = info[-1].get("weights_version")
             rows.append({
                 "kitchen": run.kitchen, "target": run.target, "method": run.method, "seed": run.seed,
-                "preset": run.preset, "explored": explored,
+                "preset": run.preset, "explored": count,
                 "successes": int(sum(bool(row.success) for row in trajectories)),
                 "target_motion_mean": np.nanmean(motion), "target_motion_median": np.nanmedian(motion),
                 "target_motion_p90": np.nanpercentile(motion, 90), "target_motion_max": np.nanmax(motion),
@@ -58,7 +62,8 @@ def dense_rows(engine: sa.Engine, finished_only: bool = True) -> list[dict[str, 
                 "grasp_hold_max": np.nanmax(hold),
                 "change_sum_mean": float(np.mean([row.change_total for row in trajectories])),
                 "acting_updates": "" if last_version is None else int(last_version) * int(schedule["publish_every"]),
-                "allowance": int(schedule["pretrain_updates"]) + int(schedule["updates_per_trajectory"]) * (explored - 1),
+                "allowance": int(schedule["pretrain_updates"]) + int(schedule["updates_per_trajectory"]) * (count - 1),
+                "run": run.id, "name": run.name or "",
             })
     return rows
 
@@ -77,12 +82,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--db", type=Path, required=True, help="the lab's alan.db (opened read-only)")
     parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
     parser.add_argument("--all", action="store_true", help="also runs that are not finished")
+    parser.add_argument("--explored", type=int, default=None, metavar="N",
+                        help="each run's first N explored trajectories only (compare runs of different lengths)")
     args = parser.parse_args(argv)
     if not args.db.is_file():
         raise SystemExit(f"no database at {args.db}")
     engine = sa.create_engine(f"sqlite:///file:{args.db}?mode=ro&uri=true")
     try:
-        rows = dense_rows(engine, finished_only=not args.all)
+        rows = dense_rows(engine, finished_only=not args.all, explored=args.explored)
     finally:
         engine.dispose()
     if args.out:

@@ -26,6 +26,10 @@ def test_dense_figures_of_a_stored_run_agree_with_its_trajectories(explored, tmp
     assert row["allowance"] == schedule["pretrain_updates"] + schedule["updates_per_trajectory"] * (explored_count - 1)
     assert isinstance(row["acting_updates"], int) and 0 <= row["acting_updates"] <= row["allowance"] + schedule["publish_every"]
     assert np.isfinite(row["change_sum_mean"])
+    assert row["run"] == run_id
+    first = dense_rows(engine, finished_only=False, explored=1)[0]
+    assert first["explored"] == 1 and first["allowance"] == schedule["pretrain_updates"]
+    assert first["target_motion_max"] <= row["target_motion_max"]
 
     out = tmp_path / "dense.csv"
     assert main(["--db", str(data_dir / "alan.db"), "--out", str(out), "--all"]) == 0
