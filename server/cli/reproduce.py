@@ -42,8 +42,33 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--goal-results", type=Path, default=None,
                         help="a goal results CSV (docs/results/goals.csv) that gets one row per run's goal trials, "
                         "from the store, as each run's reaching finishes; rows of other runs are kept")
+    parser.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                        help="explore each run as a Ray task: on the cluster at ADDRESS (as `ray start --head` "
+                        "prints it, or auto), or on a local cluster when no ADDRESS is given; the tasks write to "
+                        "the store ALAN_DB_URL names and keep checkpoints under ALAN_DATA, which every worker "
+                        "must reach (docs/scale.md)")
+    parser.add_argument("--ray-cpus", type=int, default=None, metavar="N",
+                        help="the local cluster's CPUs (default: all); without ADDRESS only")
+    parser.add_argument("--cpus-per-run", type=float, default=1.0, help="each Ray task's CPU request (default 1)")
+    parser.add_argument("--max-in-flight", type=int, default=None, metavar="N",
+                        help="Ray tasks submitted and not finished at once (default: as many as the cluster runs)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.set_defaults(handler=_handle)
+
+
+def _cluster(args: argparse.Namespace) -> Any:
+    """The Ray cluster ``--ray`` names (None without it)."""
+    from server.services.cluster import RayCluster
+
+    if args.ray is None:
+        return None
+    if args.ray and args.ray_cpus is not None:
+        raise SystemExit("alan reproduce: --ray-cpus sizes a local cluster; a cluster at an address has its own")
+    try:
+        return RayCluster(address=args.ray or None, local_cpus=args.ray_cpus, cpus=args.cpus_per_run,
+                          max_in_flight=args.max_in_flight)
+    except AssertionError as error:
+        raise SystemExit(f"alan reproduce: {error}") from error
 
 
 def _config(args: argparse.Namespace) -> Any:
@@ -98,21 +123,23 @@ def _handle(args: argparse.Namespace) -> int:
     from core.runtime import configure_threads
     from core.types import Cancelled
     from server.lab import open_database
+    from server.services.ray_grid import CellsFailed
     from server.services.reproduce import run_reproduction
     from server.settings import Settings
 
     config = _config(args)
+    cluster = _cluster(args)
     configure_threads()
     settings = Settings.from_env()
     engine = open_database(settings)
     bars = _Bars((2 if config.reach else 1) * len(config.keys()))
     try:
         summary = run_reproduction(engine, settings.data_dir, config, Path(args.out), bars.stage, bars.run,
-                                   results=args.results, goal_results=args.goal_results)
+                                   results=args.results, goal_results=args.goal_results, cluster=cluster)
     except (Cancelled, KeyboardInterrupt):
         print("reproduction stopped; run the same command again to continue", file=sys.stderr)
         return 130
-    except ValueError as error:
+    except (ValueError, CellsFailed) as error:
         raise SystemExit(str(error)) from error
     finally:
         bars.close()

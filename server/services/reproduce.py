@@ -40,6 +40,7 @@ if TYPE_CHECKING:
         RunResult,
     )
     from core.reproduce.plan import RunEntry, RunKey
+    from server.services.cluster import RayCluster
 
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 PARAMETERS = {"preset", "targets", "methods", "seeds", "trajectories", "features", "name"}
@@ -81,7 +82,8 @@ def reproduction_plan(params: dict[str, Any]) -> tuple[Any, str]:
 def run_reproduction(engine: sa.Engine, data_dir: Path, config: ReproduceConfig, out_dir: Path,
                      progress: ProgressCallback | None = None, run_progress: ProgressCallback | None = None,
                      should_stop: Callable[[], bool] | None = None,
-                     results: Path | None = None, goal_results: Path | None = None) -> dict[str, Any]:
+                     results: Path | None = None, goal_results: Path | None = None,
+                     cluster: RayCluster | None = None) -> dict[str, Any]:
     """Explore every run of ``config`` (a ``core.reproduce.ReproduceConfig``), reach each object's goal with
     each run (unless ``config.reach`` is off), and write the report into ``out_dir``; what the manifest
     marks finished is skipped. ``results`` names a CSV (``docs/results/exploration.csv``) that gets one
@@ -91,6 +93,11 @@ def run_reproduction(engine: sa.Engine, data_dir: Path, config: ReproduceConfig,
     ``progress`` gets {"kind": "reproduce", "stage", "run", "done", "total"} per finished stage of a run
     (exploration, then reaching: two units per run); ``run_progress`` gets the current run's own events
     (the loop's and reaching's) with its "run" name. Raises ``core.types.Cancelled`` once ``should_stop()``.
+
+    With ``cluster`` each run's exploration is a Ray task on that cluster (``server.services.ray_grid``),
+    writing to the same store, whose URL the tasks open; ``run_progress`` then hears nothing of the
+    explorations (each run's progress is in the store). Reaching stays in this process: it trains each
+    kitchen's goal features once, into the data directory, which parallel tasks would race to write.
     """
     from core.reproduce import Manifest, write_report
 
@@ -98,7 +105,10 @@ def run_reproduction(engine: sa.Engine, data_dir: Path, config: ReproduceConfig,
     stages = _Stages(engine, data_dir, config, Manifest.open(out_dir, config), progress, run_progress, should_stop,
                      results, goal_results)
     stages.emit({"kind": "reproduce", "stage": "start", "done": 0, "total": stages.total})
-    stages.explore_all()
+    if cluster is None:
+        stages.explore_all()
+    else:
+        stages.explore_on_ray(cluster)
     if config.reach:
         stages.reach_all()
     exploration_records, trials = _records(engine, config, stages.manifest)
@@ -145,29 +155,66 @@ class _Stages:
         envs: dict[tuple, AlanKitchenEnv] = {}
         try:
             for key in self.keys:
-                entry = self.manifest.runs.get(key.name)
-                if self.known(entry) and entry.explored:
-                    self.finished("explore", key, skipped=True)
+                entry = self._entry_to_explore(key)
+                if entry is None:
                     continue
-                if not self.known(entry):
-                    entry = self.manifest.runs[key.name] = self._new_run(key)
-                    self.manifest.save()
                 started = time.perf_counter()
                 try:
                     self._explore(store, key, entry.run_id, envs)
                 finally:
                     entry.wall_s += time.perf_counter() - started
                     self.manifest.save()
-                entry.explored = True
-                self.manifest.save()
-                if self.results is not None:
-                    from core.reproduce import merge_results
-
-                    merge_results(self.results, [_result(self.sessions, entry)])
-                self.finished("explore", key, skipped=False)
+                self._explored(key, entry)
         finally:
             for env in envs.values():
                 env.close()
+
+    def explore_on_ray(self, cluster: RayCluster) -> None:
+        """Explore each run as a Ray task (``server.services.ray_grid``): the runs are created here, in the
+        store the tasks write to, and each is marked explored (and its results row merged) as its task
+        finishes; a wall time counts the attempt that finished. Cells that failed are named in the
+        ``CellsFailed`` raised once the others are done; the next invocation retries them."""
+        from server.services.cluster import connected
+        from server.services.ray_grid import Cell, CellsFailed, run_cells
+
+        cells, keys = [], {}
+        for key in self.keys:
+            entry = self._entry_to_explore(key)
+            if entry is not None:
+                cells.append(Cell(key.name, entry.run_id))
+                keys[key.name] = key
+
+        def finished(cell: Cell, result: dict[str, Any]) -> None:
+            entry = self.manifest.runs[cell.name]
+            entry.wall_s += result["wall_s"]
+            self._explored(keys[cell.name], entry)
+
+        url = self.engine.url.render_as_string(hide_password=False)
+        with connected(cluster):
+            failures = run_cells(cluster, url, self.data_dir, cells, finished, self.should_stop)
+        if failures:
+            raise CellsFailed("cells failed on Ray: " + "; ".join(f"{cell.name}: {error}" for cell, error in failures))
+
+    def _entry_to_explore(self, key: RunKey) -> RunEntry | None:
+        """The manifest's entry of a run still to explore (created in the store when new), or None (reported
+        as skipped) when it has been explored."""
+        entry = self.manifest.runs.get(key.name)
+        if self.known(entry) and entry.explored:
+            self.finished("explore", key, skipped=True)
+            return None
+        if not self.known(entry):
+            entry = self.manifest.runs[key.name] = self._new_run(key)
+            self.manifest.save()
+        return entry
+
+    def _explored(self, key: RunKey, entry: RunEntry) -> None:
+        entry.explored = True
+        self.manifest.save()
+        if self.results is not None:
+            from core.reproduce import merge_results
+
+            merge_results(self.results, [_result(self.sessions, entry)])
+        self.finished("explore", key, skipped=False)
 
     def _new_run(self, key: RunKey) -> RunEntry:
         from core.explore import explore_config
