@@ -123,6 +123,8 @@ class TrajectoryStore:
             event=events.get("event"),
             events=events,
             info=stored.info,
+            robot=stored.info.get("robot"),
+            weights_version=stored.info.get("weights_version"),
         )
         with self._write_sessions() as session:
             exists = session.scalar(

@@ -16,10 +16,10 @@ from core.explore.actors import method_actor
 from core.explore.agent import ExplorationAgent
 from core.explore.checkpoint import load_checkpoint, run_dir, save_checkpoint, save_config
 from core.explore.presets import ExploreConfig
-from core.explore.rollout import Labeller, RandomActor, collect_trajectory
+from core.explore.rollout import Labeller, RandomActor, RolloutTimings, collect_trajectory
 from core.explore.trainer import Schedule, Trainer, restore_rng_state, rng_state
 from core.runtime import configure_threads, select_device
-from core.types import Cancelled, Phase, ProgressCallback, ReplaySink, ReplaySource
+from core.types import Cancelled, Phase, ProgressCallback, ReplaySink, ReplaySource, Trajectory
 
 
 class ExplorationStore(ReplaySink, ReplaySource, Protocol):
@@ -155,7 +155,7 @@ class _Run:
                    "metrics": {"updates": payload["updates"]}})
 
 
-def _open_env(config: ExploreConfig, env: Any | None) -> tuple[Any, bool]:
+def open_env(config: ExploreConfig, env: Any | None) -> tuple[Any, bool]:
     """The given kitchen, checked against the config, or a new one -> (env, whether this run owns it)."""
     from core.kitchen import AlanKitchenEnv
 
@@ -176,24 +176,31 @@ def _open_env(config: ExploreConfig, env: Any | None) -> tuple[Any, bool]:
     return env, owns_env
 
 
-def _set_up(config: ExploreConfig, store: ExplorationStore, run_id: int, data_dir: Path, env: Any | None,
-            emit: Callable[[dict[str, Any]], None], write_metrics: MetricSink,
-            should_stop: Callable[[], bool] | None) -> _Run:
-    """Set up the kitchen, f_c and the networks, and resume them from the run's checkpoint if it has one."""
+def make_labeller(config: ExploreConfig, data_dir: Path, device: torch.device,
+                  emit: Callable[[dict[str, Any]], None]) -> Labeller:
+    """f_c with the lab's robot segmenter m_phi (trained first if the data directory has none)."""
     from core.change import change_images
     from core.change.checkpoints import load_or_train_segmenter
 
-    configure_threads()
-    device = select_device(config.device)
-    directory = run_dir(data_dir, run_id)
-    save_config(directory, config)
-    env, owns_env = _open_env(config, env)
     emit({"kind": "status", "message": "loading the robot segmenter"})
     segmenter = load_or_train_segmenter(data_dir, progress=emit, device=device)
 
     def labeller(frames: np.ndarray) -> np.ndarray:
         return change_images(frames, segmenter, config.change, reference="first")
 
+    return labeller
+
+
+def _set_up(config: ExploreConfig, store: ExplorationStore, run_id: int, data_dir: Path, env: Any | None,
+            emit: Callable[[dict[str, Any]], None], write_metrics: MetricSink,
+            should_stop: Callable[[], bool] | None) -> _Run:
+    """Set up the kitchen, f_c and the networks, and resume them from the run's checkpoint if it has one."""
+    configure_threads()
+    device = select_device(config.device)
+    directory = run_dir(data_dir, run_id)
+    save_config(directory, config)
+    env, owns_env = open_env(config, env)
+    labeller = make_labeller(config, data_dir, device, emit)
     torch.manual_seed(config.seed)
     learner = ExplorationAgent(config, device)
     acting = ExplorationAgent(config, device)
@@ -253,7 +260,7 @@ class Sampler:
         if phase == "explore":
             self._wait_for_trainer()
         self._load_published()
-        actor = _actor(config, run.acting, phase, index, run.env.action_space.shape[0], run.check_stop)
+        actor = trajectory_actor(config, run.acting, phase, index, run.env.action_space.shape[0], run.check_stop)
         started = time.perf_counter()
         trajectory, timings = collect_trajectory(run.env, actor, run.labeller, phase, reset_seed,
                                                  self.interventions_total)
@@ -266,19 +273,8 @@ class Sampler:
         self.interventions += trajectory.info["interventions"]
         if phase == "explore":
             self.seconds.append(elapsed)
-        trajectory_metrics = {
-            "explore/change_sum": float(trajectory.change_sum.sum()),
-            "explore/change_max": float(trajectory.change_sum.max()),
-            "explore/success": float(trajectory.success),
-            "explore/successes": float(self.successes),
-            "explore/interventions": float(trajectory.info["interventions"]),
-            "explore/target_motion": float(trajectory.info["target_motion"]),
-            "explore/contact_steps": float(trajectory.info["contact_steps"]),
-            "explore/grasp_hold": float(trajectory.info["grasp_hold"]),
-            "time/trajectory_s": elapsed,
-            **timings.as_metrics(trajectory.length),
-            **actor.metrics(),
-        }
+        trajectory_metrics = {**trajectory_metrics_of(trajectory, timings, actor, elapsed),
+                              "explore/successes": float(self.successes)}
         if "explore/predicted_change_sum" in trajectory_metrics:
             self.change_pairs.append((trajectory_metrics["explore/predicted_change_sum"],
                                       trajectory_metrics["explore/change_sum"]))
@@ -288,6 +284,23 @@ class Sampler:
         run.emit({"kind": "trajectory", "done": index + 1, "total": run.total, "index": index, "phase": phase,
                   "success": trajectory.success, "event": trajectory.events.get("event"),
                   "metrics": trajectory_metrics})
+
+
+def trajectory_metrics_of(trajectory: Trajectory, timings: RolloutTimings, actor: Any, elapsed: float) -> dict[str, float]:
+    """The ``explore/``, ``time/`` and ``plan/`` figures of one collected trajectory (a fleet's robots report
+    the same ones)."""
+    return {
+        "explore/change_sum": float(trajectory.change_sum.sum()),
+        "explore/change_max": float(trajectory.change_sum.max()),
+        "explore/success": float(trajectory.success),
+        "explore/interventions": float(trajectory.info["interventions"]),
+        "explore/target_motion": float(trajectory.info["target_motion"]),
+        "explore/contact_steps": float(trajectory.info["contact_steps"]),
+        "explore/grasp_hold": float(trajectory.info["grasp_hold"]),
+        "time/trajectory_s": elapsed,
+        **timings.as_metrics(trajectory.length),
+        **actor.metrics(),
+    }
 
 
 def _correlation(pairs: list[tuple[float, float]]) -> float:
@@ -313,7 +326,7 @@ def _summary(run: _Run, sampler: Sampler) -> dict[str, Any]:
     }
 
 
-def _actor(
+def trajectory_actor(
     config: ExploreConfig,
     agent: ExplorationAgent,
     phase: str,

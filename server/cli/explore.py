@@ -40,8 +40,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "CPU; needs a C++ compiler; up to a minute on the first plan)")
     parser.add_argument("--name", default="", help="a name for the run")
     parser.add_argument("--resume", type=int, default=None, metavar="RUN", help="resume run RUN from its checkpoint")
+    parser.add_argument("--robots", type=int, default=None, metavar="N",
+                        help="sample with N robots (Ray actors, each its own kitchen and seed) feeding one trainer "
+                        "here through the store; a new run only")
+    parser.add_argument("--ray", default=None, metavar="ADDRESS",
+                        help="with --robots: the Ray cluster to run them on (as `ray start --head` prints it, or "
+                        "auto); a local cluster otherwise")
     parser.add_argument("--json", action="store_true", help="print the run's summary as one JSON object")
     parser.set_defaults(handler=_handle)
+
+
+def _fleet(args: argparse.Namespace) -> Any:
+    """The fleet ``--robots`` asks for (None without it)."""
+    from server.services.cluster import RayCluster
+    from server.services.fleet import Fleet
+
+    if args.robots is None:
+        if args.ray is not None:
+            raise SystemExit("alan explore: --ray runs a fleet's robots; give --robots N")
+        return None
+    if args.robots < 1 or args.resume is not None:
+        raise SystemExit("alan explore: --robots needs N >= 1 and a new run (a fleet run is not resumed)")
+    return Fleet(RayCluster(address=args.ray), args.robots)
 
 
 def _handle(args: argparse.Namespace) -> int:
@@ -56,6 +76,7 @@ def _handle(args: argparse.Namespace) -> int:
         print("alan explore: --compile needs a C++ compiler for torch.compile on CPU (g++ was not found)",
               file=sys.stderr)
         return 2
+    fleet = _fleet(args)
     settings = Settings.from_env()
     engine = open_database(settings)
     sessions = session_factory(engine)
@@ -63,7 +84,7 @@ def _handle(args: argparse.Namespace) -> int:
     bar = _Bar(f"run {run_id} {config.method} {config.target}", config.schedule.total_trajectories)
     try:
         summary = explore_run(sessions, TrajectoryStore(engine), settings.data_dir, run_id, config,
-                              progress=bar.progress, record_checkpoints=True)
+                              progress=bar.progress, record_checkpoints=True, fleet=fleet)
     except (Cancelled, KeyboardInterrupt):
         print(f"run {run_id} stopped; resume with: alan explore --resume {run_id}", file=sys.stderr)
         return 130
@@ -74,6 +95,10 @@ def _handle(args: argparse.Namespace) -> int:
     else:
         print(f"run {run_id}: {summary['stored']} trajectories stored, {summary['updates']} updates, "
               f"{summary['successes']} oracle successes", file=sys.stderr)
+        if fleet is not None:
+            print(f"robots {summary['robots']}: {summary['trajectories_per_minute']:.1f} trajectories per minute, "
+                  f"{summary['update_ratio']} updates per explored trajectory while sampling "
+                  f"(configured {summary['configured_update_ratio']})", file=sys.stderr)
     return 0
 
 

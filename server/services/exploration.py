@@ -22,6 +22,7 @@ from storage.store import TrajectoryStore
 
 if TYPE_CHECKING:
     from core.explore import ExploreConfig
+    from server.services.fleet import Fleet
 
 log = logging.getLogger("alan.exploration")
 
@@ -46,13 +47,15 @@ def explore_run(
     env: Any | None = None,
     track_status: bool = True,
     record_checkpoints: bool = False,
+    fleet: Fleet | None = None,
 ) -> dict[str, Any]:
     """Explore (or resume) run ``run_id`` of the store to ``config``'s total; returns the loop's summary.
 
     Every finite metric lands in the Metric table. With ``track_status`` (not for a job, whose ledger
     does it) the run reads "running", then "finished", "stopped" (``Cancelled`` or Ctrl-C) or "failed",
     and its progress follows the trajectories stored; ``record_checkpoints`` adds a Checkpoint row per
-    saved step. ``progress`` gets the loop's own events.
+    saved step. ``progress`` gets the loop's own events. With ``fleet`` the run is sampled by that many Ray
+    actors feeding one trainer here (``server.services.fleet``); a fleet explores a new run only.
     """
     from core.explore import run_exploration
 
@@ -71,14 +74,22 @@ def explore_run(
         with sessions() as session:
             crud.log_metrics(session, run_id, step, finite_metrics(run_id, step, values))
 
+    def explore() -> dict[str, Any]:
+        if fleet is None:
+            return run_exploration(config, store, run_id, data_dir=data_dir, progress=on_event,
+                                   should_stop=should_stop, metrics=metrics, env=env)
+        from server.services.fleet import explore_fleet
+
+        url = store.engine.url.render_as_string(hide_password=False)
+        return explore_fleet(fleet, url, data_dir, run_id, config, store, progress=on_event, should_stop=should_stop,
+                             metrics=metrics)
+
     if not track_status:
-        return run_exploration(config, store, run_id, data_dir=data_dir, progress=on_event, should_stop=should_stop,
-                               metrics=metrics, env=env)
+        return explore()
     with sessions() as session:
         crud.update_run(session, run_id, status="running")
     try:
-        summary = run_exploration(config, store, run_id, data_dir=data_dir, progress=on_event,
-                                  should_stop=should_stop, metrics=metrics, env=env)
+        summary = explore()
     except (Cancelled, KeyboardInterrupt):
         with sessions() as session:
             crud.update_run(session, run_id, status="stopped")

@@ -92,10 +92,11 @@ def run_cells(cluster: RayCluster, database_url: str, data_dir: Path, cells: Seq
 
     from core.types import Cancelled
 
-    task = ray.remote(**request(cluster), max_retries=cluster.max_retries,
-                      retry_exceptions=_transient_errors())(explore_cell)
+    options: dict[str, Any] = {**request(cluster), "max_retries": cluster.max_retries,
+                               "retry_exceptions": _transient_errors()}
+    task = ray.remote(**options)(explore_cell)
     bound = capacity(cluster)
-    queue, pending = list(cells), {}
+    queue, pending = list(cells), dict[Any, Cell]()
     failures: list[tuple[Cell, BaseException]] = []
 
     def settle(timeout: float | None) -> None:

@@ -35,6 +35,10 @@ class Trajectory(Base):
     event: Mapped[str | None] = mapped_column(sa.String(64))
     events: Mapped[dict[str, Any]] = mapped_column(default=dict)
     info: Mapped[dict[str, Any]] = mapped_column(default=dict)
+    # Which robot of a sampling fleet collected it (None: the run's own sampler), and with which version of
+    # the trainer's weights (0: the initial ones).
+    robot: Mapped[int | None]
+    weights_version: Mapped[int | None]
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
 
     run: Mapped[Run] = relationship()

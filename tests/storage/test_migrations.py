@@ -17,7 +17,7 @@ def test_migrated_database_matches_models(engine):
     with engine.connect() as connection:
         context = MigrationContext.configure(connection, opts={"compare_type": True})
         assert compare_metadata(context, Base.metadata) == []
-        assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").scalar_one() == "0001"
+        assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").scalar_one() == "0002"
 
 
 def test_upgrade_twice_is_a_no_op(engine):
@@ -74,3 +74,23 @@ def test_urls_with_percent_signs():
     # A PostgreSQL socket path is URL-quoted ("?host=%2Ftmp"); ConfigParser would try to interpolate it.
     url = "sqlite:////tmp/lab.db?uri=true&vfs=a%2Fb"
     assert alembic_config(sa.create_engine(url)).get_main_option("sqlalchemy.url") == url
+
+
+def test_the_robot_migration_copies_each_weights_version_out_of_info(tmp_path):
+    """0002 adds ``robot`` and ``weights_version``; a trajectory stored under 0001 keeps its version (from info)."""
+    engine = make_engine(f"sqlite:///{tmp_path / 'old.db'}")
+    upgrade(engine, "0001")
+    now = "2026-12-15 00:00:00"
+    with engine.begin() as connection:
+        connection.exec_driver_sql(
+            "INSERT INTO runs (name, kitchen, target, method, preset, seed, config, status, progress, created_at, "
+            f"updated_at) VALUES ('old', 'kitchen1', 'cabinet', 'alan', 'smoke', 0, '{{}}', 'finished', 1, '{now}', '{now}')")
+        for index, info in enumerate(('{"weights_version": 3}', '{}')):
+            connection.exec_driver_sql(
+                "INSERT INTO trajectories (run_id, \"index\", phase, length, height, width, change_total, success, "
+                f"events, info, created_at) VALUES (1, {index}, 'explore', 5, 64, 64, 0, 0, '{{}}', '{info}', '{now}')")
+    upgrade(engine)
+    with engine.connect() as connection:
+        rows = connection.exec_driver_sql('SELECT "index", robot, weights_version FROM trajectories ORDER BY "index"').all()
+    assert [tuple(row) for row in rows] == [(0, None, 3), (1, None, None)]
+    engine.dispose()
