@@ -145,9 +145,21 @@ class RunPublic(_Public):
     human_success_count: int = 0
     """Successes by the majority of the operators' labels."""
     job_id: int | None = None
+    robots: int = 0
+    """Robots of a sampling fleet (``alan explore --robots N``) that stored its trajectories; 0 when the run's own
+    sampler did."""
     created_at: datetime
     started_at: datetime | None
     finished_at: datetime | None
+
+
+class RobotPublic(BaseModel):
+    """One robot of a sampling fleet, as its run's trajectories record it."""
+
+    robot: int
+    trajectories: int
+    weights_version: int | None
+    """The newest version of the trainer's weights it acted with (0: the initial ones)."""
 
 
 class CheckpointPublic(_Public):
@@ -159,6 +171,8 @@ class CheckpointPublic(_Public):
 class RunDetail(RunPublic):
     config: dict[str, Any]
     checkpoints: int = 0
+    robot_counts: list[RobotPublic] = []
+    """The fleet's robots by number (empty for a run sampled by its own loop)."""
 
 
 # Trajectories and labels

@@ -56,6 +56,24 @@ def total_trajectories(run: Run) -> int:
     return int(schedule.get("random_trajectories", 0)) + int(schedule.get("explore_trajectories", 0))
 
 
+def robot_counts(session: Session, run_ids: Sequence[int]) -> dict[int, list[tuple[int, int, int | None]]]:
+    """run id -> (robot, stored trajectories, newest weights version) per robot of a sampling fleet that stored
+    trajectories in it, by robot; a run sampled by its own loop has none."""
+    if not run_ids:
+        return {}
+    rows = session.execute(
+        sa.select(TrajectoryRow.run_id, TrajectoryRow.robot, sa.func.count(TrajectoryRow.id),
+                  sa.func.max(TrajectoryRow.weights_version))
+        .where(TrajectoryRow.run_id.in_(run_ids), TrajectoryRow.robot.is_not(None))
+        .group_by(TrajectoryRow.run_id, TrajectoryRow.robot)
+        .order_by(TrajectoryRow.run_id, TrajectoryRow.robot)
+    ).all()
+    robots: dict[int, list[tuple[int, int, int | None]]] = {}
+    for run_id, robot, count, version in rows:
+        robots.setdefault(run_id, []).append((int(robot), int(count), None if version is None else int(version)))
+    return robots
+
+
 def trajectory_counts(session: Session, run_ids: Sequence[int]) -> dict[int, tuple[int, int]]:
     """run id -> (stored trajectories, oracle successes)."""
     if not run_ids:

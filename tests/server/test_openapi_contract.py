@@ -89,6 +89,27 @@ def test_a_labelling_round_trip_through_the_document(client, anonymous, lab, tok
     assert status == 401
 
 
+def test_a_fleet_runs_robots_as_the_document_declares_them(client, lab, token, document):
+    import numpy as np
+
+    from .conftest import make_trajectory
+
+    run, _ = add_run(lab)
+    rng = np.random.default_rng(0)
+    for index, robot in enumerate((0, 1, 1)):
+        trajectory = make_trajectory(rng)
+        trajectory.info.update(robot=robot, weights_version=index)
+        lab.store.append(run.id, index, trajectory)
+    api, bearer = DocumentClient(client, document), {"Authorization": f"Bearer {token}"}
+    status, listed = api.call("GET", "/api/runs", headers=bearer)
+    assert status == 200 and [item["robots"] for item in listed] == [2]
+    status, detail = api.call("GET", "/api/runs/{run_id}", headers=bearer, run_id=run.id)
+    assert status == 200 and [(r["robot"], r["trajectories"], r["weights_version"]) for r in detail["robot_counts"]] == [
+        (0, 1, 0), (1, 2, 2)]
+    robot = document["components"]["schemas"]["RobotPublic"]
+    assert set(robot["required"]) == {"robot", "trajectories", "weights_version"}
+
+
 def test_closed_sets_are_enums_derived_from_the_catalog(document):
     schemas = document["components"]["schemas"]
     lab = catalog()

@@ -33,6 +33,7 @@ export class RunPage {
     }
     this.renderHeader();
     document.getElementById("run-config").textContent = JSON.stringify(this.run.config, null, 2);
+    this.renderRobots();
     await Promise.all([this.loadMetrics(), this.loadTrajectories(), this.loadTrials(), this.loadCheckpoints()]);
   }
 
@@ -68,6 +69,16 @@ export class RunPage {
       ...actions.map(([action, text]) => element("button", { type: "button", class: "small", onclick: () => this.act(action) }, text)),
     );
     this.tick();
+  }
+
+  renderRobots() {
+    // A fleet run's robots (alan explore --robots N): what each stored, and the newest weights it acted with.
+    const robots = this.run.robot_counts || [];
+    document.getElementById("run-robots-card").hidden = robots.length === 0;
+    document.querySelector("#run-robots tbody").replaceChildren(...robots.map((robot) => element("tr", { "data-robot": robot.robot },
+      element("td", {}, String(robot.robot)),
+      element("td", { class: "trajectories" }, String(robot.trajectories)),
+      element("td", {}, robot.weights_version === null ? "–" : String(robot.weights_version)))));
   }
 
   tick() {

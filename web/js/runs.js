@@ -220,6 +220,8 @@ export class RunsPage {
         element("td", { class: "successes" }, String(run.success_count)),
         element("td", { class: "human-successes", title: `${run.labelled_count} of ${run.trajectory_count} labelled` },
           `${run.human_success_count} of ${run.labelled_count} labelled`),
+        element("td", { class: "robots", title: run.robots ? "sampled by a fleet" : "sampled by the run's own loop" },
+          run.robots ? String(run.robots) : "–"),
         actions,
       );
       return row;

@@ -15,6 +15,7 @@ from server.schemas import (
     JobPublic,
     Kitchen,
     Method,
+    RobotPublic,
     RunCreateBody,
     RunDetail,
     RunPublic,
@@ -33,6 +34,7 @@ def publish(session, runs: Sequence[Run]) -> list[RunPublic]:
     counts = service.trajectory_counts(session, ids)
     jobs = service.latest_jobs(session, ids)
     human = service.human_counts(session, ids)
+    robots = service.robot_counts(session, ids)
     return [
         RunPublic.model_validate(run).model_copy(
             update={
@@ -42,6 +44,7 @@ def publish(session, runs: Sequence[Run]) -> list[RunPublic]:
                 "human_success_count": human[run.id][1],
                 "total_trajectories": service.total_trajectories(run),
                 "job_id": jobs.get(run.id),
+                "robots": len(robots.get(run.id, [])),
             }
         )
         for run in runs
@@ -79,7 +82,10 @@ def list_runs(
 def get_run(run_id: PathId, session: ReadSessionDep) -> RunDetail:
     run = service.get_run(session, run_id)
     public = publish(session, [run])[0]
-    return RunDetail(**public.model_dump(), config=run.config, checkpoints=len(crud.list_checkpoints(session, run_id)))
+    robots = [RobotPublic(robot=robot, trajectories=count, weights_version=version)
+              for robot, count, version in service.robot_counts(session, [run_id]).get(run_id, [])]
+    return RunDetail(**public.model_dump(), config=run.config, checkpoints=len(crud.list_checkpoints(session, run_id)),
+                     robot_counts=robots)
 
 
 @router.get("/{run_id}/checkpoints", response_model=list[CheckpointPublic])

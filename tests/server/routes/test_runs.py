@@ -134,3 +134,23 @@ def test_a_runs_checkpoints_by_step(client, lab):
     listed = client.get(f"/api/runs/{run.id}/checkpoints").json()
     assert [(c["step"], c["path"]) for c in listed] == [(3, f"runs/{run.id}/checkpoint-3.pt"), (8, f"runs/{run.id}/checkpoint-8.pt")]
     assert client.get("/api/runs/999/checkpoints").status_code == 404
+
+
+def test_a_fleet_runs_robots_with_their_trajectories_and_newest_weights(client, lab):
+    import numpy as np
+
+    from ..conftest import make_trajectory
+
+    fleet, _ = add_run(lab)
+    plain, _ = add_run(lab, successes=(False,))
+    rng = np.random.default_rng(0)
+    for index, (robot, version) in enumerate([(0, 0), (1, 0), (1, 2), (0, 3), (1, 3)]):
+        trajectory = make_trajectory(rng)
+        trajectory.info.update(robot=robot, weights_version=version)
+        lab.store.append(fleet.id, index, trajectory)
+    listed = {run["id"]: run["robots"] for run in client.get("/api/runs").json()}
+    assert listed == {fleet.id: 2, plain.id: 0}
+    detail = client.get(f"/api/runs/{fleet.id}").json()
+    assert detail["robot_counts"] == [{"robot": 0, "trajectories": 2, "weights_version": 3},
+                                      {"robot": 1, "trajectories": 3, "weights_version": 3}]
+    assert client.get(f"/api/runs/{plain.id}").json()["robot_counts"] == []
