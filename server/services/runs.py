@@ -70,6 +70,7 @@ def robot_counts(session: Session, run_ids: Sequence[int]) -> dict[int, list[tup
     ).all()
     robots: dict[int, list[tuple[int, int, int | None]]] = {}
     for run_id, robot, count, version in rows:
+        assert robot is not None, "the query keeps fleet robots only"
         robots.setdefault(run_id, []).append((int(robot), int(count), None if version is None else int(version)))
     return robots
 
