@@ -126,14 +126,14 @@ JobFunction = Callable[[JobContext], dict[str, Any] | None]
 @dataclass(frozen=True)
 class JobKind:
     """A kind of job the manager can run. ``owns_run``: the job's state drives its run's state.
-    ``check_params`` raises ValueError for parameters the job would refuse, so the API can answer 422
-    instead of queueing a job that fails."""
+    ``check_params(params, settings)`` raises ValueError for parameters the job would refuse on this lab, so the
+    API can answer 422 instead of queueing a job that fails."""
 
     name: str
     function: JobFunction
     description: str
     owns_run: bool = False
-    check_params: Callable[[dict[str, Any]], object] | None = None
+    check_params: Callable[[dict[str, Any], Settings], object] | None = None
 
 
 JOB_KINDS: dict[str, JobKind] = {}

@@ -103,12 +103,17 @@ class RunCreate(_Strict):
     )
     name: str = Field(default="", max_length=128)
     start: bool = True
+    robots: int | None = Field(
+        default=None, ge=1, le=64, description="sample each run with this many robots (a fleet of Ray actors on the "
+        "lab's Ray cluster, ALAN_RAY_ADDRESS) feeding one trainer; the run's own loop otherwise")
 
     @model_validator(mode="after")
     def _consistent(self) -> RunCreate:
         _check_target(self.kitchen, self.target)
         if self.method is None and not self.methods:
             raise ValueError("give a method or a list of methods")
+        if self.robots is not None and not self.start:
+            raise ValueError("robots sample a run started at once (start: true)")
         if any(seed < 0 or seed > 2**31 - 1 for seed in self.seeds):
             raise ValueError("seeds are integers in [0, 2**31 - 1]")
         return self
@@ -320,6 +325,9 @@ class ReproduceParams(_Strict):
     features: Features | None = None
     name: str | None = Field(default=None, pattern=r"^[A-Za-z0-9_-]{1,64}$",
                              description="the output folder under the data directory (the preset's name by default)")
+    reach: bool | None = Field(default=None, description="reach each object's goal with each run (true by default)")
+    ray: bool | None = Field(default=None, description="explore each run as a Ray task on the lab's Ray cluster "
+                             "(ALAN_RAY_ADDRESS); the lab's own worker threads otherwise")
 
 
 class SegmenterJobCreate(_Strict):

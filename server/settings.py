@@ -43,7 +43,9 @@ class Settings:
     the Viser view, e.g. in tests), ``ALAN_SESSION_KEY`` (the session cookies' signing key; generated
     per data directory otherwise) and ``ALAN_AUTH_CACHE_SECONDS`` (how long an authenticated operator
     is trusted without asking the database: a revoked token works at most that much longer). ``mujoco_gl`` records ``MUJOCO_GL`` (the rendering backend) for
-    ``alan bench``'s machine description.
+    ``alan bench``'s machine description. ``ALAN_RAY_ADDRESS`` names the Ray cluster (``HOST:PORT`` of
+    ``ray start --head``, or ``auto``) that a reproduction or fleet job may ask for; without it jobs run on
+    the lab's own worker threads only.
     """
 
     data_dir: Path
@@ -66,6 +68,7 @@ class Settings:
     session_lifetime_seconds: int = 12 * 3600
     auth_failure_limit: int = 10
     auth_failure_window_seconds: float = 60.0
+    ray_address: str | None = None
 
     def __post_init__(self) -> None:
         assert self.workers >= 1, f"workers must be >= 1, got {self.workers}"
@@ -89,6 +92,7 @@ class Settings:
             mujoco_gl=os.environ.get("MUJOCO_GL", ""),
             session_key=os.environ.get("ALAN_SESSION_KEY") or None,
             auth_cache_seconds=_float("ALAN_AUTH_CACHE_SECONDS", 5.0),
+            ray_address=os.environ.get("ALAN_RAY_ADDRESS") or None,
         )
         return replace(settings, **overrides) if overrides else settings
 

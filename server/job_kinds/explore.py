@@ -1,4 +1,5 @@
-"""The "explore" job kind: one exploration run (Algorithm 1) into the trajectory store, resumable."""
+"""The "explore" job kind: one exploration run (Algorithm 1) into the trajectory store, resumable; with ``robots`` a
+sampling fleet on the lab's Ray cluster (``ALAN_RAY_ADDRESS``)."""
 
 from __future__ import annotations
 
@@ -15,14 +16,22 @@ def run_explore(context: JobContext) -> dict[str, Any]:
     assert context.run_id is not None, "an exploration job belongs to a run"
     lab = context.lab
     config = exploration.stored_config(lab.read_sessions, context.run_id)
+    fleet = None
+    if context.params.get("robots"):
+        from server.services.cluster import RayCluster
+        from server.services.fleet import Fleet
+
+        assert lab.settings.ray_address is not None, "the API refuses a fleet on a lab without a Ray cluster"
+        fleet = Fleet(RayCluster(address=lab.settings.ray_address), int(context.params["robots"]))
     summary = exploration.explore_run(lab.sessions, lab.store, lab.data_dir, context.run_id, config,
-                                      progress=context.progress, should_stop=context.should_stop, track_status=False)
+                                      progress=context.progress, should_stop=context.should_stop, track_status=False,
+                                      fleet=fleet)
     return jsonable(summary)
 
 
 EXPLORE = JobKind(
     name="explore",
     function=run_explore,
-    description="an exploration run: random trajectories, then the method's explored ones",
+    description="an exploration run: random trajectories, then the method's explored ones (by a fleet with robots)",
     owns_run=True,
 )

@@ -8,9 +8,10 @@ from typing import Any
 from server.job_kinds.results import jsonable
 from server.jobs import JobContext, JobKind
 from server.services.export import archive, export_dir, export_lerobot, export_params
+from server.settings import Settings
 
 
-def check_export_params(params: dict[str, Any]) -> None:
+def check_export_params(params: dict[str, Any], settings: Settings) -> None:
     export_params(params)
 
 

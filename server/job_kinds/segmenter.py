@@ -6,6 +6,7 @@ from typing import Any
 
 from server.job_kinds.results import jsonable
 from server.jobs import JobContext, JobKind
+from server.settings import Settings
 
 
 def run_segmenter(context: JobContext) -> dict[str, Any]:
@@ -17,7 +18,7 @@ def run_segmenter(context: JobContext) -> dict[str, Any]:
     return jsonable({"parameters": parameters, "data_dir": context.lab.data_dir})
 
 
-def check_segmenter_params(params: dict[str, Any]) -> None:
+def check_segmenter_params(params: dict[str, Any], settings: Settings) -> None:
     if params:
         raise ValueError(f"a segmenter job takes no parameters, got {sorted(params)}")
 

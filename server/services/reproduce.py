@@ -43,7 +43,7 @@ if TYPE_CHECKING:
     from server.services.cluster import RayCluster
 
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
-PARAMETERS = {"preset", "targets", "methods", "seeds", "trajectories", "features", "name"}
+PARAMETERS = {"preset", "targets", "methods", "seeds", "trajectories", "features", "name", "reach", "ray"}
 """What a "reproduce" job accepts; the output folder is always under the lab's data directory."""
 
 
@@ -64,9 +64,22 @@ def reproduce_config(params: dict[str, Any]) -> Any:
             seeds=int(params.get("seeds", defaults.seeds)),
             trajectories=params.get("trajectories"),
             features=str(params.get("features", defaults.features)),
+            reach=bool(params.get("reach", defaults.reach)),
         )
     except (AssertionError, KeyError, TypeError) as error:
         raise ValueError(f"invalid reproduce parameters: {error}") from error
+
+
+def job_cluster(params: dict[str, Any], ray_address: str | None) -> RayCluster | None:
+    """The Ray cluster a job's ``ray`` parameter asks for: the lab's (``ALAN_RAY_ADDRESS``), or None for the lab's
+    own worker threads; ValueError when it asks and the lab names none."""
+    from server.services.cluster import RayCluster
+
+    if not params.get("ray"):
+        return None
+    if ray_address is None:
+        raise ValueError("this lab names no Ray cluster (set ALAN_RAY_ADDRESS to the address of `ray start --head`)")
+    return RayCluster(address=ray_address)
 
 
 def reproduction_plan(params: dict[str, Any]) -> tuple[Any, str]:

@@ -50,7 +50,7 @@ def start_job(body: JobCreate, lab: LabDep, operator: OperatorDep) -> JobPublic:
     check = JOB_KINDS[body.kind].check_params
     if check is not None:
         try:
-            check(params)
+            check(params, lab.settings)
         except ValueError as error:
             raise Unprocessable(str(error)) from error
     job_id = lab.jobs.submit(body.kind, params)

@@ -60,3 +60,27 @@ def test_a_fleet_explores_only_a_new_run(capsys):
         main(["explore", "--robots", "2", "--resume", "1"])
     with pytest.raises(SystemExit, match="give --robots"):
         main(["explore", "--ray", "auto"])
+
+
+def test_a_fleet_run_started_from_the_api_samples_on_the_labs_ray_cluster(ray_cluster, explorable):
+    import dataclasses
+    import time
+
+    import ray
+
+    from ..conftest import lab_client
+
+    settings = dataclasses.replace(explorable, ray_address=ray.get_runtime_context().gcs_address)
+    body = {"kitchen": "kitchen1", "target": "cabinet", "method": "random", "preset": "smoke", "trajectories": 6,
+            "robots": 2}
+    with lab_client(settings) as client:
+        created = client.post("/api/runs", json=body)
+        assert created.status_code == 201, created.text
+        run_id = created.json()[0]["id"]
+        deadline = time.monotonic() + 240
+        while (run := client.get(f"/api/runs/{run_id}").json())["status"] not in ("finished", "failed", "stopped"):
+            assert time.monotonic() < deadline, run
+            time.sleep(0.5)
+    assert run["status"] == "finished" and run["trajectory_count"] == 6 and run["robots"] == 2, run
+    assert sorted(robot["robot"] for robot in run["robot_counts"]) == [0, 1]
+    assert sum(robot["trajectories"] for robot in run["robot_counts"]) == 6

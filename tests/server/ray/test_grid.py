@@ -127,3 +127,38 @@ def test_a_worker_killed_mid_cell_is_retried_from_the_runs_checkpoint(ray_cluste
     assert _statuses(engine) == {"reproduce cabinet/alan/seed0": "finished"}
     assert load_checkpoint(run_dir)["stored"] == 8
     assert [(row["method"], row["explored"]) for row in _rows(data_dir / "exploration.csv")] == [("alan", "6")]
+
+
+def _wait_for(client, path: str, done, timeout: float = 240.0) -> dict:
+    """GET ``path`` until ``done(body)``; the last body."""
+    deadline = time.monotonic() + timeout
+    while True:
+        body = client.get(path).json()
+        if done(body):
+            return body
+        assert time.monotonic() < deadline, body
+        time.sleep(0.5)
+
+
+def test_a_reproduce_job_from_the_api_explores_on_the_labs_ray_cluster(ray_cluster, explorable):
+    import dataclasses
+
+    import ray
+
+    from server.services.ray_grid import attempts
+
+    from ..conftest import lab_client
+
+    settings = dataclasses.replace(explorable, ray_address=ray.get_runtime_context().gcs_address)
+    params = {"preset": "smoke", "targets": ["cabinet"], "methods": ["random"], "seeds": 1, "reach": False,
+              "ray": True, "name": "on-ray"}
+    with lab_client(settings) as client:
+        started = client.post("/api/jobs", json={"kind": "reproduce", "params": params})
+        assert started.status_code == 202, started.text
+        job = _wait_for(client, f"/api/jobs/{started.json()['id']}",
+                        lambda body: body["status"] in ("finished", "failed", "stopped"))
+        assert job["status"] == "finished", job
+        run_id = job["result"]["runs"]["cabinet/random/seed0"]
+        assert client.get(f"/api/runs/{run_id}").json()["trajectory_count"] == 4
+    tried = attempts(settings.data_dir / "runs" / str(run_id))
+    assert len(tried) == 1 and tried[0]["pid"] != os.getpid(), "the exploration ran in a Ray worker"

@@ -32,6 +32,9 @@ def test_job_errors(client, auth, anonymous):
     bad_reproduction = {"kind": "reproduce", "params": {"preset": "smoke", "name": "../../etc"}}
     assert client.post("/api/jobs", json=bad_reproduction, headers=auth).status_code == 422
     assert client.post("/api/jobs", json={"kind": "reproduce", "params": {"colour": 1}}, headers=auth).status_code == 422
+    # A reproduction on Ray needs the lab to name a cluster; this one names none.
+    on_ray = client.post("/api/jobs", json={"kind": "reproduce", "params": {"preset": "smoke", "ray": True}}, headers=auth)
+    assert on_ray.status_code == 422 and "ALAN_RAY_ADDRESS" in on_ray.json()["detail"]
     assert client.get("/api/jobs").json() == []
     assert anonymous.get("/api/jobs/events").status_code == 401
     assert client.get("/api/jobs/events", params={"job_id": 999}, headers=auth).status_code == 404

@@ -154,3 +154,12 @@ def test_a_fleet_runs_robots_with_their_trajectories_and_newest_weights(client, 
     assert detail["robot_counts"] == [{"robot": 0, "trajectories": 2, "weights_version": 3},
                                       {"robot": 1, "trajectories": 3, "weights_version": 3}]
     assert client.get(f"/api/runs/{plain.id}").json()["robot_counts"] == []
+
+
+def test_a_fleet_needs_the_labs_ray_cluster_and_a_run_started_at_once(client, auth):
+    fleet = {**BODY, "method": "random", "start": True, "robots": 2}
+    refused = client.post("/api/runs", json=fleet, headers=auth)
+    assert refused.status_code == 422 and "ALAN_RAY_ADDRESS" in refused.json()["detail"]
+    assert client.post("/api/runs", json={**fleet, "start": False}, headers=auth).status_code == 422
+    assert client.post("/api/runs", json={**fleet, "robots": 0}, headers=auth).status_code == 422
+    assert client.get("/api/runs").json() == []
