@@ -41,10 +41,11 @@ class RayCluster:
     environment: dict[str, str] = field(default_factory=lambda: dict(WORKER_ENVIRONMENT))
 
     def __post_init__(self) -> None:
-        assert self.cpus > 0, self.cpus
-        assert self.gpus is None or self.gpus >= 0, self.gpus
-        assert self.max_in_flight is None or self.max_in_flight >= 1, self.max_in_flight
-        assert self.max_retries >= 0, self.max_retries
+        assert self.cpus > 0, f"cpus per task must be positive, got {self.cpus}"
+        assert self.gpus is None or self.gpus >= 0, f"gpus per task must not be negative, got {self.gpus}"
+        assert self.max_in_flight is None or self.max_in_flight >= 1, (
+            f"max_in_flight must be at least 1, got {self.max_in_flight}")
+        assert self.max_retries >= 0, f"max_retries must not be negative, got {self.max_retries}"
 
 
 @contextmanager

@@ -215,3 +215,14 @@ def test_a_two_by_two_by_two_grid_killed_mid_cell_resumes_and_its_csvs_match_the
         curves = list(csv.DictReader(handle))
     assert {(row["target"], row["method"], row["seeds"]) for row in curves} == {
         (target, method, "2") for target in ("cabinet", "shelf") for method in ("alan", "random")}
+
+
+def test_ray_options_are_checked_before_anything_starts(tmp_path):
+    from server.cli import main
+
+    out = str(tmp_path / "out")
+    with pytest.raises(SystemExit, match="--ray-cpus sizes a local cluster"):
+        main(["reproduce", "--preset", "smoke", "--out", out, "--ray", "127.0.0.1:6379", "--ray-cpus", "2"])
+    with pytest.raises(SystemExit, match="max_in_flight"):
+        main(["reproduce", "--preset", "smoke", "--out", out, "--ray", "--max-in-flight", "0"])
+    assert not (tmp_path / "out").exists()
