@@ -46,10 +46,11 @@ class Robot:
     """One sampling kitchen of a fleet: the kitchen, f_c and an acting copy of the networks, loaded with the
     weights version it is handed. Its first trajectory starts a fresh kitchen from ``robot_seed``; the later
     ones continue from where the previous left the objects (the paper's continual play). Each trajectory's
-    draws are seeded by its index in the run, so no two robots draw alike."""
+    draws are seeded by its index in the run, so no two robots draw alike. ``threads``: torch's intra-op threads
+    in this process (``core.runtime.configure_threads``'s default otherwise)."""
 
-    def __init__(self, config: ExploreConfig, data_dir: Path, robot: int) -> None:
-        configure_threads()
+    def __init__(self, config: ExploreConfig, data_dir: Path, robot: int, threads: int | None = None) -> None:
+        configure_threads(threads)
         self.config, self.robot, self.seed = config, robot, robot_seed(config.seed, robot)
         self.device = select_device(config.device)
         self.env, _ = open_env(config, None)

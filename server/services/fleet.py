@@ -40,16 +40,15 @@ class RobotActor:
 
         from core.explore import ExploreConfig
         from core.explore.fleet import Robot
-        from core.runtime import configure_threads
         from storage.db import make_engine
         from storage.store import TrajectoryStore
 
-        configure_threads(1)
         self.pid = os.getpid()
         self.engine = make_engine(database_url)
         self.store = TrajectoryStore(self.engine, cache_bytes=ROBOT_CACHE_BYTES)
         self.run_id = run_id
-        self.robot = Robot(ExploreConfig.from_dict(config), Path(data_dir), robot)
+        # One torch thread per actor: several share a node's cores (two threads each were measured ~25x slower).
+        self.robot = Robot(ExploreConfig.from_dict(config), Path(data_dir), robot, threads=1)
 
     def collect(self, index: int, weights: list[Any], version: int) -> dict[str, Any]:
         """Collect and store trajectory ``index``; ``weights`` holds the object reference of ``version``'s

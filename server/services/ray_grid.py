@@ -42,14 +42,13 @@ class Cell:
 def explore_cell(database_url: str, data_dir: str, run_id: int) -> dict[str, Any]:
     """The body of a cell's Ray task: explore (or resume) run ``run_id`` of the store at ``database_url`` to its
     total; returns the loop's summary and this attempt's wall time. Each attempt first appends a line to
-    ``<data_dir>/runs/<run_id>/attempts.jsonl`` (pid, host, trajectories already stored)."""
+    ``<data_dir>/runs/<run_id>/attempts.jsonl`` (pid, host, trajectories already stored). Torch's threads follow
+    ``ALAN_TORCH_THREADS``, which the worker environment sets to one (``server.services.cluster``)."""
     from core.explore.checkpoint import run_dir
-    from core.runtime import configure_threads
     from server.services import exploration
     from storage.db import make_engine, session_factory
     from storage.store import TrajectoryStore
 
-    configure_threads(1)
     engine = make_engine(database_url)
     try:
         sessions, store = session_factory(engine), TrajectoryStore(engine)
