@@ -123,6 +123,10 @@ def test_a_worker_killed_mid_cell_is_retried_from_the_runs_checkpoint(ray_cluste
     assert tried[1]["stored"] == len(before)
     after = _stored(engine, 1)
     assert [item[0] for item in after] == list(range(8)), "every index once: nothing partial, nothing twice"
+    with engine.connect() as connection:
+        frames = connection.exec_driver_sql(
+            "SELECT t.length, (SELECT count(*) FROM frames f WHERE f.trajectory_id = t.id) FROM trajectories t").all()
+    assert len(frames) == 8 and all(count == length + 1 for length, count in frames), frames
     assert [item[1] for item in after[:len(before)]] == [item[1] for item in before]
     assert _statuses(engine) == {"reproduce cabinet/alan/seed0": "finished"}
     assert load_checkpoint(run_dir)["stored"] == 8
@@ -162,3 +166,26 @@ def test_a_reproduce_job_from_the_api_explores_on_the_labs_ray_cluster(ray_clust
         assert client.get(f"/api/runs/{run_id}").json()["trajectory_count"] == 4
     tried = attempts(settings.data_dir / "runs" / str(run_id))
     assert len(tried) == 1 and tried[0]["pid"] != os.getpid(), "the exploration ran in a Ray worker"
+
+
+def test_alan_reproduce_with_ray_writes_to_the_store_alan_db_url_names(ray_cluster, tmp_path, install_segmenter,
+                                                                     monkeypatch, capsys):
+    from server.cli import main
+    from storage.db import make_engine
+
+    data_dir, elsewhere = tmp_path / "data", tmp_path / "shared" / "grid.db"
+    install_segmenter(data_dir)
+    elsewhere.parent.mkdir()
+    monkeypatch.setenv("ALAN_DATA", str(data_dir))
+    monkeypatch.setenv("ALAN_DB_URL", f"sqlite:///{elsewhere}")
+    # --ray with no address would start a local cluster; in this process it joins the module's.
+    assert main(["reproduce", "--preset", "smoke", "--out", str(tmp_path / "out"), "--targets", "cabinet", "--methods",
+                 "random", "--seeds", "1", "--no-reach", "--ray", "--results", str(tmp_path / "exploration.csv"),
+                 "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert not (data_dir / "alan.db").exists(), "nothing went to the data directory's default store"
+    engine = make_engine(f"sqlite:///{elsewhere}")
+    assert _statuses(engine) == {"reproduce cabinet/random/seed0": "finished"}
+    assert len(_stored(engine, summary["runs"]["cabinet/random/seed0"])) == 4 and summary["trajectories"] == 4
+    assert [(row["method"], row["explored"]) for row in _rows(tmp_path / "exploration.csv")] == [("random", "2")]
+    engine.dispose()
