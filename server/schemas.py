@@ -103,12 +103,17 @@ class RunCreate(_Strict):
     )
     name: str = Field(default="", max_length=128)
     start: bool = True
+    robots: int | None = Field(
+        default=None, ge=1, le=64, description="sample each run with this many robots (a fleet of Ray actors on the "
+        "lab's Ray cluster, ALAN_RAY_ADDRESS) feeding one trainer; the run's own loop otherwise")
 
     @model_validator(mode="after")
     def _consistent(self) -> RunCreate:
         _check_target(self.kitchen, self.target)
         if self.method is None and not self.methods:
             raise ValueError("give a method or a list of methods")
+        if self.robots is not None and not self.start:
+            raise ValueError("robots sample a run started at once (start: true)")
         if any(seed < 0 or seed > 2**31 - 1 for seed in self.seeds):
             raise ValueError("seeds are integers in [0, 2**31 - 1]")
         return self
@@ -145,9 +150,21 @@ class RunPublic(_Public):
     human_success_count: int = 0
     """Successes by the majority of the operators' labels."""
     job_id: int | None = None
+    robots: int = 0
+    """Robots of a sampling fleet (``alan explore --robots N``) that stored its trajectories; 0 when the run's own
+    sampler did."""
     created_at: datetime
     started_at: datetime | None
     finished_at: datetime | None
+
+
+class RobotPublic(BaseModel):
+    """One robot of a sampling fleet, as its run's trajectories record it."""
+
+    robot: int
+    trajectories: int
+    weights_version: int | None
+    """The newest version of the trainer's weights it acted with (0: the initial ones)."""
 
 
 class CheckpointPublic(_Public):
@@ -159,6 +176,8 @@ class CheckpointPublic(_Public):
 class RunDetail(RunPublic):
     config: dict[str, Any]
     checkpoints: int = 0
+    robot_counts: list[RobotPublic] = []
+    """The fleet's robots by number (empty for a run sampled by its own loop)."""
 
 
 # Trajectories and labels
@@ -306,6 +325,9 @@ class ReproduceParams(_Strict):
     features: Features | None = None
     name: str | None = Field(default=None, pattern=r"^[A-Za-z0-9_-]{1,64}$",
                              description="the output folder under the data directory (the preset's name by default)")
+    reach: bool | None = Field(default=None, description="reach each object's goal with each run (true by default)")
+    ray: bool | None = Field(default=None, description="explore each run as a Ray task on the lab's Ray cluster "
+                             "(ALAN_RAY_ADDRESS); the lab's own worker threads otherwise")
 
 
 class SegmenterJobCreate(_Strict):
