@@ -32,11 +32,13 @@ class LiveServer:
     """One ``alan serve`` process over ``data_dir``, its Viser view started only with ``viser=True`` (its
     port is named either way: the dashboard links to it). ``start`` again after a stop or a kill reuses
     the data directory (a restart). ``client`` is an httpx client of the API with the first operator's
-    token. Use it as a context manager to start and stop it."""
+    token. ``db_url`` names its database (``ALAN_DB_URL``); by default the SQLite file in ``data_dir``.
+    Use it as a context manager to start and stop it."""
 
     def __init__(self, data_dir: Path, workers: int = 1, viser: bool = False,
-                 startup_timeout: float = STARTUP_SECONDS) -> None:
+                 startup_timeout: float = STARTUP_SECONDS, db_url: str | None = None) -> None:
         self.data_dir = data_dir
+        self.db_url = db_url
         self.workers = workers
         self.startup_timeout = startup_timeout
         self.port = free_port()
@@ -67,8 +69,9 @@ class LiveServer:
         assert self.process is None or self.process.poll() is not None, "the server is already running"
         self.starts += 1
         view = ["--viser-port", str(self.viser_port)] + ([] if self.viser else ["--no-viser"])
+        database = {} if self.db_url is None else {"ALAN_DB_URL": self.db_url}
         env = child_environment(self.data_dir, ALAN_TORCH_THREADS="1", ALAN_WORKERS=str(self.workers),
-                                ALAN_VISER="1" if self.viser else "0")
+                                ALAN_VISER="1" if self.viser else "0", **database)
         env.pop("ALAN_HOST", None)  # loopback only, whatever this process was told
         self.data_dir.mkdir(parents=True, exist_ok=True)
         with open(self.log_path, "wb") as log:  # the child keeps its own handle on it
@@ -95,6 +98,11 @@ class LiveServer:
         response = self.client.request(method, path, json=body)
         response.raise_for_status()
         return response.json() if response.content else None
+
+    @property
+    def database_url(self) -> str:
+        """The URL of the database it serves (what ``ALAN_DB_URL`` told it, else its SQLite file)."""
+        return self.db_url or f"sqlite:///{self.data_dir / 'alan.db'}"
 
     def log(self) -> str:
         return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from core.catalog import catalog
+from server.api.params import MAX_ID
 
 if TYPE_CHECKING:
     # A Literal built at run time is opaque to type checkers: they see the closed sets as strings.
@@ -266,8 +267,8 @@ class ReachCreate(_Strict):
     """Reach a goal with each run's data: the paper's protocol runs the top 2 retrieved trajectories
     5 times each (10 trials); one job per run."""
 
-    goal_id: int = Field(ge=1, le=2**63 - 1)
-    run_ids: list[Annotated[int, Field(ge=1, le=2**63 - 1)]] = Field(min_length=1, max_length=16)
+    goal_id: int = Field(ge=1, le=MAX_ID)
+    run_ids: list[Annotated[int, Field(ge=1, le=MAX_ID)]] = Field(min_length=1, max_length=16)
     top_trajectories: int = Field(default=2, ge=1, le=10)
     executions: int = Field(default=5, ge=1, le=20)
     features: Features = Field(
@@ -325,7 +326,7 @@ JobCreate = Annotated[SegmenterJobCreate | ReproduceJobCreate, Field(discriminat
 class ExportCreate(_Strict):
     """A LeRobotDataset v3.0 of these runs' stored trajectories, packed as a tar to download."""
 
-    runs: list[Annotated[int, Field(ge=0, le=2**63 - 1)]] = Field(min_length=1, max_length=64)
+    runs: list[Annotated[int, Field(ge=0, le=MAX_ID)]] = Field(min_length=1, max_length=64)
     video: bool = Field(default=False, description="frames as AV1 video rather than PNG images")
     name: str | None = Field(default=None, pattern=r"^[A-Za-z0-9_-]{1,64}$",
                              description="the dataset's folder in the archive (alan-runs-<ids> otherwise)")

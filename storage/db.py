@@ -15,7 +15,13 @@ it the threads of a busy server contend inside SQLite's busy handler, which slee
 up to 100 ms between tries: measured under 50 concurrent label writers, a transaction held the lock
 for 1.6 ms (p50) while waiting for it took up to 940 ms (p99). A lock hands over at once, in arrival
 order. Other processes on the same file still meet the busy timeout. PostgreSQL needs no such lock
-(writers there take row locks), so its engines get none.
+(writers there take row locks), so its engines get none: none of the above applies to them (no pragmas, no
+``BEGIN IMMEDIATE``; transactions begin as the driver begins them, at READ COMMITTED).
+
+PostgreSQL URLs go through psycopg 3 (``postgresql+psycopg://user:password@host:5432/alan``; a plain
+``postgresql://`` gets that driver too). Many processes may start on one PostgreSQL database at once (a lab,
+its CLI, a cluster's workers): ``upgrade`` holds an advisory lock while it migrates, so they migrate one
+after the other and the later ones find nothing to do.
 """
 
 from __future__ import annotations
@@ -33,6 +39,8 @@ from sqlalchemy.orm import Session, sessionmaker
 MIGRATIONS = Path(__file__).with_name("migrations")
 BUSY_TIMEOUT_MS = 30_000
 READ_ONLY = "alan_read_only"
+# The advisory lock that serialises migrations on a PostgreSQL database (any constant the lab alone uses).
+MIGRATION_LOCK = 0x616C616E  # "alan"
 
 
 class WriterLock:
@@ -95,13 +103,23 @@ class WriterLock:
         return WriterConnection
 
 
-def make_engine(url: str, **kwargs: Any) -> sa.Engine:
-    """An engine for ``url``; SQLite gets WAL, foreign keys, a busy timeout and one writer at a time."""
-    if not url.startswith("sqlite"):
-        return sa.create_engine(url, pool_pre_ping=True, **kwargs)
+def make_engine(url: str | sa.URL, **kwargs: Any) -> sa.Engine:
+    """An engine for ``url``; SQLite gets WAL, foreign keys, a busy timeout and one writer at a time, PostgreSQL
+    the psycopg 3 driver and connections checked before use (a restarted server leaves dead ones in the pool)."""
+    parsed = sa.make_url(url)
+    if parsed.get_backend_name() == "postgresql":
+        if parsed.drivername == "postgresql":
+            parsed = parsed.set(drivername="postgresql+psycopg")
+        if parsed.drivername == "postgresql+psycopg":
+            try:
+                import psycopg  # noqa: F401
+            except ImportError as error:
+                raise ImportError("a postgresql URL needs psycopg 3: pip install 'alan-lab[postgres]'") from error
+    if parsed.get_backend_name() != "sqlite":
+        return sa.create_engine(parsed, pool_pre_ping=True, **kwargs)
     writer = WriterLock(BUSY_TIMEOUT_MS / 1000)
     connect_args = {"timeout": BUSY_TIMEOUT_MS / 1000, "check_same_thread": False, "factory": writer.connection_class()}
-    engine = sa.create_engine(url, connect_args=connect_args, **kwargs)
+    engine = sa.create_engine(parsed, connect_args=connect_args, **kwargs)
     sa.event.listen(engine, "connect", _configure_sqlite)
     sa.event.listen(engine, "begin", _begin_sqlite)
     return engine
@@ -143,6 +161,9 @@ def upgrade(engine: sa.Engine, revision: str = "head") -> None:
     """Bring the database to ``revision`` (the newest by default); the lab runs this on start."""
     config = alembic_config()
     with engine.begin() as connection:
+        if connection.dialect.name == "postgresql":
+            # Held until this transaction ends: concurrent upgrades of one database wait here, one at a time.
+            connection.exec_driver_sql(f"SELECT pg_advisory_xact_lock({MIGRATION_LOCK})")
         config.attributes["connection"] = connection
         command.upgrade(config, revision)
 

@@ -1,8 +1,10 @@
-"""Suite-wide fixtures: offscreen rendering, one thread for torch, a scratch data directory, a tiny segmenter."""
+"""Suite-wide fixtures: offscreen rendering, one thread for torch, a scratch data directory, a tiny segmenter,
+and the database URLs that the store's tests run against (SQLite, and a PostgreSQL server the session starts)."""
 
 from __future__ import annotations
 
 import os
+import uuid
 
 import pytest
 
@@ -19,6 +21,46 @@ def isolated_data_dir(tmp_path_factory):
         patch.setenv("ALAN_DATA", str(tmp_path_factory.mktemp("alan-data")))
         patch.delenv("ALAN_DB_URL", raising=False)
         yield
+
+
+# ALAN_TEST_POSTGRES=0 turns the PostgreSQL half of the store's tests off, with a reason shown as a skip. Without
+# it, a machine with no PostgreSQL server programs fails those tests: CI installs them (.ci/run).
+POSTGRES_OFF = os.environ.get("ALAN_TEST_POSTGRES", "1").strip().lower() in ("0", "false", "off", "no")
+DATABASES = ("sqlite", "postgresql")
+
+
+@pytest.fixture(scope="session")
+def postgres_server(tmp_path_factory):
+    """A throwaway PostgreSQL server for the whole session (benchmarks.postgres), under the session's
+    temporary directory, stopped at the session's end."""
+    from benchmarks.postgres import PostgresMissing, PostgresServer
+
+    if POSTGRES_OFF:
+        pytest.skip("ALAN_TEST_POSTGRES=0: the tests against PostgreSQL are turned off")
+    try:
+        server = PostgresServer(tmp_path_factory.mktemp("postgres")).start()
+    except PostgresMissing as error:
+        pytest.fail(f"{error}. The store's tests run against PostgreSQL too; set ALAN_TEST_POSTGRES=0 to "
+                    "turn them off on purpose.", pytrace=False)
+    yield server
+    server.stop()
+
+
+@pytest.fixture(params=DATABASES)
+def db_url(request, tmp_path):
+    """The URL of a fresh, empty database of this test's own: a SQLite file under ``tmp_path``, or a database
+    created on the session's PostgreSQL server (dropped after the test). Tests that hold for one backend
+    only narrow it: ``@pytest.mark.parametrize("db_url", ["sqlite"], indirect=True)``."""
+    if request.param == "sqlite":
+        yield f"sqlite:///{tmp_path / 'alan.db'}"
+        return
+    assert request.param == "postgresql", request.param
+    from benchmarks.postgres import create_database, drop_database
+
+    server = request.getfixturevalue("postgres_server")
+    url = create_database(server.url, f"test_{uuid.uuid4().hex[:16]}")
+    yield url
+    drop_database(url)
 
 
 @pytest.fixture(scope="session")

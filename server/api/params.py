@@ -1,4 +1,8 @@
-"""Bounded path and query parameters: ids fit the database's 64-bit integers, so no id reaches it unchecked."""
+"""Bounded path and query parameters: ids fit the id columns on every backend, so no id reaches the database unchecked.
+
+The id columns are INTEGER: 64 bits on SQLite, 32 on PostgreSQL, which refuses a larger value bound to one
+("integer out of range") rather than finding nothing. So the bound is PostgreSQL's, on both.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +11,7 @@ from typing import Annotated
 from fastapi import Path, Query
 from pydantic import Field
 
-MAX_ID = 2**63 - 1
+MAX_ID = 2**31 - 1
 
 PathId = Annotated[int, Path(ge=0, le=MAX_ID)]
 """A row id in the path; an id that names nothing is a 404, one out of range a 422."""

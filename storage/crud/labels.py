@@ -46,13 +46,16 @@ def set_labels(session: Session, writes: Sequence[LabelWrite]) -> list[Label]:
     Two statements whatever the count: the current labels are upserted first (``ON CONFLICT`` on the
     pair, which SQLite and PostgreSQL both have; PostgreSQL refuses one pair twice in one statement, so
     only each pair's last write goes in), so that on PostgreSQL the row locks they take order concurrent
-    writers of a pair and their revisions follow in that order. The trajectories' existence is the
-    foreign key's to check: raises KeyError (and writes nothing) when one does not exist.
+    writers of a pair and their revisions follow in that order. The pairs go in sorted, so that two
+    transactions lock the pairs they share in the same order: on PostgreSQL two groups in opposite orders
+    would otherwise deadlock (one of them aborted after ``deadlock_timeout``). The trajectories' existence is
+    the foreign key's to check: raises KeyError (and writes nothing) when one does not exist.
     """
     if not writes:
         return []
     now = utcnow()
-    last = {(write.trajectory_id, write.labeller): write for write in writes}
+    latest = {(write.trajectory_id, write.labeller): write for write in writes}
+    last = {pair: latest[pair] for pair in sorted(latest)}
     insert = dialect_insert(session, LABELS)
     upsert = insert.on_conflict_do_update(
         index_elements=[Label.trajectory_id, Label.labeller],

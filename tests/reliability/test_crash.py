@@ -1,9 +1,9 @@
-"""A lab killed mid-run loses nothing committed and resumes; a lab asked to stop checkpoints first."""
+"""A lab killed mid-run loses nothing committed and resumes; a lab asked to stop checkpoints first (on SQLite and
+on PostgreSQL)."""
 
 from __future__ import annotations
 
 import signal
-import sqlite3
 
 import numpy as np
 import pytest
@@ -13,6 +13,7 @@ import torch
 from benchmarks.live import LiveServer
 from storage.db import make_engine
 from storage.store import TrajectoryStore
+from tests.integrity import integrity_problems
 
 pytestmark = pytest.mark.slow
 
@@ -20,9 +21,12 @@ TRAJECTORIES = 7
 WAIT = 240
 
 
-def integrity(data_dir) -> str:
-    with sqlite3.connect(data_dir / "alan.db") as connection:
-        return connection.execute("PRAGMA integrity_check").fetchone()[0]
+def integrity(server: LiveServer) -> list[str]:
+    engine = make_engine(server.database_url)
+    try:
+        return integrity_problems(engine)
+    finally:
+        engine.dispose()
 
 
 def start_run(server: LiveServer, trajectories: int) -> dict:
@@ -39,9 +43,9 @@ def stored(server: LiveServer, run_id: int) -> list[dict]:
     return page["items"]
 
 
-def assert_decodable(data_dir, rows: list[dict]) -> None:
+def assert_decodable(server: LiveServer, rows: list[dict]) -> None:
     """Every trajectory row reads back whole from the database: frames, actions, change images."""
-    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+    engine = make_engine(server.database_url)
     try:
         store = TrajectoryStore(engine)
         for row in rows:
@@ -54,14 +58,14 @@ def assert_decodable(data_dir, rows: list[dict]) -> None:
         engine.dispose()
 
 
-def test_sigkill_loses_nothing_committed_and_the_run_resumes(tmp_path):
-    server = LiveServer(tmp_path / "lab").start()
+def test_sigkill_loses_nothing_committed_and_the_run_resumes(tmp_path, db_url):
+    server = LiveServer(tmp_path / "lab", db_url=db_url).start()
     try:
         run = start_run(server, TRAJECTORIES)
         seen = server.wait_for(lambda: rows if len(rows := stored(server, run["id"])) >= 2 else None, WAIT,
                                "two stored trajectories")
         server.signal(signal.SIGKILL)
-        assert integrity(server.data_dir) == "ok"
+        assert integrity(server) == []
 
         server.start()
         after = server.client.get(f"/runs/{run['id']}").json()
@@ -73,7 +77,7 @@ def test_sigkill_loses_nothing_committed_and_the_run_resumes(tmp_path):
         rows = stored(server, run["id"])
         assert [row["index"] for row in rows] == list(range(len(rows))) and 2 <= len(rows) < TRAJECTORIES
         assert {row["id"] for row in seen} <= {row["id"] for row in rows}, "a trajectory served before the kill is gone"
-        assert_decodable(server.data_dir, rows)
+        assert_decodable(server, rows)
         for t in (0, rows[-1]["length"]):
             assert server.client.get(f"/trajectories/{rows[-1]['id']}/frames/{t}.png").status_code == 200
 
@@ -89,14 +93,14 @@ def test_sigkill_loses_nothing_committed_and_the_run_resumes(tmp_path):
         assert [row["index"] for row in rows_after] == list(range(TRAJECTORIES))
         assert len({row["id"] for row in rows_after}) == TRAJECTORIES
         assert [row["id"] for row in rows_after[: len(rows)]] == [row["id"] for row in rows], "rows were rewritten"
-        assert_decodable(server.data_dir, rows_after)
+        assert_decodable(server, rows_after)
     finally:
         server.stop()
-    assert integrity(server.data_dir) == "ok"
+    assert integrity(server) == []
 
 
-def test_sigterm_stops_jobs_at_a_safe_point_with_a_checkpoint(tmp_path):
-    server = LiveServer(tmp_path / "lab").start()
+def test_sigterm_stops_jobs_at_a_safe_point_with_a_checkpoint(tmp_path, db_url):
+    server = LiveServer(tmp_path / "lab", db_url=db_url).start()
     try:
         run = start_run(server, TRAJECTORIES)
         server.wait_for(lambda: len(stored(server, run["id"])) >= 1, WAIT, "a stored trajectory")
@@ -107,9 +111,9 @@ def test_sigterm_stops_jobs_at_a_safe_point_with_a_checkpoint(tmp_path):
     assert status in (0, -signal.SIGTERM), server.log()[-3000:]
     assert "Application shutdown complete" in server.log()
     assert "did not stop within the shutdown timeout" not in server.log()
-    assert integrity(server.data_dir) == "ok"
+    assert integrity(server) == []
 
-    engine = make_engine(f"sqlite:///{server.data_dir / 'alan.db'}")
+    engine = make_engine(server.database_url)
     try:
         with engine.connect() as connection:
             run_status = connection.execute(sa.text("SELECT status FROM runs WHERE id = :id"), {"id": run["id"]}).scalar()

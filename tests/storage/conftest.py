@@ -1,4 +1,5 @@
-"""Fixtures: a fresh migrated SQLite database per test under tmp_path, sessions and a store over it."""
+"""Fixtures: a fresh migrated database per test (SQLite under tmp_path, and PostgreSQL: ``db_url``), sessions
+and a store over it."""
 
 from __future__ import annotations
 
@@ -14,8 +15,8 @@ from storage.store import TrajectoryStore
 
 
 @pytest.fixture
-def engine(tmp_path) -> sa.Engine:
-    engine = make_engine(f"sqlite:///{tmp_path / 'alan.db'}")
+def engine(db_url) -> sa.Engine:
+    engine = make_engine(db_url)
     upgrade(engine)
     yield engine
     engine.dispose()

@@ -1,10 +1,12 @@
-"""A writer SIGKILLed in the middle of appending leaves a sound database and no partial trajectory."""
+"""A writer SIGKILLed in the middle of appending leaves a sound database and no partial trajectory (SQLite and
+PostgreSQL)."""
 
 from __future__ import annotations
 
 import os
 import re
 import signal
+import sqlite3
 import subprocess
 import sys
 import textwrap
@@ -18,6 +20,7 @@ from storage import crud
 from storage.db import make_engine, session_factory, upgrade
 from storage.models import Frame, Trajectory, TrajectoryArrays
 from storage.store import TrajectoryStore
+from tests.integrity import integrity_problems
 from tests.storage.factories import make_trajectory
 
 REPO = Path(__file__).resolve().parents[2]
@@ -86,10 +89,10 @@ def kill(process: subprocess.Popen) -> list[str]:
 
 
 def assert_sound(engine: sa.Engine, run_id: int) -> int:
-    """integrity_check ok, and every visible trajectory has its arrays and all its frames; returns the count."""
+    """The backend's integrity checks pass, and every visible trajectory has its arrays and all its frames;
+    returns the count."""
+    assert integrity_problems(engine) == []
     with engine.connect() as connection:
-        assert connection.exec_driver_sql("PRAGMA integrity_check").scalar_one() == "ok"
-        assert connection.exec_driver_sql("PRAGMA foreign_key_check").all() == []
         rows = connection.execute(
             sa.select(Trajectory.id, Trajectory.length, Trajectory.index).where(Trajectory.run_id == run_id)
         ).all()
@@ -113,8 +116,7 @@ def assert_sound(engine: sa.Engine, run_id: int) -> int:
     return len(rows)
 
 
-def fresh_database(tmp_path: Path) -> tuple[sa.Engine, str, int]:
-    url = f"sqlite:///{tmp_path / 'alan.db'}"
+def fresh_database(url: str) -> tuple[sa.Engine, str, int]:
     engine = make_engine(url)
     upgrade(engine)
     with session_factory(engine)() as session:
@@ -122,8 +124,8 @@ def fresh_database(tmp_path: Path) -> tuple[sa.Engine, str, int]:
     return engine, url, run.id
 
 
-def test_kill_inside_the_transaction_leaves_no_trace(tmp_path):
-    engine, url, run_id = fresh_database(tmp_path)
+def test_kill_inside_the_transaction_leaves_no_trace(tmp_path, db_url):
+    engine, url, run_id = fresh_database(db_url)
     writer = start_writer(tmp_path, url, run_id, "pause")
     read_until(writer, "committing")  # every row of trajectory 1 is written, the commit is not
     kill(writer)
@@ -135,8 +137,8 @@ def test_kill_inside_the_transaction_leaves_no_trace(tmp_path):
     engine.dispose()
 
 
-def test_kills_at_random_moments_never_leave_a_partial_trajectory(tmp_path):
-    engine, url, run_id = fresh_database(tmp_path)
+def test_kills_at_random_moments_never_leave_a_partial_trajectory(tmp_path, db_url):
+    engine, url, run_id = fresh_database(db_url)
     rng = np.random.default_rng(0)
     acknowledged = 0
     for _ in range(3):
@@ -152,3 +154,21 @@ def test_kills_at_random_moments_never_leave_a_partial_trajectory(tmp_path):
         assert acknowledged <= count <= acknowledged + 1, (acknowledged, count)
         acknowledged = count
     engine.dispose()
+
+
+def test_the_soundness_check_sees_an_orphaned_row(engine, store, run, rng):
+    trajectory_id = store.append(run.id, 0, make_trajectory(rng, steps=2))
+    assert integrity_problems(engine) == []
+    orphan = sa.insert(Frame).values(trajectory_id=trajectory_id + 1000, t=0, png=b"x")
+    if engine.dialect.name == "sqlite":
+        # A plain sqlite3 connection: foreign keys are off unless a connection turns them on.
+        with sqlite3.connect(engine.url.database) as connection:
+            compiled = orphan.compile(dialect=engine.dialect)
+            connection.execute(str(compiled), tuple(compiled.params.values()))
+    else:
+        with engine.begin() as connection:
+            # The replica role fires no triggers, the foreign keys' included, for this transaction.
+            connection.exec_driver_sql("SET LOCAL session_replication_role = replica")
+            connection.execute(orphan)
+    problems = integrity_problems(engine)
+    assert any("1 rows of frames whose trajectories row is gone" in problem for problem in problems), problems

@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import io
 
+import pytest
 import sqlalchemy as sa
 from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 
+from storage import crud, db
 from storage.db import alembic_config, make_engine, upgrade
 from storage.models import Base
+
+SQLITE_ONLY = pytest.mark.parametrize("db_url", ["sqlite"], indirect=True)
+POSTGRESQL_ONLY = pytest.mark.parametrize("db_url", ["postgresql"], indirect=True)
 
 
 def test_migrated_database_matches_models(engine):
@@ -27,6 +32,7 @@ def test_upgrade_twice_is_a_no_op(engine):
     assert set(Base.metadata.tables) <= tables
 
 
+@SQLITE_ONLY
 def test_sqlite_pragmas(engine, tmp_path):
     assert engine.url.render_as_string() == f"sqlite:///{tmp_path / 'alan.db'}"
     with engine.connect() as connection:
@@ -60,7 +66,34 @@ def test_migrations_render_for_postgresql():
     assert "sqlite" not in sql.lower()
 
 
-def test_ids_are_never_reused(engine):
+@POSTGRESQL_ONLY
+def test_postgresql_gets_its_own_types_and_no_sqlite_settings(engine):
+    with engine.connect() as connection:
+        columns = {(row[0], row[1]): row[2] for row in connection.exec_driver_sql(
+            "SELECT table_name, column_name, data_type FROM information_schema.columns WHERE table_schema = 'public'")}
+        assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").scalar_one() == "0001"
+    assert columns[("frames", "png")] == "bytea"
+    assert columns[("runs", "created_at")] == "timestamp with time zone"
+    assert columns[("runs", "config")] == "json" and columns[("labels", "success")] == "boolean"
+    # PostgreSQL's writers take row locks: its transactions begin as the driver begins them, with no writer lock.
+    assert not sa.event.contains(engine, "begin", db._begin_sqlite)
+    assert not sa.event.contains(engine, "connect", db._configure_sqlite)
+
+
+def test_ids_are_never_reused(sessions):
+    for make in (
+        lambda session: crud.create_run(session, kitchen="kitchen1", target="cabinet", method="alan", preset="smoke"),
+        lambda session: crud.create_job(session, "segmenter"),
+    ):
+        with sessions() as session:
+            first = make(session)
+            session.delete(first)
+            session.commit()
+            assert make(session).id > first.id, type(first).__name__
+
+
+@SQLITE_ONLY
+def test_sqlite_tables_say_autoincrement(engine):
     # Autogenerate does not compare AUTOINCREMENT, so check the migrated tables themselves.
     with engine.connect() as connection:
         for table in ("runs", "trajectories", "goals", "jobs"):

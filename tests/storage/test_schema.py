@@ -35,7 +35,7 @@ def test_foreign_keys_are_enforced(session):
             run_id=404, index=0, phase="explore", length=1, height=1, width=1, change_total=0.0, success=False
         )
     )
-    with pytest.raises(sa.exc.IntegrityError, match="FOREIGN KEY"):
+    with pytest.raises(sa.exc.IntegrityError, match="(?i)foreign key"):
         session.commit()
 
 

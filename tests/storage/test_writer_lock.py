@@ -1,4 +1,5 @@
-"""One SQLite writer per process: write transactions queue on the engine's lock, read-only ones never take it."""
+"""One SQLite writer per process: write transactions queue on the engine's lock, read-only ones never take it
+(the same tests on PostgreSQL, which has no such lock: concurrent writers all land, readers never wait)."""
 
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ def test_writers_queue_and_the_lock_comes_back_after_commit_and_rollback(engine)
         thread.start()
     for thread in threads:
         thread.join()
-    with pytest.raises(sa.exc.OperationalError), engine.begin() as connection:
+    # SQLite: OperationalError; PostgreSQL: ProgrammingError (on PostgreSQL there is no lock, the writers all land).
+    with pytest.raises(sa.exc.DBAPIError), engine.begin() as connection:
         connection.exec_driver_sql("INSERT INTO nowhere VALUES (1)")  # rolled back: the lock must come back
     with engine.begin() as connection:
         assert connection.exec_driver_sql("SELECT count(*) FROM tally").scalar_one() == 200
