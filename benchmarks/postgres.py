@@ -4,8 +4,10 @@
 authentication for the superuser ``postgres``, loopback TCP on a free port, its unix socket in
 ``directory`` too, and ``fsync=off`` (a test server may lose everything at a power cut; it is thrown away
 anyway). ``pg_ctl`` refuses to run as root, so as root both run as the system user ``postgres`` (through
-``runuser``) on a data directory that user owns; the directories above it get the search bit for others
-(never the read bit) so that user can reach it. ``stop`` shuts it down (``-m fast``).
+``runuser``) on a directory that user owns. That user must be able to reach the directory for as long as
+the server runs, and pytest's own temporary directories are private to their user (0700, and each new
+pytest session makes them so again): ``private_directory`` makes one under the system's temporary
+directory instead. ``stop`` shuts the server down (``-m fast``).
 
 ``scratch_database(url)`` creates a database of its own on the server that ``url`` names (its user needs
 CREATEDB) and drops it afterwards: what each test and each benchmark on PostgreSQL writes into.
@@ -15,8 +17,8 @@ from __future__ import annotations
 
 import os
 import shutil
-import stat
 import subprocess
+import tempfile
 import time
 import uuid
 from collections.abc import Iterator
@@ -107,12 +109,10 @@ class PostgresServer:
         except KeyError as error:
             raise PostgresMissing(f"running as root, and there is no system user {SYSTEM_USER!r} to run "
                                   "the server as (Debian's postgresql package creates it)") from error
-        # The server runs as that user: it must reach the directory (the search bit on each directory
-        # above it that lacks it, e.g. pytest's 0700 temporary directories) and own what is in it.
-        for parent in self.directory.resolve().parents:
-            mode = parent.stat().st_mode
-            if not mode & stat.S_IXOTH and parent.stat().st_uid == os.geteuid():
-                parent.chmod(stat.S_IMODE(mode) | stat.S_IXOTH)
+        blocked = [parent for parent in self.directory.resolve().parents if not os.stat(parent).st_mode & 0o001]
+        if blocked:
+            raise RuntimeError(f"the user {SYSTEM_USER!r} cannot reach {self.directory}: {blocked[0]} has no search "
+                               "bit for others (make the server's directory with private_directory())")
         for path in (self.directory, self.socket_dir):
             os.chown(path, user.pw_uid, user.pw_gid)
 
@@ -143,6 +143,12 @@ class PostgresServer:
 
     def __exit__(self, *exc_info: object) -> None:
         self.stop()
+
+
+def private_directory(prefix: str = "alan-postgres-") -> Path:
+    """A new empty directory under the system's temporary directory (0700), for a server's data; the caller
+    removes it (``shutil.rmtree``) once the server has stopped."""
+    return Path(tempfile.mkdtemp(prefix=prefix))
 
 
 def _maintenance(url: sa.URL) -> sa.Engine:

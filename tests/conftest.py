@@ -31,19 +31,33 @@ DATABASES = ("sqlite", "postgresql")
 
 @pytest.fixture(scope="session")
 def postgres_server(tmp_path_factory):
-    """A throwaway PostgreSQL server for the whole session (benchmarks.postgres), under the session's
-    temporary directory, stopped at the session's end."""
-    from benchmarks.postgres import PostgresMissing, PostgresServer
+    """A throwaway PostgreSQL server for the whole session (benchmarks.postgres), stopped at the session's end.
+    Its data lives in a private directory of its own (the server's user cannot reach pytest's temporary
+    directories), removed after the stop; its log is kept in the session's temporary directory."""
+    import shutil
+
+    from benchmarks.postgres import PostgresMissing, PostgresServer, private_directory
 
     if POSTGRES_OFF:
         pytest.skip("ALAN_TEST_POSTGRES=0: the tests against PostgreSQL are turned off")
+    directory = private_directory("alan-test-postgres-")
+    server = PostgresServer(directory)
     try:
-        server = PostgresServer(tmp_path_factory.mktemp("postgres")).start()
-    except PostgresMissing as error:
-        pytest.fail(f"{error}. The store's tests run against PostgreSQL too; set ALAN_TEST_POSTGRES=0 to "
-                    "turn them off on purpose.", pytrace=False)
-    yield server
-    server.stop()
+        server.start()
+    except BaseException as error:
+        shutil.rmtree(directory, ignore_errors=True)
+        if isinstance(error, PostgresMissing):
+            pytest.fail(f"{error}. The store's tests run against PostgreSQL too; set ALAN_TEST_POSTGRES=0 to "
+                        "turn them off on purpose.", pytrace=False)
+        raise
+    try:
+        yield server
+    finally:
+        try:
+            server.stop()
+        finally:
+            (tmp_path_factory.mktemp("postgres") / "postgres.log").write_text(server.log())
+            shutil.rmtree(directory, ignore_errors=True)
 
 
 @pytest.fixture(params=DATABASES)

@@ -107,3 +107,32 @@ def test_urls_with_percent_signs():
     # A PostgreSQL socket path is URL-quoted ("?host=%2Ftmp"); ConfigParser would try to interpolate it.
     url = "sqlite:////tmp/lab.db?uri=true&vfs=a%2Fb"
     assert alembic_config(sa.create_engine(url)).get_main_option("sqlalchemy.url") == url
+
+
+def test_processes_starting_at_once_migrate_one_after_the_other(db_url):
+    # Each start (the lab, a CLI command, a cluster's worker) upgrades with its own engine.
+    import threading
+
+    engines = [make_engine(db_url) for _ in range(4)]
+    start, errors = threading.Barrier(len(engines)), []
+
+    def migrate(engine: sa.Engine) -> None:
+        try:
+            start.wait()
+            upgrade(engine)
+        except Exception as error:  # noqa: BLE001 - collected and asserted empty below
+            errors.append(error)
+
+    threads = [threading.Thread(target=migrate, args=(engine,)) for engine in engines]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    try:
+        assert errors == [], errors
+        with engines[0].connect() as connection:
+            assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").all() == [("0001",)]
+            assert set(Base.metadata.tables) <= set(sa.inspect(connection).get_table_names())
+    finally:
+        for engine in engines:
+            engine.dispose()
