@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+from dataclasses import replace
 
 import pytest
 
@@ -11,6 +12,12 @@ from server.label_writer import LabelWriter
 from storage import crud
 
 from .conftest import add_run
+
+
+@pytest.fixture
+def settings(settings, db_url):
+    """This module's labs run on SQLite and on PostgreSQL (``db_url``)."""
+    return replace(settings, db_url=db_url)
 
 
 def test_concurrent_writes_each_get_their_own_answer_and_the_last_one_wins(lab):

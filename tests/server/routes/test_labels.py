@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from server.auth import add_operator
 
 from ..conftest import add_run
+
+
+@pytest.fixture
+def settings(settings, db_url):
+    """This module's labs run on SQLite and on PostgreSQL (``db_url``)."""
+    return replace(settings, db_url=db_url)
 
 
 @pytest.fixture
