@@ -1,5 +1,5 @@
-"""``alan explore``: SIGKILLed mid-run it resumes from its checkpoint, nothing lost or doubled; ``--compile``
-without a compiler fails before making a run."""
+"""``alan explore``: SIGKILLed mid-run it resumes from its checkpoint, nothing lost or doubled (its store on SQLite
+and on PostgreSQL, named by ``ALAN_DB_URL``); ``--compile`` without a compiler fails before making a run."""
 
 from __future__ import annotations
 
@@ -25,12 +25,13 @@ REPO = Path(__file__).resolve().parents[3]
 
 
 @pytest.fixture
-def lab(tmp_path, monkeypatch, install_segmenter):
-    """(store, sessions) over a fresh database in ``tmp_path``, the run's data directory, which holds the
-    tests' tiny segmenter."""
+def lab(tmp_path, monkeypatch, install_segmenter, db_url):
+    """(store, sessions) over a fresh database (``db_url``, which the commands get as ``ALAN_DB_URL``), and
+    ``tmp_path`` the run's data directory, which holds the tests' tiny segmenter."""
     monkeypatch.setenv("ALAN_TORCH_THREADS", "1")
+    monkeypatch.setenv("ALAN_DB_URL", db_url)
     install_segmenter(tmp_path)
-    engine = make_engine(f"sqlite:///{tmp_path / 'alan.db'}")
+    engine = make_engine(db_url)
     upgrade(engine)
     yield TrajectoryStore(engine), session_factory(engine)
     engine.dispose()

@@ -2,10 +2,20 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+import pytest
 from fastapi.testclient import TestClient
 
 from server.app import create_app
 from server.cli import main
+
+
+@pytest.fixture
+def cli_settings(cli_settings, db_url, monkeypatch):
+    """The commands and the lab on SQLite and on PostgreSQL (``ALAN_DB_URL``)."""
+    monkeypatch.setenv("ALAN_DB_URL", db_url)
+    return replace(cli_settings, db_url=db_url)
 
 
 def test_operator_add_prints_a_token_that_authenticates(cli_settings, capsys):
