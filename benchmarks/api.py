@@ -49,14 +49,14 @@ class _Client:
     count: int = 0
 
 
-def _fill_store(data_dir: Path, count: int) -> list[int]:
-    """A run with ``count`` small trajectories in a fresh database under ``data_dir``; their ids."""
+def _fill_store(url: str, count: int) -> list[int]:
+    """A run with ``count`` small trajectories in the fresh database ``url``; their ids."""
     from benchmarks.storage import trajectory_from
     from storage import crud
     from storage.db import make_engine, session_factory, upgrade
     from storage.store import TrajectoryStore
 
-    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+    engine = make_engine(url)
     upgrade(engine)
     with session_factory(engine)() as session:
         run_id = crud.create_run(session, kitchen="kitchen1", target="cabinet", method="random", preset="bench").id
@@ -68,12 +68,12 @@ def _fill_store(data_dir: Path, count: int) -> list[int]:
     return ids
 
 
-def _add_operators(data_dir: Path, count: int, prefix: str) -> list[tuple[str, str]]:
+def _add_operators(url: str, count: int, prefix: str) -> list[tuple[str, str]]:
     """``count`` new operators (name, token), written straight into the lab's database while it serves."""
     from storage import crud
     from storage.db import make_engine, session_factory
 
-    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+    engine = make_engine(url)
     with session_factory(engine)() as session:
         made = [crud.create_operator(session, f"{prefix}{number:03d}") for number in range(count)]
     engine.dispose()
@@ -137,7 +137,7 @@ def _run_clients(targets: list[threading.Thread], start: threading.Barrier, orig
     return time.perf_counter() - began
 
 
-def _verify(data_dir: Path, clients: list[_Client]) -> None:
+def _verify(url: str, clients: list[_Client]) -> None:
     """Every label a client saw answered 200 is in the history, and each (trajectory, labeller)'s current
     label is the last one that labeller sent."""
     import sqlalchemy as sa
@@ -145,7 +145,7 @@ def _verify(data_dir: Path, clients: list[_Client]) -> None:
     from storage.db import make_engine, session_factory
     from storage.models import Label, LabelRevision
 
-    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+    engine = make_engine(url)
     names = [client.name for client in clients]
     with session_factory(engine, read_only=True)() as session:
         current = {(label.trajectory_id, label.labeller): (label.success, label.note)
@@ -180,7 +180,7 @@ def _closed_loop(bench: ApiBench, server: LiveServer, ids: list[int], operators:
     cpu = server.cpu_seconds()
     elapsed = _run_clients(threads, start, [])
     cpu = server.cpu_seconds() - cpu
-    _verify(server.data_dir, clients)
+    _verify(server.database_url, clients)
     expected = bench.clients * bench.requests_per_client
     assert sum(len(client.latencies) for client in clients) == expected
     return {**_figures(clients, "api_label"), "api_label_requests_per_s": expected / elapsed,
@@ -202,7 +202,7 @@ def _open_loop(bench: ApiBench, server: LiveServer, ids: list[int], operators: l
     threads = [threading.Thread(target=_open, args=(server.port, client, plan, schedule, start, origin))
                for client, plan, schedule in zip(clients, plans, schedules, strict=True)]
     elapsed = _run_clients(threads, start, origin)
-    _verify(server.data_dir, clients)
+    _verify(server.database_url, clients)
     return {**_figures(clients, prefix), f"{prefix}_offered_per_s": len(clients) * count / elapsed}
 
 
@@ -220,23 +220,31 @@ def _start_job(server: LiveServer, preset: str, timeout: float) -> int:
     return int(run["id"])
 
 
-def measure_api_labels(bench: ApiBench, work_dir: Path) -> dict[str, float]:
+def measure_api_labels(bench: ApiBench, work_dir: Path, db_url: str | None = None) -> dict[str, float]:
     """Closed-loop latency percentiles and throughput of label writes under ``bench.clients`` concurrent
     operators, open-loop percentiles at the offered rate without and with an exploration job, and the server
-    process's peak RSS. Every request must succeed (200) and every label be stored as sent."""
+    process's peak RSS. Every request must succeed (200) and every label be stored as sent. The server's
+    database: SQLite in ``work_dir``, or a scratch database on the PostgreSQL server that ``db_url`` names."""
+    from benchmarks.postgres import bench_database
+
     work_dir.mkdir(parents=True, exist_ok=True)
-    ids = _fill_store(work_dir, bench.trajectories)
+    with bench_database(work_dir, db_url) as url:
+        return _measure_api_labels(bench, work_dir, url)
+
+
+def _measure_api_labels(bench: ApiBench, work_dir: Path, url: str) -> dict[str, float]:
+    ids = _fill_store(url, bench.trajectories)
     figures: dict[str, float] = {}
-    with LiveServer(work_dir, startup_timeout=bench.startup_timeout_s) as server:
+    with LiveServer(work_dir, startup_timeout=bench.startup_timeout_s, db_url=url) as server:
         warm = _Client(server.token, "operator", [], [], {})
         _closed(server.port, warm, ids[:5], threading.Barrier(1))
-        figures.update(_closed_loop(bench, server, ids, _add_operators(work_dir, bench.clients, "closed")))
+        figures.update(_closed_loop(bench, server, ids, _add_operators(url, bench.clients, "closed")))
         if bench.open_seconds > 0:
-            figures.update(_open_loop(bench, server, ids, _add_operators(work_dir, bench.clients, "idle"),
+            figures.update(_open_loop(bench, server, ids, _add_operators(url, bench.clients, "idle"),
                                       "api_label_open_idle", seed=2))
             if bench.open_job_preset is not None:
                 run_id = _start_job(server, bench.open_job_preset, bench.job_start_timeout_s)
-                figures.update(_open_loop(bench, server, ids, _add_operators(work_dir, bench.clients, "busy"),
+                figures.update(_open_loop(bench, server, ids, _add_operators(url, bench.clients, "busy"),
                                           "api_label_open", seed=3))
                 assert server.client is not None
                 stopped = server.client.post(f"/runs/{run_id}/stop")

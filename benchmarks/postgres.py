@@ -189,3 +189,32 @@ def scratch_database(url: str, prefix: str = "alan_scratch") -> Iterator[str]:
         yield scratch
     finally:
         drop_database(scratch)
+
+
+@contextmanager
+def bench_database(directory: Path, db_url: str | None, name: str = "alan.db") -> Iterator[str]:
+    """A fresh database for one measurement, as a URL: the SQLite file ``directory/name`` (any left from an
+    earlier run removed first) when ``db_url`` is None, else a scratch database on the PostgreSQL server that
+    ``db_url`` names (dropped on leaving)."""
+    if db_url is None or sa.make_url(db_url).get_backend_name() == "sqlite":
+        directory.mkdir(parents=True, exist_ok=True)
+        for leftover in directory.glob(f"{name}*"):
+            leftover.unlink()
+        yield db_url or f"sqlite:///{directory / name}"
+        return
+    with scratch_database(db_url, "alan_bench") as url:
+        yield url
+
+
+@contextmanager
+def throwaway_server() -> Iterator[PostgresServer]:
+    """A PostgreSQL server of this process's own in a private directory, stopped and removed on leaving."""
+    directory = private_directory()
+    try:
+        server = PostgresServer(directory).start()
+        try:
+            yield server
+        finally:
+            server.stop()
+    finally:
+        shutil.rmtree(directory, ignore_errors=True)

@@ -12,6 +12,8 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import sqlalchemy as sa
+
 from benchmarks.api import ApiBench
 from benchmarks.exploration import PaperRunBench, TrajectoryBench
 from core.models.config import EnsembleConfig, WorldModelConfig
@@ -102,13 +104,15 @@ def _paper_world_model(sizes: BenchSizes) -> tuple[WorldModelConfig, int, int]:
 
 
 def run_bench(settings: Settings, sizes: BenchSizes = FULL, work_dir: Path | None = None,
-              progress: Progress | None = None) -> dict[str, Any]:
+              progress: Progress | None = None, db_url: str | None = None) -> dict[str, Any]:
     """Every figure of ``alan bench`` as one flat dict (plus ``machine``, ``sizes``, ``seconds``, ``errors``).
 
     Peers are measured back to back in the same process: the lab's kitchen next to FrankaKitchen-v1's
     MJCF, the world-model update next to CEM. ``settings`` name the lab whose segmenter f_c and the
     trajectory use (its data directory) and the rendering backend. ``work_dir`` holds the scratch databases (a temporary
-    directory by default, removed afterwards). A measurement that raises is recorded in ``errors`` (step
+    directory by default, removed afterwards). ``db_url`` names a PostgreSQL server for the store's and the API's
+    figures (scratch databases are made and dropped there; ``database`` records which backend gave them); the
+    other steps keep their SQLite files. A measurement that raises is recorded in ``errors`` (step
     name -> the exception) and the bench goes on with the next one.
     """
     import torch
@@ -126,7 +130,8 @@ def run_bench(settings: Settings, sizes: BenchSizes = FULL, work_dir: Path | Non
     say = progress or (lambda message: None)
     configure_threads()
     started = time.perf_counter()
-    figures: dict[str, Any] = {"machine": machine(settings.mujoco_gl)}
+    figures: dict[str, Any] = {"machine": machine(settings.mujoco_gl),
+                               "database": "sqlite" if db_url is None else sa.make_url(db_url).get_backend_name()}
     errors: dict[str, str] = {}
     with tempfile.TemporaryDirectory(prefix="alan-bench-", dir=work_dir) as scratch:
         scratch_dir = Path(scratch)
@@ -194,10 +199,11 @@ def run_bench(settings: Settings, sizes: BenchSizes = FULL, work_dir: Path | Non
         step("a paper run, shortened and extrapolated",
              lambda: measure_paper_run(sizes.paper_run, scratch_dir / "paper-run", settings.data_dir))
         step("store", lambda: measure_storage(scratch_dir / "store", frames=frames(), list_count=sizes.list_count,
-                                              appends=sizes.store_appends))
+                                              appends=sizes.store_appends, db_url=db_url))
         step("LeRobot export (images, video)",
              lambda: measure_export(scratch_dir / "export", frames(), sizes.export_trajectories))
-        step("API label latency against alan serve", lambda: measure_api_labels(sizes.api, scratch_dir / "api"))
+        step("API label latency against alan serve",
+             lambda: measure_api_labels(sizes.api, scratch_dir / "api", db_url=db_url))
     figures["errors"] = errors
     figures["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     figures["machine"]["load_average_end"] = [round(value, 2) for value in os.getloadavg()]

@@ -25,6 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--from-json", default=None, metavar="FILE",
                         help="do not measure: render the figures saved from an earlier --json run (with --markdown)")
     parser.add_argument("--work-dir", default=None, help="where scratch databases go (a temporary directory)")
+    parser.add_argument("--db-url", default=None, metavar="URL",
+                        help="measure the store and the API's label writes on this PostgreSQL server (scratch "
+                        "databases are made and dropped there; its user needs CREATEDB); SQLite files otherwise")
     parser.set_defaults(handler=_handle)
 
 
@@ -43,7 +46,8 @@ def _handle(args: argparse.Namespace) -> int:
     def progress(message: str) -> None:
         print(f"[bench {time.perf_counter() - started:6.1f} s] {message}", file=sys.stderr, flush=True)
 
-    figures = run_bench(Settings.from_env(), QUICK if args.quick else FULL, work_dir=args.work_dir, progress=progress)
+    figures = run_bench(Settings.from_env(), QUICK if args.quick else FULL, work_dir=args.work_dir, progress=progress,
+                        db_url=args.db_url)
     figures["quick"] = bool(args.quick)
     if args.markdown:
         print(results_markdown(figures))

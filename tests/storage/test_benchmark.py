@@ -1,4 +1,5 @@
-"""benchmarks/storage.py measures every figure it promises (on tiny sizes here; speed is not asserted)."""
+"""benchmarks/storage.py measures every figure it promises, on SQLite and on PostgreSQL (on tiny sizes here; speed is
+not asserted)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ import numpy as np
 from benchmarks.storage import measure_storage
 
 
-def test_measure_storage_reports_every_figure(tmp_path, rng):
+def test_measure_storage_reports_every_figure(tmp_path, rng, db_url):
     frames = rng.integers(0, 256, (6, 32, 32, 3), dtype=np.uint8)
-    figures = measure_storage(tmp_path, frames=frames, list_count=300, appends=3)
+    figures = measure_storage(tmp_path, frames=frames, list_count=300, appends=3, db_url=db_url, label_writers=3,
+                              labels_per_writer=5)
     assert set(figures) == {
         "store_append_ms",
         "store_append_cpu_ms",
@@ -18,6 +20,9 @@ def test_measure_storage_reports_every_figure(tmp_path, rng):
         "list_10k_ms",
         "list_10k_objects_ms",
         "bytes_per_trajectory",
+        "label_write_ms",
+        "label_writes_per_s",
+        "label_group_writes_per_s",
     }
     assert all(value >= 0 for value in figures.values()) and figures["store_append_ms"] > 0, figures
     # Random 32x32 frames do not compress: six of them are at least 6 * 3 KiB of PNG.
