@@ -9,11 +9,13 @@ import sqlalchemy as sa
 from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
+from alembic.script import ScriptDirectory
 
 from storage import crud, db
 from storage.db import alembic_config, make_engine, upgrade
 from storage.models import Base
 
+HEAD = ScriptDirectory.from_config(alembic_config()).get_current_head()
 SQLITE_ONLY = pytest.mark.parametrize("db_url", ["sqlite"], indirect=True)
 POSTGRESQL_ONLY = pytest.mark.parametrize("db_url", ["postgresql"], indirect=True)
 
@@ -71,7 +73,7 @@ def test_postgresql_gets_its_own_types_and_no_sqlite_settings(engine):
     with engine.connect() as connection:
         columns = {(row[0], row[1]): row[2] for row in connection.exec_driver_sql(
             "SELECT table_name, column_name, data_type FROM information_schema.columns WHERE table_schema = 'public'")}
-        assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").scalar_one() == "0001"
+        assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").scalar_one() == HEAD
     assert columns[("frames", "png")] == "bytea"
     assert columns[("runs", "created_at")] == "timestamp with time zone"
     assert columns[("runs", "config")] == "json" and columns[("labels", "success")] == "boolean"
@@ -131,7 +133,7 @@ def test_processes_starting_at_once_migrate_one_after_the_other(db_url):
     try:
         assert errors == [], errors
         with engines[0].connect() as connection:
-            assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").all() == [("0001",)]
+            assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").all() == [(HEAD,)]
             assert set(Base.metadata.tables) <= set(sa.inspect(connection).get_table_names())
     finally:
         for engine in engines:
