@@ -133,7 +133,17 @@ class TrajectoryStore:
             if exists is not None:
                 raise DuplicateTrajectoryError(f"run {run_id} already has trajectory {index} (id {exists})")
             session.add(row)
-            session.flush()
+            try:
+                session.flush()
+            except sa.exc.IntegrityError as error:
+                # Another writer may have stored that index since the check: PostgreSQL's writers do not queue
+                # as SQLite's do, and the unique (run, index) constraint refuses the second. (Or the run is gone.)
+                session.rollback()
+                stored = session.scalar(sa.select(TrajectoryRow.id).where(
+                    TrajectoryRow.run_id == run_id, TrajectoryRow.index == index))
+                if stored is None:
+                    raise
+                raise DuplicateTrajectoryError(f"run {run_id} already has trajectory {index} (id {stored})") from error
             session.add(TrajectoryArrays(trajectory_id=row.id, **arrays))
             session.execute(
                 sa.insert(Frame),

@@ -190,3 +190,28 @@ def test_appended_trajectory_is_cached_as_load_returns_it(store, run, rng):
         np.testing.assert_array_equal(getattr(cached, name), getattr(loaded, name), err_msg=name)
     assert (cached.events, cached.info, cached.phase) == (loaded.events, loaded.info, loaded.phase)
     assert original.frames.flags.writeable
+
+
+def test_concurrent_appends_of_one_index_store_one_and_refuse_the_others(store, run, rng):
+    # On SQLite the writers queue; on PostgreSQL both check at once, and the unique index decides.
+    import threading
+
+    records = [make_trajectory(rng, steps=3) for _ in range(4)]
+    start, outcomes = threading.Barrier(len(records)), []
+
+    def append(record) -> None:
+        start.wait()
+        try:
+            outcomes.append(store.append(run.id, 0, record))
+        except DuplicateTrajectoryError as error:
+            outcomes.append(error)
+
+    threads = [threading.Thread(target=append, args=(record,)) for record in records]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    stored = [outcome for outcome in outcomes if isinstance(outcome, int)]
+    assert len(outcomes) == len(records) and len(stored) == 1, outcomes
+    assert all("already has trajectory 0" in str(outcome) for outcome in outcomes if outcome not in stored)
+    assert store.count(run.id) == 1 and store.load(run.id, 0).frames.shape[0] == 4
