@@ -38,7 +38,8 @@ class Settings:
     """Everything the app, the job manager and the CLI need to know about where and how to run.
 
     ``from_env`` reads ``ALAN_DATA`` (default ``./data``), ``ALAN_DB_URL`` (default SQLite in the data
-    directory; ``postgresql+psycopg://user:password@host/alan`` for a PostgreSQL server, docs/scale.md), ``ALAN_HOST``, ``ALAN_PORT``, ``ALAN_VISER_PORT``, ``ALAN_WORKERS``,
+    directory; ``postgresql+psycopg://user:password@host/alan`` for a PostgreSQL server, docs/scale.md),
+    ``ALAN_HOST``, ``ALAN_PORT``, ``ALAN_VISER_PORT``, ``ALAN_WORKERS``,
     ``ALAN_CORS_ORIGINS`` (comma separated; empty means CORS off), ``ALAN_VISER`` (``0`` disables
     the Viser view, e.g. in tests), ``ALAN_SESSION_KEY`` (the session cookies' signing key; generated
     per data directory otherwise) and ``ALAN_AUTH_CACHE_SECONDS`` (how long an authenticated operator
