@@ -138,3 +138,11 @@ def test_processes_starting_at_once_migrate_one_after_the_other(db_url):
     finally:
         for engine in engines:
             engine.dispose()
+
+
+def test_a_plain_postgresql_url_gets_psycopg_3():
+    for url in ("postgresql://lab@db.internal/alan", "postgresql+psycopg://lab@db.internal:5433/alan"):
+        engine = make_engine(url)  # no connection is made until one is asked for
+        assert (engine.dialect.name, engine.dialect.driver) == ("postgresql", "psycopg"), url
+        assert not sa.event.contains(engine, "begin", db._begin_sqlite)
+        engine.dispose()
