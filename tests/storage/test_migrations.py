@@ -4,13 +4,20 @@ from __future__ import annotations
 
 import io
 
+import pytest
 import sqlalchemy as sa
 from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
+from alembic.script import ScriptDirectory
 
+from storage import crud, db
 from storage.db import alembic_config, make_engine, upgrade
 from storage.models import Base
+
+HEAD = ScriptDirectory.from_config(alembic_config()).get_current_head()
+SQLITE_ONLY = pytest.mark.parametrize("db_url", ["sqlite"], indirect=True)
+POSTGRESQL_ONLY = pytest.mark.parametrize("db_url", ["postgresql"], indirect=True)
 
 
 def test_migrated_database_matches_models(engine):
@@ -27,6 +34,7 @@ def test_upgrade_twice_is_a_no_op(engine):
     assert set(Base.metadata.tables) <= tables
 
 
+@SQLITE_ONLY
 def test_sqlite_pragmas(engine, tmp_path):
     assert engine.url.render_as_string() == f"sqlite:///{tmp_path / 'alan.db'}"
     with engine.connect() as connection:
@@ -60,7 +68,34 @@ def test_migrations_render_for_postgresql():
     assert "sqlite" not in sql.lower()
 
 
-def test_ids_are_never_reused(engine):
+@POSTGRESQL_ONLY
+def test_postgresql_gets_its_own_types_and_no_sqlite_settings(engine):
+    with engine.connect() as connection:
+        columns = {(row[0], row[1]): row[2] for row in connection.exec_driver_sql(
+            "SELECT table_name, column_name, data_type FROM information_schema.columns WHERE table_schema = 'public'")}
+        assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").scalar_one() == HEAD
+    assert columns[("frames", "png")] == "bytea"
+    assert columns[("runs", "created_at")] == "timestamp with time zone"
+    assert columns[("runs", "config")] == "json" and columns[("labels", "success")] == "boolean"
+    # PostgreSQL's writers take row locks: its transactions begin as the driver begins them, with no writer lock.
+    assert not sa.event.contains(engine, "begin", db._begin_sqlite)
+    assert not sa.event.contains(engine, "connect", db._configure_sqlite)
+
+
+def test_ids_are_never_reused(sessions):
+    for make in (
+        lambda session: crud.create_run(session, kitchen="kitchen1", target="cabinet", method="alan", preset="smoke"),
+        lambda session: crud.create_job(session, "segmenter"),
+    ):
+        with sessions() as session:
+            first = make(session)
+            session.delete(first)
+            session.commit()
+            assert make(session).id > first.id, type(first).__name__
+
+
+@SQLITE_ONLY
+def test_sqlite_tables_say_autoincrement(engine):
     # Autogenerate does not compare AUTOINCREMENT, so check the migrated tables themselves.
     with engine.connect() as connection:
         for table in ("runs", "trajectories", "goals", "jobs"):
@@ -94,3 +129,40 @@ def test_the_robot_migration_copies_each_weights_version_out_of_info(tmp_path):
         rows = connection.exec_driver_sql('SELECT "index", robot, weights_version FROM trajectories ORDER BY "index"').all()
     assert [tuple(row) for row in rows] == [(0, None, 3), (1, None, None)]
     engine.dispose()
+
+
+def test_processes_starting_at_once_migrate_one_after_the_other(db_url):
+    # Each start (the lab, a CLI command, a cluster's worker) upgrades with its own engine.
+    import threading
+
+    engines = [make_engine(db_url) for _ in range(4)]
+    start, errors = threading.Barrier(len(engines)), []
+
+    def migrate(engine: sa.Engine) -> None:
+        try:
+            start.wait()
+            upgrade(engine)
+        except Exception as error:  # noqa: BLE001 - collected and asserted empty below
+            errors.append(error)
+
+    threads = [threading.Thread(target=migrate, args=(engine,)) for engine in engines]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    try:
+        assert errors == [], errors
+        with engines[0].connect() as connection:
+            assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").all() == [(HEAD,)]
+            assert set(Base.metadata.tables) <= set(sa.inspect(connection).get_table_names())
+    finally:
+        for engine in engines:
+            engine.dispose()
+
+
+def test_a_plain_postgresql_url_gets_psycopg_3():
+    for url in ("postgresql://lab@db.internal/alan", "postgresql+psycopg://lab@db.internal:5433/alan"):
+        engine = make_engine(url)  # no connection is made until one is asked for
+        assert (engine.dialect.name, engine.dialect.driver) == ("postgresql", "psycopg"), url
+        assert not sa.event.contains(engine, "begin", db._begin_sqlite)
+        engine.dispose()
