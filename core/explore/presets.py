@@ -50,7 +50,10 @@ class ScheduleConfig:
     awr_every: int = 5
     publish_every: int = 5
     checkpoint_every: int = 5
-    synchronous: bool = False
+    # Synchronous by default (docs/science.md, wave 3): every method then acts on exactly the updates the
+    # schedule owes, whatever its sampling cost and the machine's load (asynchronous runs on a loaded
+    # machine gave ALAN, LEXA and EC 920, 795 and 755 of 1 440 updates).
+    synchronous: bool = True
 
     def __post_init__(self) -> None:
         counts = (self.random_trajectories, self.explore_trajectories, self.pretrain_updates, self.updates_per_trajectory)
@@ -86,7 +89,8 @@ class ExploreConfig:
     schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     # The paper observes 128x128 RGB: the world model's encoder sees the frames at full size (paper preset).
-    world_model: WorldModelConfig = field(default_factory=lambda: WorldModelConfig(obs_size=128))
+    # The change head reads s_0 beside s_t (chosen on development seeds: docs/science.md, wave 3, §12-13).
+    world_model: WorldModelConfig = field(default_factory=lambda: WorldModelConfig(obs_size=128, change_from_start=True))
     ensemble: EnsembleConfig = field(default_factory=EnsembleConfig)
     awr: AWRConfig = field(default_factory=AWRConfig)
     change: ChangeConfig = field(default_factory=ChangeConfig)
@@ -133,7 +137,7 @@ PRESETS: dict[str, dict[str, Any]] = {
             "awr_top_n": 5,
         },
         "planner": {"cem": {"candidates": 256, "horizon": 8, "iterations": 3, "elites": 24}},
-        "world_model": dataclasses.asdict(WorldModelConfig.small()),
+        "world_model": dataclasses.asdict(WorldModelConfig.small(change_from_start=True)),
     },
     "smoke": {
         "env": {"image_size": 64, "episode_length": 5},
