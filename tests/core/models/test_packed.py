@@ -45,6 +45,11 @@ def networks(request):
     return (model, _perturbed(ChangeEnsemble(ensemble, config), 2), _perturbed(LatentEnsemble(ensemble, config), 3))
 
 
+def _origin(config: WorldModelConfig) -> RSSMState | None:
+    """s_0 (1,) for a change head that reads it (``change_from_start``: the small and paper presets), else None."""
+    return _state(config, 1, 99) if config.change_from_start else None
+
+
 def _state(config: WorldModelConfig, count: int, seed: int) -> RSSMState:
     """A batch of (N,) states with one-hot latents, as the prior samples them."""
     generator = torch.Generator().manual_seed(seed)
@@ -61,6 +66,8 @@ def test_packed_world_model_steps_and_pools_change_as_the_modules_do(networks):
     packed = model.packed(torch.float32, change_ensemble.config.pooled_size)
     generator = torch.Generator().manual_seed(4)
     state = _state(config, 48, 5)
+    origin = _origin(config)
+    origin_features = None if origin is None else origin.features()
     for _ in range(3):  # a few steps, so the states are the model's own
         action = torch.rand(48, config.action_dim, generator=generator) * 2 - 1
         uniform = torch.rand(48, config.stoch_groups, generator=generator)
@@ -68,9 +75,9 @@ def test_packed_world_model_steps_and_pools_change_as_the_modules_do(networks):
         deter, stoch = packed.imagine_step(state.deter, state.stoch, action, uniform)
         torch.testing.assert_close(deter, expected.deter, rtol=1e-4, atol=1e-5)
         torch.testing.assert_close(stoch, expected.stoch)
-        pooled = change_ensemble.pool(model.change(expected))
+        pooled = change_ensemble.pool(model.change(expected, origin))
         assert pooled.std() > 0
-        torch.testing.assert_close(packed.pooled_change(deter, stoch), pooled, rtol=1e-4, atol=1e-6)
+        torch.testing.assert_close(packed.pooled_change(deter, stoch, origin_features), pooled, rtol=1e-4, atol=1e-6)
         state = expected
 
 
@@ -80,7 +87,7 @@ def test_packed_ensembles_disagree_as_the_modules_do(networks):
     config = model.config
     state = _state(config, 40, 6)
     action = torch.rand(40, config.action_dim, generator=torch.Generator().manual_seed(7)) * 2 - 1
-    pooled = change_ensemble.pool(model.change(state))
+    pooled = change_ensemble.pool(model.change(state, _origin(config)))
     expected = change_ensemble.pooled_disagreement(pooled, state.stoch, action)
     assert expected.std() > 0
     torch.testing.assert_close(change_ensemble.packed().disagreement(pooled, state.stoch, action), expected,
@@ -103,7 +110,8 @@ def test_bfloat16_packing_keeps_the_sample_and_variance_in_float32(networks):
     assert deter.dtype == stoch.dtype == torch.bfloat16
     assert torch.equal(stoch.float().unflatten(-1, (config.stoch_groups, config.stoch_classes)).sum(-1),
                        torch.ones(8, config.stoch_groups))
-    pooled = packed.pooled_change(deter, stoch)
+    origin = _origin(config)
+    pooled = packed.pooled_change(deter, stoch, None if origin is None else origin.features().bfloat16())
     disagreement = change_ensemble.packed(torch.bfloat16).disagreement(pooled, stoch, action)
     assert disagreement.dtype == torch.float32 and disagreement.shape == (8,)
 

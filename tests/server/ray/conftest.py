@@ -25,10 +25,11 @@ def lab_data(tmp_path, install_segmenter):
 
     engines = []
 
-    def make(name: str):
+    def make(name: str, url: str | None = None):
+        """``url``: the store's URL instead of the data directory's SQLite file (a PostgreSQL database)."""
         data_dir = tmp_path / name
         install_segmenter(data_dir)
-        engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
+        engine = make_engine(url or f"sqlite:///{data_dir / 'alan.db'}")
         upgrade(engine)
         engines.append(engine)
         return data_dir, engine
@@ -36,3 +37,15 @@ def lab_data(tmp_path, install_segmenter):
     yield make
     for engine in engines:
         engine.dispose()
+
+
+@pytest.fixture
+def postgres_url(postgres_server):
+    """A fresh database on the session's PostgreSQL server for one test, dropped after it."""
+    import uuid
+
+    from benchmarks.postgres import create_database, drop_database
+
+    url = create_database(postgres_server.url, f"test_{uuid.uuid4().hex[:16]}")
+    yield url
+    drop_database(url)

@@ -1,5 +1,5 @@
 """The reproduction grid on Ray: a 2-cell smoke grid on a local 2-CPU cluster into a shared SQLite store, the same
-content as the grid run in-process, and a worker killed mid-cell survived."""
+content as the grid run in-process; the same grid into a PostgreSQL store; and a worker killed mid-cell survived."""
 
 from __future__ import annotations
 
@@ -81,6 +81,28 @@ def test_a_smoke_grid_on_ray_stores_what_the_grid_run_here_stores(ray_cluster, l
         for (index, _, actions, change), (_, _, local_actions, local_change) in zip(there, here, strict=True):
             assert np.array_equal(actions, local_actions), (name, index)
             assert np.array_equal(change, local_change), (name, index)
+
+
+def test_a_smoke_grid_on_ray_writes_into_a_postgresql_store(ray_cluster, lab_data, postgres_url):
+    from core.explore import resolve
+    from server.services.reproduce import run_reproduction
+
+    local_dir, local_engine = lab_data("local")
+    ray_dir, ray_engine = lab_data("ray", postgres_url)
+    assert ray_engine.dialect.name == "postgresql"
+    local = run_reproduction(local_engine, local_dir, GRID, local_dir / "out", results=local_dir / "exploration.csv")
+    on_ray = run_reproduction(ray_engine, ray_dir, GRID, ray_dir / "out", results=ray_dir / "exploration.csv",
+                              cluster=ray_cluster)
+    assert not (ray_dir / "alan.db").exists(), "the workers wrote to the PostgreSQL store, not a file of their own"
+    assert set(_statuses(ray_engine).values()) == {"finished"}
+    assert _rows(ray_dir / "exploration.csv") == _rows(local_dir / "exploration.csv")
+    total = resolve("smoke").schedule.total_trajectories
+    for name, run_id in on_ray["runs"].items():
+        here, there = _stored(local_engine, local["runs"][name]), _stored(ray_engine, run_id)
+        assert [item[0] for item in there] == list(range(total))
+        for (_, _, actions, change), (_, _, their_actions, their_change) in zip(here, there, strict=True):
+            np.testing.assert_array_equal(actions, their_actions)
+            np.testing.assert_array_equal(change, their_change)
 
 
 def test_a_worker_killed_mid_cell_is_retried_from_the_runs_checkpoint(ray_cluster, lab_data):
