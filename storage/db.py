@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import sqlite3
 import threading
+import time
 from pathlib import Path
 from typing import Any, cast
 
@@ -136,14 +137,32 @@ def _configure_sqlite(dbapi_connection: Any, _record: Any) -> None:
     # Take BEGIN away from the sqlite3 module, so that _begin_sqlite decides how transactions start.
     dbapi_connection.isolation_level = None
     cursor = dbapi_connection.cursor()
+    _use_wal(cursor)
     for pragma in (
-        "journal_mode=WAL",
         "foreign_keys=ON",
         f"busy_timeout={BUSY_TIMEOUT_MS}",
         "synchronous=NORMAL",
     ):
         cursor.execute(f"PRAGMA {pragma}")
     cursor.close()
+
+
+def _use_wal(cursor: Any) -> None:
+    """Put the file in WAL mode (a mode the file keeps). Changing the mode needs the file to itself, and SQLite
+    refuses that at once with "database is locked" rather than through the busy handler, so processes that
+    open a new file together (a lab and its jobs, a cluster's workers) would fail: retry until the busy
+    timeout instead. A file already in WAL mode is left alone."""
+    if str(cursor.execute("PRAGMA journal_mode").fetchone()[0]).lower() == "wal":
+        return
+    deadline = time.monotonic() + BUSY_TIMEOUT_MS / 1000
+    while True:
+        try:
+            cursor.execute("PRAGMA journal_mode=WAL")
+            return
+        except sqlite3.OperationalError as error:
+            if "locked" not in str(error) or time.monotonic() > deadline:
+                raise
+            time.sleep(0.02)
 
 
 def alembic_config(engine: sa.Engine | None = None) -> Config:
