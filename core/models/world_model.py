@@ -10,7 +10,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from core.models.config import WorldModelConfig
-from core.models.networks import ImageDecoder, ImageEncoder, PackedMLP, image_to_input, mlp
+from core.models.networks import ImageDecoder, ImageEncoder, PackedLinear, PackedMLP, image_to_input, mlp
 from core.models.rssm import RSSM, PackedRSSM, RSSMState, categorical_kl, short_log_softmax
 
 
@@ -199,6 +199,15 @@ class PackedWorldModel:
         self.config, self.dtype = config, dtype
         self.rssm: PackedRSSM = model.rssm.packed(dtype)
         self.change_head = PackedMLP(model.change_head, dtype)
+        self.origin_weight: torch.Tensor | None = None
+        if config.change_from_start:
+            # The head's first layer reads [s_t, s_0]: split it, so that s_0's part is one bias per plan
+            # (``origin_bias``) rather than a concatenation at every imagined step.
+            first = self.change_head.layers[0]
+            assert isinstance(first, PackedLinear) and first.bias is not None, first
+            features = config.feature_dim
+            self.origin_weight = first.weight[features:]
+            self.change_head.layers[0] = PackedLinear(first.weight[:features], first.bias)
         block = config.change_size // pooled_size
         cells = torch.arange(config.change_size, device=model.device) // block
         cell_index = (cells[:, None] * pooled_size + cells[None, :]).reshape(-1)
@@ -210,16 +219,28 @@ class PackedWorldModel:
         """One prior step with the given uniforms (N, G) (see ``PackedRSSM.img_step``)."""
         return self.rssm.img_step(deter, stoch, action, uniform)
 
-    def pooled_change(self, deter: torch.Tensor, stoch: torch.Tensor, origin: torch.Tensor | None = None
+    def origin_bias(self, origin: torch.Tensor) -> torch.Tensor:
+        """s_0's features (1, F) in the packing dtype -> the change head's first-layer bias for that s_0 (1, H),
+        for ``pooled_change`` (a head with ``change_from_start`` only)."""
+        assert self.origin_weight is not None, "this world model's change head does not read s_0"
+        first = self.change_head.layers[0]
+        assert isinstance(first, PackedLinear) and first.bias is not None
+        return torch.addmm(first.bias, origin, self.origin_weight)
+
+    def pooled_change(self, deter: torch.Tensor, stoch: torch.Tensor, origin_bias: torch.Tensor | None = None
                       ) -> torch.Tensor:
         """r_theta(c | s[, s_0]) average-pooled to cells (N, P*P), as ``ChangeEnsemble.pool(WorldModel.change(s,
-        s_0))``; their mean is the changed fraction of the image. ``origin`` is s_0's features (1, F) in the
-        packing dtype, needed (and only read) when the head reads the start state."""
+        s_0))``; their mean is the changed fraction of the image. ``origin_bias`` (``origin_bias(s_0)``) is
+        needed, and only read, when the head reads the start state."""
         inputs = torch.cat([deter, stoch], -1)
-        if self.config.change_from_start:
-            assert origin is not None, "this world model's change head reads the trajectory's first state s_0"
-            inputs = torch.cat([inputs, origin.expand(inputs.shape[0], -1)], -1)
-        return torch.sigmoid(self.change_head(inputs)) @ self.pool
+        if self.origin_weight is None:
+            return torch.sigmoid(self.change_head(inputs)) @ self.pool
+        assert origin_bias is not None, "this world model's change head reads the trajectory's first state s_0"
+        first, *rest = self.change_head.layers
+        hidden = torch.addmm(origin_bias.expand(inputs.shape[0], -1), inputs, first.weight)  # type: ignore[union-attr]
+        for layer in rest:
+            hidden = layer(hidden)
+        return torch.sigmoid(hidden) @ self.pool
 
 
 def _entropy(logits: torch.Tensor) -> torch.Tensor:

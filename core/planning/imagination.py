@@ -109,29 +109,27 @@ class Imagination:
             assert steps >= 1, steps
             counted[steps:] = 0.0
         start = start.to(self.device)
-        reads_origin = self.world_model.config.change_from_start and (
-            "change" in terms or "change_disagreement" in terms)
-        assert origin is not None or not reads_origin, "this world model's change head reads the trajectory's s_0"
-        origin_features = None
-        if reads_origin:
-            assert origin is not None and origin.shape == (1,), origin
-            origin_features = origin.to(self.device).features().to(self.dtype)
+        want_change = "change" in terms or "change_disagreement" in terms
         with torch.no_grad():
-            if reads_origin or not self.world_model.config.change_from_start:
+            origin_bias = None
+            if want_change and self.world_model.config.change_from_start:
+                assert origin is not None and origin.shape == (1,), "this world model's change head reads the trajectory's s_0"
+                origin_bias = self.model.origin_bias(origin.to(self.device).features().to(self.dtype))
+            if want_change:
                 first_pooled = self.model.pooled_change(start.deter.to(self.dtype), start.stoch.to(self.dtype),
-                                                        origin_features)
-            else:  # no change term requested: the pooled change is never read
+                                                        origin_bias)
+            else:  # latent disagreement alone never reads the pooled change
                 first_pooled = torch.zeros(1, self.model.pool.shape[1], device=self.device, dtype=self.dtype)
             rollout = _compiled_rollout() if self.compiled else _rollout
             values = rollout(self, start.deter.to(self.dtype), start.stoch.to(self.dtype), first_pooled,
                              actions.to(self.device, self.dtype), uniform.to(self.device), counted, tuple(terms),
-                             origin_features)
+                             origin_bias)
         return dict(zip(terms, values, strict=True))
 
 
 def _rollout(self: Imagination, deter: torch.Tensor, stoch: torch.Tensor, first_pooled: torch.Tensor,
              actions: torch.Tensor, uniform: torch.Tensor, counted: torch.Tensor,
-             terms: tuple[str, ...], origin: torch.Tensor | None = None) -> list[torch.Tensor]:
+             terms: tuple[str, ...], origin_bias: torch.Tensor | None = None) -> list[torch.Tensor]:
     horizon, count, _ = actions.shape
     deter, stoch = deter.expand(count, -1), stoch.expand(count, -1)
     pooled = first_pooled.expand(count, -1)
@@ -147,7 +145,7 @@ def _rollout(self: Imagination, deter: torch.Tensor, stoch: torch.Tensor, first_
             if "change_disagreement" in terms:
                 # Eq. (disag_rew): Var_k p_psi(c_{t+1} | c_t, s_t, a_t), on the step just taken.
                 sums["change_disagreement"] += counted[t] * self.change_members.disagreement(*taken)
-            pooled = self.model.pooled_change(deter, stoch, origin)
+            pooled = self.model.pooled_change(deter, stoch, origin_bias)
             if "change" in terms:
                 sums["change"] += counted[t] * pooled.float().mean(-1)
     return [sums[name] for name in terms]

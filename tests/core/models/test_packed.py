@@ -67,7 +67,7 @@ def test_packed_world_model_steps_and_pools_change_as_the_modules_do(networks):
     generator = torch.Generator().manual_seed(4)
     state = _state(config, 48, 5)
     origin = _origin(config)
-    origin_features = None if origin is None else origin.features()
+    origin_bias = None if origin is None else packed.origin_bias(origin.features())
     for _ in range(3):  # a few steps, so the states are the model's own
         action = torch.rand(48, config.action_dim, generator=generator) * 2 - 1
         uniform = torch.rand(48, config.stoch_groups, generator=generator)
@@ -77,7 +77,7 @@ def test_packed_world_model_steps_and_pools_change_as_the_modules_do(networks):
         torch.testing.assert_close(stoch, expected.stoch)
         pooled = change_ensemble.pool(model.change(expected, origin))
         assert pooled.std() > 0
-        torch.testing.assert_close(packed.pooled_change(deter, stoch, origin_features), pooled, rtol=1e-4, atol=1e-6)
+        torch.testing.assert_close(packed.pooled_change(deter, stoch, origin_bias), pooled, rtol=1e-4, atol=1e-6)
         state = expected
 
 
@@ -111,7 +111,7 @@ def test_bfloat16_packing_keeps_the_sample_and_variance_in_float32(networks):
     assert torch.equal(stoch.float().unflatten(-1, (config.stoch_groups, config.stoch_classes)).sum(-1),
                        torch.ones(8, config.stoch_groups))
     origin = _origin(config)
-    pooled = packed.pooled_change(deter, stoch, None if origin is None else origin.features().bfloat16())
+    pooled = packed.pooled_change(deter, stoch, None if origin is None else packed.origin_bias(origin.features().bfloat16()))
     disagreement = change_ensemble.packed(torch.bfloat16).disagreement(pooled, stoch, action)
     assert disagreement.dtype == torch.float32 and disagreement.shape == (8,)
 
