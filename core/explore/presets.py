@@ -222,12 +222,12 @@ def explore_config(
         base = resolve(preset)
         random_count = min(base.schedule.random_trajectories, trajectories)
         overrides["schedule"] = {"random_trajectories": random_count, "explore_trajectories": trajectories - random_count}
-    for key, value in (settings or {}).items():
-        if isinstance(value, dict) and isinstance(overrides.get(key), dict):
-            _merge_free(overrides[key], value)
-        else:
-            overrides[key] = value
-    return resolve(preset, **overrides)
+    config = resolve(preset, **overrides)
+    if not settings:
+        return config
+    data = config.to_dict()
+    _merge(data, settings)
+    return ExploreConfig.from_dict(data)
 
 
 def parse_settings(assignments: list[str] | tuple[str, ...]) -> dict[str, Any]:
@@ -259,10 +259,3 @@ def parse_settings(assignments: list[str] | tuple[str, ...]) -> dict[str, Any]:
                 level, target = level[key], target.setdefault(key, {})
     return overlay
 
-
-def _merge_free(base: dict[str, Any], overlay: dict[str, Any]) -> None:
-    for key, value in overlay.items():
-        if isinstance(value, dict) and isinstance(base.get(key), dict):
-            _merge_free(base[key], value)
-        else:
-            base[key] = value
