@@ -37,15 +37,3 @@ def lab_data(tmp_path, install_segmenter):
     yield make
     for engine in engines:
         engine.dispose()
-
-
-@pytest.fixture
-def postgres_url(postgres_server):
-    """A fresh database on the session's PostgreSQL server for one test, dropped after it."""
-    import uuid
-
-    from benchmarks.postgres import create_database, drop_database
-
-    url = create_database(postgres_server.url, f"test_{uuid.uuid4().hex[:16]}")
-    yield url
-    drop_database(url)

@@ -83,12 +83,13 @@ def test_a_smoke_grid_on_ray_stores_what_the_grid_run_here_stores(ray_cluster, l
             assert np.array_equal(change, local_change), (name, index)
 
 
-def test_a_smoke_grid_on_ray_writes_into_a_postgresql_store(ray_cluster, lab_data, postgres_url):
+@pytest.mark.parametrize("db_url", ["postgresql"], indirect=True)
+def test_a_smoke_grid_on_ray_writes_into_a_postgresql_store(ray_cluster, lab_data, db_url):
     from core.explore import resolve
     from server.services.reproduce import run_reproduction
 
     local_dir, local_engine = lab_data("local")
-    ray_dir, ray_engine = lab_data("ray", postgres_url)
+    ray_dir, ray_engine = lab_data("ray", db_url)
     assert ray_engine.dialect.name == "postgresql"
     local = run_reproduction(local_engine, local_dir, GRID, local_dir / "out", results=local_dir / "exploration.csv")
     on_ray = run_reproduction(ray_engine, ray_dir, GRID, ray_dir / "out", results=ray_dir / "exploration.csv",
