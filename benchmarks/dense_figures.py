@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import csv
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import sqlalchemy as sa
@@ -77,6 +78,22 @@ def write_csv(rows: list[dict[str, object]], path: Path) -> None:
             writer.writerow([f"{row[name]:.4f}" if isinstance(row[name], float) else row[name] for name in COLUMNS])
 
 
+def arm_summary(path: Path, columns: tuple[str, ...] = ("target_motion_mean", "target_motion_p90", "successes")
+                ) -> dict[str, dict[str, Any]]:
+    """Rows of a CSV this module wrote, grouped by arm (the run name with its ``dev-<seed>-`` prefix dropped):
+    each column's mean over the arm's seeds with its bootstrap 90 % interval over seeds (``core.reproduce.stats``)."""
+    from core.reproduce.stats import bootstrap_interval
+
+    with open(path) as handle:
+        rows = list(csv.DictReader(handle))
+    arms: dict[str, list[dict[str, str]]] = {}
+    for row in rows:
+        arms.setdefault(row["name"].split("-", 2)[-1], []).append(row)
+    return {arm: {"seeds": sorted(int(row["seed"]) for row in items),
+                  **{column: bootstrap_interval([float(row[column]) for row in items]) for column in columns}}
+            for arm, items in arms.items()}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--db", type=Path, required=True, help="the lab's alan.db (opened read-only)")
@@ -84,7 +101,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--all", action="store_true", help="also runs that are not finished")
     parser.add_argument("--explored", type=int, default=None, metavar="N",
                         help="each run's first N explored trajectories only (compare runs of different lengths)")
+    parser.add_argument("--arms", action="store_true",
+                        help="read --out's CSV back and print each arm's means over seeds with their intervals")
     args = parser.parse_args(argv)
+    if args.arms:
+        if args.out is None or not args.out.is_file():
+            raise SystemExit("--arms reads the CSV named by --out, which must exist")
+        for arm, summary in arm_summary(args.out).items():
+            figures = "; ".join(f"{name} {value.format(3)}" for name, value in summary.items() if name != "seeds")
+            print(f"{arm} (seeds {', '.join(map(str, summary['seeds']))}): {figures}")
+        return 0
     if not args.db.is_file():
         raise SystemExit(f"no database at {args.db}")
     engine = sa.create_engine(f"sqlite:///file:{args.db}?mode=ro&uri=true")

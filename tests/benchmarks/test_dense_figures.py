@@ -54,3 +54,18 @@ def test_model_transfer_trains_both_variants_on_a_stored_run_and_scores_its_expl
         test = curve[-1]["test"][str(run_id)]
         assert test["trajectories"] == explored_count
         assert np.isfinite(test["realised_change_mean"]) and np.isfinite(test["imagined_change_mean"])
+
+
+def test_arm_summary_averages_an_arms_seeds_with_their_interval(explored, tmp_path):
+    from benchmarks.dense_figures import arm_summary, write_csv
+
+    engine = explored[0]
+    row = dense_rows(engine, finished_only=False)[0]
+    rows = [{**row, "seed": seed, "name": f"dev-{seed}-{arm}", "successes": wins}
+            for seed, arm, wins in ((10, "start", 1), (11, "start", 3), (10, "current", 0))]
+    write_csv(rows, tmp_path / "arms.csv")
+    summary = arm_summary(tmp_path / "arms.csv")
+    assert set(summary) == {"start", "current"} and summary["start"]["seeds"] == [10, 11]
+    wins = summary["start"]["successes"]
+    assert (wins.mean, wins.low, wins.high, wins.n) == (2.0, 1.0, 3.0, 2)
+    assert summary["current"]["successes"].n == 1
