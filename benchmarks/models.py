@@ -58,7 +58,9 @@ def measure_cem(config: WorldModelConfig, cem: CEMConfig = CEMConfig(), ensemble
     start = model.initial(1)
     precision = Precision.of(cem)
     if objective == "alan":
-        score_fn = alan(model, ChangeEnsemble(ensemble, config, device).eval(), start, precision=precision)
+        # The start is its own trajectory's s_0, which a change head with change_from_start reads (paper, small).
+        score_fn = alan(model, ChangeEnsemble(ensemble, config, device).eval(), start, precision=precision,
+                        origin=start)
     else:
         score_fn = latent_disagreement(model, LatentEnsemble(ensemble, config, device).eval(), start,
                                        precision=precision)
