@@ -99,15 +99,17 @@ class PaperRunBench:
 
     How the extrapolation goes (the loop's three phases, ``core.explore.loop``): the random phase's
     trajectories run alone; then the sampler waits for ``pretrain_updates``; then the explored
-    trajectories and the trainer's ``updates_per_trajectory`` updates per stored trajectory run side
-    by side, so that phase lasts as long as the slower of the two:
+    trajectories and the trainer's ``updates_per_trajectory`` updates per stored trajectory. The run is
+    timed under the preset's own schedule. Synchronous (the presets' default) the two take turns: the
+    sampler waits for the updates each stored trajectory owes, and the trainer for the next trajectory:
 
-        R·t_random + P·t_update + max(E·t_explore, E·k·t_update)
+        R·t_random + P·t_update + E·t_explore + E·k·t_update
 
-    with t_update one update's wall time beside the sampler (world model, ensemble, and the AWR step
-    every ``awr_every`` updates, amortised), and t_explore one explored trajectory's beside the trainer.
-    Both are measured while the other thread runs, so the machine's contention between them is in the
-    figures. The estimate leaves out checkpoints and the trainer's drain at the end (seconds).
+    Asynchronous (``schedule.synchronous=false``) they run side by side, so that phase lasts as long as
+    the slower of the two: ``max(E·t_explore, E·k·t_update)`` in place of the sum. t_update is one
+    update's wall time (world model, ensemble, and the AWR step every ``awr_every`` updates, amortised),
+    t_explore one explored trajectory's, each measured as the schedule runs them (beside the other thread
+    when asynchronous). The estimate leaves out checkpoints and the trainer's drain at the end (seconds).
     """
 
     preset: str = "paper"
@@ -132,7 +134,6 @@ def measure_paper_run(bench: PaperRunBench, work_dir: Path, lab_data_dir: Path) 
         "random_trajectories": bench.random_trajectories,
         "explore_trajectories": bench.explore_trajectories,
         "pretrain_updates": bench.pretrain_updates,
-        "synchronous": False,
     })
     trajectories: dict[int, dict[str, float]] = {}
     updates: list[dict[str, float]] = []
@@ -170,10 +171,12 @@ def measure_paper_run(bench: PaperRunBench, work_dir: Path, lab_data_dir: Path) 
     target = resolve(bench.extrapolate_to).schedule
     sampler_s = target.explore_trajectories * t_explore
     trainer_s = target.explore_trajectories * target.updates_per_trajectory * t_update
+    assert config.schedule.synchronous == target.synchronous, "time the schedule that is extrapolated to"
+    explore_phase_s = sampler_s + trainer_s if target.synchronous else max(sampler_s, trainer_s)
     figures: dict[str, float | str] = {
-        "paper_run_s": target.random_trajectories * t_random + target.pretrain_updates * t_update
-        + max(sampler_s, trainer_s),
+        "paper_run_s": target.random_trajectories * t_random + target.pretrain_updates * t_update + explore_phase_s,
         "paper_run_bound": "trainer" if trainer_s > sampler_s else "sampler",
+        "paper_run_schedule": "synchronous" if target.synchronous else "asynchronous",
         "paper_run_update_s": t_update,
         "paper_run_random_trajectory_s": t_random,
         "paper_run_explore_trajectory_s": t_explore,

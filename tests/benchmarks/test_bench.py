@@ -84,8 +84,11 @@ def test_bench_quick_json_has_every_named_figure(tmp_path, monkeypatch, capsys):
     assert figures["trajectory_preset"] == "smoke/alan"
     # The shortened run's parts, put together as PaperRunBench's docstring says, over the paper schedule.
     paper = resolve("paper").schedule
-    phase = max(paper.explore_trajectories * figures["paper_run_explore_trajectory_s"],
-                paper.explore_trajectories * paper.updates_per_trajectory * figures["paper_run_update_s"])
+    parts = (paper.explore_trajectories * figures["paper_run_explore_trajectory_s"],
+             paper.explore_trajectories * paper.updates_per_trajectory * figures["paper_run_update_s"])
+    # Synchronous (the paper preset's schedule) the sampler and trainer take turns; asynchronous, side by side.
+    phase = sum(parts) if paper.synchronous else max(parts)
+    assert figures["paper_run_schedule"] == ("synchronous" if paper.synchronous else "asynchronous")
     assert figures["paper_run_s"] == pytest.approx(paper.random_trajectories * figures["paper_run_random_trajectory_s"]
                                                    + paper.pretrain_updates * figures["paper_run_update_s"] + phase)
     assert figures["paper_run_bound"] in ("trainer", "sampler")
