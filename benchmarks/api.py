@@ -25,7 +25,9 @@ class ApiBench:
     """``clients`` operators. Closed loop: each sends ``requests_per_client`` ``PUT /api/trajectories/{id}/label``
     back to back over ``trajectories`` stored trajectories. Open loop: each sends ``open_rate_per_client``
     labels a second on a fixed schedule for ``open_seconds``, without and then with an exploration job
-    (``open_job_preset``, method ``alan``) writing trajectories in the server beside them."""
+    (``open_job_preset``, method ``alan``) writing trajectories in the server beside them. The job is asked
+    for ``open_job_trajectories`` so that it is still writing when the measurement ends (it is stopped then);
+    a job that finished early would leave the "with a job" figures measured without one, which fails."""
 
     clients: int = 50
     requests_per_client: int = 20
@@ -33,6 +35,7 @@ class ApiBench:
     open_rate_per_client: float = 2.0
     open_seconds: float = 15.0
     open_job_preset: str | None = "small"
+    open_job_trajectories: int = 10_000
     job_start_timeout_s: float = 300.0
     startup_timeout_s: float = 120.0
 
@@ -206,10 +209,10 @@ def _open_loop(bench: ApiBench, server: LiveServer, ids: list[int], operators: l
     return {**_figures(clients, prefix), f"{prefix}_offered_per_s": len(clients) * count / elapsed}
 
 
-def _start_job(server: LiveServer, preset: str, timeout: float) -> int:
+def _start_job(server: LiveServer, preset: str, trajectories: int, timeout: float) -> int:
     """Start an exploration run and wait until it has stored a trajectory (its job writes beside the clients)."""
     run = server.api("POST", "/runs", {"kitchen": "kitchen1", "target": "cabinet", "method": "alan",
-                                       "preset": preset, "seed": 0})[0]
+                                       "preset": preset, "seed": 0, "trajectories": trajectories})[0]
 
     def writing() -> bool:
         detail = server.api("GET", f"/runs/{run['id']}")
@@ -243,11 +246,14 @@ def _measure_api_labels(bench: ApiBench, work_dir: Path, url: str) -> dict[str, 
             figures.update(_open_loop(bench, server, ids, _add_operators(url, bench.clients, "idle"),
                                       "api_label_open_idle", seed=2))
             if bench.open_job_preset is not None:
-                run_id = _start_job(server, bench.open_job_preset, bench.job_start_timeout_s)
+                run_id = _start_job(server, bench.open_job_preset, bench.open_job_trajectories,
+                                    bench.job_start_timeout_s)
                 figures.update(_open_loop(bench, server, ids, _add_operators(url, bench.clients, "busy"),
                                           "api_label_open", seed=3))
+                status = server.api("GET", f"/runs/{run_id}")["status"]
+                assert status == "running", f"the exploration job was {status!r}, not running, when the measurement ended"
                 assert server.client is not None
                 stopped = server.client.post(f"/runs/{run_id}/stop")
-                assert stopped.status_code in (202, 409), stopped.text  # 409: the run has already finished
+                assert stopped.status_code == 202, stopped.text
         figures["api_server_peak_rss_mb"] = server.peak_rss_mb()
     return figures

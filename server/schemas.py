@@ -322,6 +322,8 @@ class ReproduceParams(_Strict):
     targets: list[Target] | None = Field(default=None, min_length=1, max_length=6)
     methods: list[Method] | None = Field(default=None, min_length=1, max_length=5)
     seeds: int | None = Field(default=None, ge=1, le=16)
+    first_seed: int | None = Field(default=None, ge=0, le=2**31 - 17,
+                                   description="the first seed (0 by default): seeds first_seed .. first_seed + seeds - 1")
     trajectories: int | None = Field(default=None, ge=1, le=10_000)
     features: Features | None = None
     name: str | None = Field(default=None, pattern=r"^[A-Za-z0-9_-]{1,64}$",

@@ -43,12 +43,14 @@ class RunKey:
 class ReproduceConfig:
     """What to reproduce: every target x method x seed explored at ``preset`` (``trajectories`` total per
     run, the preset's otherwise), then, with ``reach``, each run reaches its object's captured goal (top
-    2 x 5 trials, goal features ``features``)."""
+    2 x 5 trials, goal features ``features``). The seeds are ``first_seed`` .. ``first_seed + seeds - 1``, so
+    that a grid too long for one machine's session can be run in slices of seeds that each finish."""
 
     preset: str = "small"
     targets: tuple[str, ...] = ("cabinet", "knife")
     methods: tuple[str, ...] = catalog().method_names
     seeds: int = 2
+    first_seed: int = 0
     trajectories: int | None = None
     features: str = "tcn"
     device: str | None = None
@@ -61,11 +63,12 @@ class ReproduceConfig:
         unknown = [method for method in self.methods if method not in known]
         assert not unknown, f"unknown methods {unknown}; known: {sorted(known)}"
         assert self.seeds >= 1, self.seeds
+        assert 0 <= self.first_seed and self.first_seed + self.seeds <= 2**31, (self.first_seed, self.seeds)
         assert self.targets and self.methods, (self.targets, self.methods)
 
     def keys(self) -> list[RunKey]:
         """Runs in the order they are explored: object by object, then seed, then method."""
-        return [RunKey(target, method, seed) for target in self.targets for seed in range(self.seeds)
+        return [RunKey(target, method, seed) for target in self.targets for seed in range(self.first_seed, self.first_seed + self.seeds)
                 for method in self.methods]
 
     def identity(self) -> dict[str, Any]:

@@ -30,7 +30,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--targets", nargs="+", default=list(TARGET_ORDER), help="objects (default: all six)")
     parser.add_argument("--methods", nargs="+", default=list(offered.method_names),
                         choices=offered.method_names)
-    parser.add_argument("--seeds", type=int, default=2, help="seeds per object and method (0 .. N-1)")
+    parser.add_argument("--seeds", type=int, default=2, help="seeds per object and method (0 .. N-1, or from --first-seed)")
+    parser.add_argument("--first-seed", type=int, default=0, metavar="K",
+                        help="the first seed: seeds K .. K+N-1 (a slice of a grid, its runs keyed by their seeds)")
     parser.add_argument("--trajectories", type=int, default=None, help="total trajectories per run (preset's)")
     parser.add_argument("--features", default="tcn", help="goal features phi for reaching (tcn, world_model, pixels)")
     parser.add_argument("--device", default=None, help="torch device (CUDA when present, CPU otherwise)")
@@ -76,7 +78,7 @@ def _config(args: argparse.Namespace) -> Any:
 
     try:
         return ReproduceConfig(preset=args.preset, targets=tuple(args.targets), methods=tuple(args.methods),
-                               seeds=args.seeds, trajectories=args.trajectories, features=args.features,
+                               seeds=args.seeds, first_seed=args.first_seed, trajectories=args.trajectories, features=args.features,
                                device=args.device, reach=args.reach)
     except (AssertionError, KeyError) as error:
         raise SystemExit(f"alan reproduce: {error}") from error

@@ -43,7 +43,7 @@ if TYPE_CHECKING:
     from server.services.cluster import RayCluster
 
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
-PARAMETERS = {"preset", "targets", "methods", "seeds", "trajectories", "features", "name", "reach", "ray"}
+PARAMETERS = {"preset", "targets", "methods", "seeds", "first_seed", "trajectories", "features", "name", "reach", "ray"}
 """What a "reproduce" job accepts; the output folder is always under the lab's data directory."""
 
 
@@ -62,6 +62,7 @@ def reproduce_config(params: dict[str, Any]) -> Any:
             targets=tuple(params.get("targets", defaults.targets)),
             methods=tuple(params.get("methods", defaults.methods)),
             seeds=int(params.get("seeds", defaults.seeds)),
+            first_seed=int(params.get("first_seed", defaults.first_seed)),
             trajectories=params.get("trajectories"),
             features=str(params.get("features", defaults.features)),
             reach=bool(params.get("reach", defaults.reach)),

@@ -117,7 +117,12 @@ def test_reproduce_job_parameters_are_validated():
 
     config = reproduce_config({"preset": "smoke", "targets": ["knife"], "methods": ["alan"], "seeds": 1})
     assert config.keys()[0].name == "knife/alan/seed0"
-    for params in ({"targets": ["sink"]}, {"methods": ["dqn"]}, {"seeds": 0}, {"out": "/etc"}):
+    # A slice of a grid: seeds 1 and 2 only, keyed by their own seeds (so its rows merge beside seed 0's).
+    sliced = reproduce_config({"preset": "smoke", "targets": ["knife"], "methods": ["alan", "lexa"], "seeds": 2,
+                               "first_seed": 1})
+    assert [key.name for key in sliced.keys()] == ["knife/alan/seed1", "knife/lexa/seed1", "knife/alan/seed2",
+                                                   "knife/lexa/seed2"]
+    for params in ({"targets": ["sink"]}, {"methods": ["dqn"]}, {"seeds": 0}, {"out": "/etc"}, {"first_seed": -1}):
         with pytest.raises(ValueError):
             reproduce_config(params)
 
