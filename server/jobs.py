@@ -74,6 +74,7 @@ class JobContext:
     lab: JobResources
     bus: EventBus
     ledger: JobLedger
+    operator: str | None = None  # who submitted the job (what it creates is attributed to them)
     _stop: threading.Event = field(default_factory=threading.Event)
     _stop_reason: str = "cancel"
     _last_write: float = 0.0
@@ -176,8 +177,9 @@ class JobManager:
         self._heartbeat_thread.start()
         return [job_id for job_id, _ in interrupted]
 
-    def submit(self, kind: str, params: dict[str, Any], run_id: int | None = None) -> int:
-        """Queue a job of a registered kind; returns its id."""
+    def submit(self, kind: str, params: dict[str, Any], run_id: int | None = None, operator: str | None = None) -> int:
+        """Queue a job of a registered kind; returns its id. ``operator`` names who submitted it (recorded with
+        the job; None from the command line)."""
         if kind not in JOB_KINDS:
             raise KeyError(f"unknown job kind {kind!r}; known: {sorted(JOB_KINDS)}")
         assert self._executor is not None and not self._closing.is_set(), "the job manager is not running"
@@ -187,9 +189,10 @@ class JobManager:
                 busy = self._live_job_of_run(run_id)
                 if busy is not None:
                     raise RunBusy(f"run {run_id} already has live job {busy}")
-            job_id = self._ledger.create(kind, params, run_id, run_state=Status.QUEUED if job_kind.owns_run else None)
+            job_id = self._ledger.create(kind, params, run_id, run_state=Status.QUEUED if job_kind.owns_run else None,
+                                         operator=operator)
             context = JobContext(job_id=job_id, kind=kind, run_id=run_id, params=params, lab=self._lab,
-                                 bus=self._bus, ledger=self._ledger)
+                                 bus=self._bus, ledger=self._ledger, operator=operator)
             self._contexts[job_id] = context
             self._futures[job_id] = self._executor.submit(self._execute, job_kind, context)
         self._bus.publish("job", {"job_id": job_id, "kind": kind, "run_id": run_id, "status": "queued"})

@@ -22,9 +22,10 @@ class JobLedger:
     def __init__(self, sessions: sessionmaker[Session]) -> None:
         self._sessions = sessions
 
-    def create(self, kind: str, params: dict[str, Any], run_id: int | None, run_state: Status | None) -> int:
+    def create(self, kind: str, params: dict[str, Any], run_id: int | None, run_state: Status | None,
+               operator: str | None = None) -> int:
         with self._sessions.begin() as session:
-            job = Job(kind=kind, params=params, run_id=run_id, status=Status.QUEUED, message="queued")
+            job = Job(kind=kind, params=params, run_id=run_id, status=Status.QUEUED, message="queued", operator=operator)
             session.add(job)
             if run_state is not None and run_id is not None:
                 _set_run(session, run_id, run_state)

@@ -154,6 +154,8 @@ class RunPublic(_Public):
     robots: int = 0
     """Robots of a sampling fleet (``alan explore --robots N``) that stored its trajectories; 0 when the run's own
     sampler did."""
+    operator: str | None = None
+    """The operator who created the run (null: from the command line, or stored before runs recorded it)."""
     created_at: datetime
     started_at: datetime | None
     finished_at: datetime | None
@@ -279,6 +281,8 @@ class GoalPublic(_Public):
     kitchen: str
     target: str
     source: str
+    operator: str | None = None
+    """The operator who uploaded or captured it (null: from the command line, or stored before goals recorded it)."""
     created_at: datetime
 
 
@@ -366,6 +370,8 @@ class JobPublic(_Public):
     progress: float
     message: str
     error: str | None
+    operator: str | None = None
+    """The operator who submitted the job (null: from the command line or the lab itself)."""
     created_at: datetime
     started_at: datetime | None
     finished_at: datetime | None

@@ -31,6 +31,7 @@ def run_reach_job(context: JobContext) -> dict[str, Any]:
         progress=context.progress,
         should_stop=context.should_stop,
         replace=True,
+        operator=context.operator,
     )
     return jsonable(summary)
 

@@ -24,7 +24,8 @@ def run_reproduce_job(context: JobContext) -> dict[str, Any]:
     lab = context.lab
     summary = run_reproduction(lab.engine, lab.data_dir, config, lab.data_dir / "reproductions" / name,
                                progress=context.progress, should_stop=context.should_stop,
-                               cluster=job_cluster(context.params, lab.settings.ray_address))
+                               cluster=job_cluster(context.params, lab.settings.ray_address),
+                               operator=context.operator)
     return jsonable(summary)
 
 

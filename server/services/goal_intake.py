@@ -24,7 +24,8 @@ def check_target(kitchen: str, target: str) -> None:
         raise Unprocessable(f"target {target!r} is not in {kitchen}; choose one of {', '.join(targets)}")
 
 
-def store_upload(lab: Lab, kitchen: str, target: str, data: bytes, content_type: str | None, name: str) -> Goal:
+def store_upload(lab: Lab, kitchen: str, target: str, data: bytes, content_type: str | None, name: str,
+                 operator: str | None = None) -> Goal:
     """Store an uploaded goal image after the lab's checks: TooLarge over the byte or pixel cap,
     UnsupportedMedia for a type the lab does not read, Unprocessable for a corrupt image or a wrong target."""
     check_target(kitchen, target)
@@ -32,24 +33,25 @@ def store_upload(lab: Lab, kitchen: str, target: str, data: bytes, content_type:
     if len(data) > settings.max_upload_bytes:
         raise TooLarge(f"the upload is over the limit of {settings.max_upload_bytes} bytes")
     image = decode_goal_upload(data, content_type, settings.max_upload_pixels, settings.policy_image_size)
-    return _store(lab, kitchen, target, "uploaded", image, name)
+    return _store(lab, kitchen, target, "uploaded", image, name, operator)
 
 
-def store_capture(lab: Lab, kitchen: str, target: str, seed: int = 0, name: str = "") -> Goal:
+def store_capture(lab: Lab, kitchen: str, target: str, seed: int = 0, name: str = "", operator: str | None = None) -> Goal:
     """Reset the kitchen, let the scripted expert reach the target's goal state, store that frame with
     the object and simulator state; Unprocessable when the expert does not get there."""
     with lab.sessions() as session:
-        return capture(session, kitchen, target, lab.settings.policy_image_size, seed, name)
+        return capture(session, kitchen, target, lab.settings.policy_image_size, seed, name, operator)
 
 
 def _store(lab: Lab, kitchen: str, target: str, source: Literal["uploaded", "captured"], image: np.ndarray, name: str,
-           object_state: list[float] | None = None, sim_state: bytes | None = None) -> Goal:
+           operator: str | None) -> Goal:
     with lab.sessions() as session:
         return crud.create_goal(session, kitchen=kitchen, target=target, source=source, image_png=encode_png(image),
-                                name=name, object_state=object_state, sim_state=sim_state)
+                                name=name, operator=operator)
 
 
-def capture(session: Session, kitchen: str, target: str, size: int, seed: int = 0, name: str = "") -> Goal:
+def capture(session: Session, kitchen: str, target: str, size: int, seed: int = 0, name: str = "",
+            operator: str | None = None) -> Goal:
     """``store_capture`` at ``size`` x ``size`` into ``session``: how ``alan reach --goal capture`` and a
     reproduction capture a goal at their run's image size."""
     from core.goals import capture_goal
@@ -62,7 +64,8 @@ def capture(session: Session, kitchen: str, target: str, size: int, seed: int = 
     goal = captured.goal
     object_state = [float(value) for value in np.asarray(goal.object_state).ravel()]
     return crud.create_goal(session, kitchen=kitchen, target=target, source="captured", image_png=encode_png(goal.image),
-                            name=name or goal.name, object_state=object_state, sim_state=array_bytes(captured.sim_state))
+                            name=name or goal.name, object_state=object_state, sim_state=array_bytes(captured.sim_state),
+                            operator=operator)
 
 
 def store_image(session: Session, data: bytes, kitchen: str, target: str, size: int, name: str = "") -> Goal:

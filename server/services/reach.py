@@ -34,8 +34,9 @@ class StoreTrialSink:
     gets its GoalTrial row (run_id = the source run, whose method the results table reports).
     """
 
-    def __init__(self, engine: sa.Engine, store: TrajectoryStore, total: int) -> None:
+    def __init__(self, engine: sa.Engine, store: TrajectoryStore, total: int, operator: str | None = None) -> None:
         self.sessions = session_factory(engine)
+        self.operator = operator  # the companion run is attributed to whoever asked for the reaching
         self.store = store
         self.total = total
         self.reach_run_id: int | None = None
@@ -65,7 +66,7 @@ class StoreTrialSink:
                 session, kitchen=run.kitchen, target=run.target, method=run.method,
                 preset=source.preset if source is not None else "", seed=run.seed,
                 config={"reach": {"source_run": run.run_id, "goal_id": goal.goal_id}},
-                name=f"reach goal {goal.goal_id} with run {run.run_id}",
+                name=f"reach goal {goal.goal_id} with run {run.run_id}", operator=self.operator,
             )
             crud.update_run(session, reach.id, status="running")
             return reach.id
@@ -82,7 +83,7 @@ def goal_spec_from_row(goal: Goal, size: int) -> GoalSpec:
 
 def reach_stored_goal(engine: sa.Engine, data_dir: Path, goal_id: int, run_id: int, config: ReachConfig | None = None,
                       progress: ProgressCallback | None = None, should_stop: Callable[[], bool] | None = None,
-                      device: str | None = None, replace: bool = False) -> dict[str, Any]:
+                      device: str | None = None, replace: bool = False, operator: str | None = None) -> dict[str, Any]:
     """Reach stored goal ``goal_id`` with run ``run_id`` (its folder under ``data_dir``): load both, run
     ``core.goals.run_reach`` into the store. Raises ValueError when the goal belongs to another kitchen or
     already has trials with this run (unless ``replace``, which deletes those trial rows first),
@@ -96,7 +97,7 @@ def reach_stored_goal(engine: sa.Engine, data_dir: Path, goal_id: int, run_id: i
         raise ValueError(f"goal {goal_id} is in {goal_row.kitchen}, run {run_id} explored {run.kitchen}")
     goal = goal_spec_from_row(goal_row, run.trajectories[0][1].frames.shape[1] if run.trajectories else 128)
     config = config or ReachConfig()
-    sink = StoreTrialSink(engine, store, config.trials)
+    sink = StoreTrialSink(engine, store, config.trials, operator)
     try:
         summary = run_reach(goal, run, sink, config, progress, should_stop)
     except Cancelled:

@@ -97,7 +97,7 @@ def run_reproduction(engine: sa.Engine, data_dir: Path, config: ReproduceConfig,
                      progress: ProgressCallback | None = None, run_progress: ProgressCallback | None = None,
                      should_stop: Callable[[], bool] | None = None,
                      results: Path | None = None, goal_results: Path | None = None,
-                     cluster: RayCluster | None = None) -> dict[str, Any]:
+                     cluster: RayCluster | None = None, operator: str | None = None) -> dict[str, Any]:
     """Explore every run of ``config`` (a ``core.reproduce.ReproduceConfig``), reach each object's goal with
     each run (unless ``config.reach`` is off), and write the report into ``out_dir``; what the manifest
     marks finished is skipped. ``results`` names a CSV (``docs/results/exploration.csv``) that gets one
@@ -112,12 +112,14 @@ def run_reproduction(engine: sa.Engine, data_dir: Path, config: ReproduceConfig,
     writing to the same store, whose URL the tasks open; ``run_progress`` then hears nothing of the
     explorations (each run's progress is in the store). Reaching stays in this process: it trains each
     kitchen's goal features once, into the data directory, which parallel tasks would race to write.
+
+    The runs and goals it creates are attributed to ``operator`` (who started the job; None from the command line).
     """
     from core.reproduce import Manifest, write_report
 
     out_dir = Path(out_dir)
     stages = _Stages(engine, data_dir, config, Manifest.open(out_dir, config), progress, run_progress, should_stop,
-                     results, goal_results)
+                     results, goal_results, operator)
     stages.emit({"kind": "reproduce", "stage": "start", "done": 0, "total": stages.total})
     if cluster is None:
         stages.explore_all()
@@ -139,8 +141,9 @@ class _Stages:
     def __init__(self, engine: sa.Engine, data_dir: Path, config: ReproduceConfig, manifest: Manifest,
                  progress: ProgressCallback | None, run_progress: ProgressCallback | None,
                  should_stop: Callable[[], bool] | None, results: Path | None = None,
-                 goal_results: Path | None = None) -> None:
+                 goal_results: Path | None = None, operator: str | None = None) -> None:
         self.engine, self.data_dir, self.config, self.manifest = engine, data_dir, config, manifest
+        self.operator = operator
         self.results, self.goal_results = results, goal_results
         self.emit = progress or (lambda event: None)
         self.inner = run_progress or (lambda event: None)
@@ -237,7 +240,8 @@ class _Stages:
         run_config = explore_config(self.config.preset, key.kitchen, key.target, key.method, seed=key.seed,
                                     trajectories=self.config.trajectories, device=self.config.device)
         with self.sessions() as session:
-            return RunEntry(run_id=create_run(session, run_config.to_dict(), f"reproduce {key.name}").id)
+            return RunEntry(run_id=create_run(session, run_config.to_dict(), f"reproduce {key.name}",
+                                              self.operator).id)
 
     def _explore(self, store: TrajectoryStore, key: RunKey, run_id: int, envs: dict[tuple, AlanKitchenEnv]) -> None:
         from core.kitchen import AlanKitchenEnv
@@ -267,12 +271,12 @@ class _Stages:
                     run = crud.get_run(session, entry.run_id)
                     assert run is not None, f"the manifest's run {entry.run_id} is in the store"
                     size = run.config["env"]["image_size"]
-                self.manifest.goals[key.target] = _goal_for(self.sessions, key.target, size)
+                self.manifest.goals[key.target] = _goal_for(self.sessions, key.target, size, self.operator)
                 self.manifest.save()
             reach = ReachConfig(features=self.config.features, seed=key.seed)
             reach_stored_goal(self.engine, self.data_dir, self.manifest.goals[key.target], entry.run_id, reach,
                               progress=self._reporter(key.name), should_stop=self.should_stop,
-                              device=self.config.device, replace=True)
+                              device=self.config.device, replace=True, operator=self.operator)
             entry.reached = True
             self.manifest.save()
             if self.goal_results is not None:
@@ -282,7 +286,7 @@ class _Stages:
             self.finished("reach", key, skipped=False)
 
 
-def _goal_for(sessions: sessionmaker[Session], target: str, image_size: int) -> int:
+def _goal_for(sessions: sessionmaker[Session], target: str, image_size: int, operator: str | None = None) -> int:
     """Capture ``target``'s goal with the scripted expert (first seed that reaches it) and store it."""
     from core.reproduce import kitchen_of
 
@@ -291,7 +295,7 @@ def _goal_for(sessions: sessionmaker[Session], target: str, image_size: int) -> 
         try:
             with sessions() as session:
                 return capture(session, kitchen_of(target), target, image_size, seed,
-                                    name=f"{target} (reproduce)").id
+                               name=f"{target} (reproduce)", operator=operator).id
         except Unprocessable as error:
             failures.append(error.detail)
     raise RuntimeError(f"no goal for {target}: {'; '.join(failures)}")

@@ -24,7 +24,8 @@ def resolve_config(preset: str, kitchen: str, target: str, method: str, seed: in
     return explore_config(preset, kitchen, target, method, seed=seed, trajectories=trajectories).to_dict()
 
 
-def create_run(session: Session, config: dict[str, Any], name: str) -> Run:
+def create_run(session: Session, config: dict[str, Any], name: str, operator: str | None = None) -> Run:
+    """A queued run of ``config``, attributed to ``operator`` (None from the command line)."""
     return crud.create_run(
         session,
         kitchen=config["kitchen"],
@@ -34,6 +35,7 @@ def create_run(session: Session, config: dict[str, Any], name: str) -> Run:
         seed=config["seed"],
         config=config,
         name=name,
+        operator=operator,
     )
 
 

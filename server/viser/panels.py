@@ -221,7 +221,7 @@ class OperatorPanels:
                 seeds=seeds,
             )
             with self.lab.sessions() as session:
-                run_ids = [run.id for run in create_runs(session, self.lab, request)]
+                run_ids = [run.id for run in create_runs(session, self.lab, request, operator)]
         except (ValueError, ValidationError) as error:
             self.say(f"Not started: {error}")
             return []
@@ -295,7 +295,7 @@ class OperatorPanels:
         content_type = by_suffix.get(suffix, f"application/x-{suffix}")
         try:
             # The column (and the API's form field) hold 128 characters; a browser's file name may be longer.
-            goal = store_upload(self.lab, self.view.kitchen, target, content, content_type, name[:128])
+            goal = store_upload(self.lab, self.view.kitchen, target, content, content_type, name[:128], operator)
         except (TooLarge, Unprocessable, UnsupportedMedia) as error:
             self.say(f"Goal refused ({error.status}): {error.detail}")
             return None
@@ -316,7 +316,7 @@ class OperatorPanels:
             return None
         self.say(f"Capturing a {target} goal…")
         try:
-            goal = store_capture(self.lab, self.view.kitchen, target)
+            goal = store_capture(self.lab, self.view.kitchen, target, operator=operator)
         except Unprocessable as error:
             self.say(f"Capture failed ({error.status}): {error.detail}")
             return None

@@ -33,8 +33,10 @@ def create_goal(
     name: str = "",
     object_state: list[float] | None = None,
     sim_state: bytes | None = None,
+    operator: str | None = None,
 ) -> Goal:
-    """A new goal; a captured one should carry the target object's state and the simulator snapshot."""
+    """A new goal; a captured one should carry the target object's state and the simulator snapshot.
+    ``operator`` names who uploaded or captured it (None from the command line)."""
     if source not in ("uploaded", "captured"):
         raise ValueError(f"goal source must be 'uploaded' or 'captured', not {source!r}")
     goal = Goal(
@@ -45,6 +47,7 @@ def create_goal(
         name=name,
         object_state=object_state,
         sim_state=sim_state,
+        operator=operator,
     )
     session.add(goal)
     session.commit()

@@ -14,10 +14,12 @@ LIVE = (Status.QUEUED, Status.RUNNING)
 
 
 def create_job(
-    session: Session, kind: str, params: dict[str, Any] | None = None, run_id: int | None = None
+    session: Session, kind: str, params: dict[str, Any] | None = None, run_id: int | None = None,
+    operator: str | None = None,
 ) -> Job:
-    """A new queued job of ``kind`` (explore, reach, segmenter...), optionally owning a run."""
-    job = Job(kind=kind, params=params or {}, run_id=run_id, status=Status.QUEUED, message="queued")
+    """A new queued job of ``kind`` (explore, reach, segmenter...), optionally owning a run; ``operator``
+    names who submitted it."""
+    job = Job(kind=kind, params=params or {}, run_id=run_id, status=Status.QUEUED, message="queued", operator=operator)
     session.add(job)
     session.commit()
     return job

@@ -35,8 +35,9 @@ def create_run(
     seed: int = 0,
     config: dict[str, Any] | None = None,
     name: str = "",
+    operator: str | None = None,
 ) -> Run:
-    """A new queued run."""
+    """A new queued run; ``operator`` names who created it (None from the command line)."""
     run = Run(
         kitchen=kitchen,
         target=target,
@@ -45,6 +46,7 @@ def create_run(
         seed=seed,
         config=config or {},
         name=name,
+        operator=operator,
         status=Status.QUEUED,
     )
     session.add(run)

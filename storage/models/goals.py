@@ -29,6 +29,8 @@ class Goal(Base):
     image_png: Mapped[bytes]
     object_state: Mapped[list[Any] | None] = mapped_column(sa.JSON)
     sim_state: Mapped[bytes | None]
+    # Who uploaded or captured it: an operator's name (None from the command line or for older rows).
+    operator: Mapped[str | None] = mapped_column(sa.String(64), index=True)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
 
     trials: Mapped[list[GoalTrial]] = relationship(

@@ -28,6 +28,8 @@ class Run(Base):
     status: Mapped[Status] = mapped_column(status_type(), default=Status.QUEUED, index=True)
     progress: Mapped[float] = mapped_column(default=0.0)
     error: Mapped[str | None] = mapped_column(sa.Text)
+    # Who created it: an operator's name (None from the command line, or for rows older than the column).
+    operator: Mapped[str | None] = mapped_column(sa.String(64), index=True)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
     started_at: Mapped[datetime | None]
@@ -77,6 +79,8 @@ class Job(Base):
     progress: Mapped[float] = mapped_column(default=0.0)
     message: Mapped[str] = mapped_column(sa.String(256), default="")
     error: Mapped[str | None] = mapped_column(sa.Text)
+    # Who submitted it (started, resumed, reached, exported...): an operator's name, None from the command line.
+    operator: Mapped[str | None] = mapped_column(sa.String(64), index=True)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     started_at: Mapped[datetime | None]
     finished_at: Mapped[datetime | None]

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from server.auth import FIRST_OPERATOR
 from tests.server.conftest import lab_client
 
 from .conftest import read_events
@@ -33,6 +34,7 @@ def test_a_smoke_exploration_end_to_end(explorable, auth):
         assert run["status"] == "queued" and run["total_trajectories"] == 4 and run["job_id"] is None
         started = client.post(f"/api/runs/{run['id']}/start", headers=auth)
         assert started.status_code == 202 and started.json()["kind"] == "explore"
+        assert run["operator"] == started.json()["operator"] == FIRST_OPERATOR
         run["job_id"] = started.json()["id"]
         assert client.post(f"/api/runs/{run['id']}/start", headers=auth).status_code == 409
         events = read_events(client, auth, run["job_id"])
@@ -77,6 +79,10 @@ def test_a_smoke_exploration_end_to_end(explorable, auth):
         (reach_job,) = started.json()["job_ids"]
         events = read_events(client, auth, reach_job)
         assert events[-1][1]["status"] == "finished", events[-1]
+        # The goal, the reach job and the run that holds the trials are the operator's.
+        reached = client.get(f"/api/jobs/{reach_job}").json()
+        companion = client.get(f"/api/runs/{reached['result']['reach_run_id']}").json()
+        assert goal.json()["operator"] == reached["operator"] == companion["operator"] == FIRST_OPERATOR
         (trial,) = client.get("/api/reach", params={"goal_id": goal.json()["id"]}).json()
         assert trial["run_id"] == run["id"] and trial["trajectory_id"] is not None
         assert trial["oracle_success"] is None, "an uploaded goal is judged by operators"

@@ -24,7 +24,7 @@ def test_migrated_database_matches_models(engine):
     with engine.connect() as connection:
         context = MigrationContext.configure(connection, opts={"compare_type": True})
         assert compare_metadata(context, Base.metadata) == []
-        assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").scalar_one() == "0002"
+        assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").scalar_one() == HEAD == "0003"
 
 
 def test_upgrade_twice_is_a_no_op(engine):
@@ -128,6 +128,35 @@ def test_the_robot_migration_copies_each_weights_version_out_of_info(tmp_path):
     with engine.connect() as connection:
         rows = connection.exec_driver_sql('SELECT "index", robot, weights_version FROM trajectories ORDER BY "index"').all()
     assert [tuple(row) for row in rows] == [(0, None, 3), (1, None, None)]
+    engine.dispose()
+
+
+def test_the_attribution_migration_keeps_older_rows_with_no_operator(tmp_path):
+    """0003 adds ``operator`` to runs, goals and jobs; what was stored under 0002 keeps NULL (never recorded)."""
+    engine = make_engine(f"sqlite:///{tmp_path / 'old.db'}")
+    upgrade(engine, "0002")
+    now = "2026-12-18 00:00:00"
+    with engine.begin() as connection:
+        connection.exec_driver_sql(
+            "INSERT INTO runs (name, kitchen, target, method, preset, seed, config, status, progress, created_at, "
+            f"updated_at) VALUES ('old', 'kitchen1', 'cabinet', 'alan', 'smoke', 0, '{{}}', 'finished', 1, '{now}', '{now}')")
+        connection.exec_driver_sql(
+            "INSERT INTO goals (name, kitchen, target, source, image_png, created_at) "
+            f"VALUES ('door', 'kitchen1', 'cabinet', 'uploaded', x'00', '{now}')")
+        connection.exec_driver_sql(
+            "INSERT INTO jobs (kind, params, run_id, status, progress, message, created_at) "
+            f"VALUES ('explore', '{{}}', 1, 'finished', 1, 'done', '{now}')")
+    upgrade(engine)
+    with engine.connect() as connection:
+        for table in ("runs", "goals", "jobs"):
+            assert connection.exec_driver_sql(f"SELECT id, operator FROM {table}").all() == [(1, None)], table
+            indexes = {index["name"] for index in sa.inspect(connection).get_indexes(table)}
+            assert f"ix_{table}_operator" in indexes, table
+    command.downgrade(alembic_config(engine), "0002")  # and back, the rows kept
+    with engine.connect() as connection:
+        for table in ("runs", "goals", "jobs"):
+            assert "operator" not in {column["name"] for column in sa.inspect(connection).get_columns(table)}, table
+            assert connection.exec_driver_sql(f"SELECT count(*) FROM {table}").scalar_one() == 1, table
     engine.dispose()
 
 

@@ -108,6 +108,7 @@ def test_create_runs_and_open_a_run_page(explorable_data):
 
         # Progress arrives on the event stream and moves the bar without a reload.
         row_selector = f"#runs-table tr[data-run='{run_id}']"
+        assert page.text_content(f"{row_selector} td.operator") == runs[0]["operator"] == "operator"
         page.wait_for_function(
             f"document.querySelector('#runs-table tr[data-run=\"{run_id}\"] progress').value > 0", polling=200, timeout=240_000)
         # The run's page, opened while it runs, follows it live: its status and bar move on their own.

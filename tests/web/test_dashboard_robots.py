@@ -49,6 +49,7 @@ def test_a_fleet_runs_robots_show_in_the_runs_table_and_on_its_page(tmp_path):
         page.wait_for_selector(f"#runs-table tr[data-run='{fleet}'] td.robots")
         assert page.text_content(f"#runs-table tr[data-run='{fleet}'] td.robots") == "2"
         assert page.text_content(f"#runs-table tr[data-run='{plain}'] td.robots") == "–"
+        assert page.text_content(f"#runs-table tr[data-run='{plain}'] td.operator") == "–", "stored with no operator"
         headers = page.eval_on_selector_all("#runs-table th", "(cells) => cells.map((cell) => cell.textContent)")
         assert "robots" in headers
 

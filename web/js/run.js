@@ -60,7 +60,8 @@ export class RunPage {
     document.getElementById("run-progress").value = run.progress;
     document.getElementById("run-counts").textContent =
       `${run.trajectory_count} / ${run.total_trajectories} trajectories · oracle successes ${run.success_count} · ` +
-      `human successes ${run.human_success_count} (${run.labelled_count} labelled) · preset ${run.preset}`;
+      `human successes ${run.human_success_count} (${run.labelled_count} labelled) · preset ${run.preset}` +
+      (run.operator ? ` · created by ${run.operator}` : "");
     const actions = [];
     if (["queued", "created"].includes(run.status)) actions.push(["start", "start"]);
     if (run.status === "running") actions.push(["stop", "stop"]);

@@ -212,6 +212,7 @@ export class RunsPage {
         element("td", {}, run.method),
         element("td", {}, String(run.seed)),
         element("td", {}, run.preset),
+        element("td", { class: "operator" }, run.operator || "–"),
         element("td", { class: `status-${run.status}`, title: run.error || "" }, run.status),
         element("td", {}, bar),
         element("td", { class: "elapsed" }, duration(times.elapsed)),

@@ -22,7 +22,7 @@ def start_export(body: ExportCreate, session: ReadSessionDep, lab: LabDep, opera
     422 for repeated ids, a goal-reaching run, runs of different image sizes or nothing stored yet."""
     snapshot(session, body.runs)
     session.rollback()
-    job_id = lab.jobs.submit("export_lerobot", body.model_dump(exclude_none=True))
+    job_id = lab.jobs.submit("export_lerobot", body.model_dump(exclude_none=True), operator=operator.name)
     with lab.read_sessions() as reader:
         job = crud.get_job(reader, job_id)
         assert job is not None

@@ -34,14 +34,16 @@ async def upload_goal(
     """
     intake.check_target(kitchen, target)
     data = await service.read_capped(file, lab.settings.max_upload_bytes)
-    goal = await run_in_threadpool(intake.store_upload, lab, kitchen, target, data, file.content_type, name)
+    goal = await run_in_threadpool(intake.store_upload, lab, kitchen, target, data, file.content_type, name,
+                                   operator.name)
     return GoalPublic.model_validate(goal)
 
 
 @router.post("/capture", response_model=GoalPublic, status_code=status.HTTP_201_CREATED)
 def capture(body: GoalCaptureBody, lab: LabDep, operator: OperatorDep) -> GoalPublic:
     """Reset the kitchen, let the scripted expert reach the target's goal state, keep that frame."""
-    return GoalPublic.model_validate(intake.store_capture(lab, body.kitchen, body.target, seed=body.seed, name=body.name))
+    return GoalPublic.model_validate(intake.store_capture(lab, body.kitchen, body.target, seed=body.seed, name=body.name,
+                                                                  operator=operator.name))
 
 
 @router.get("", response_model=list[GoalPublic])

@@ -53,7 +53,7 @@ def start_job(body: JobCreate, lab: LabDep, operator: OperatorDep) -> JobPublic:
             check(params, lab.settings)
         except ValueError as error:
             raise Unprocessable(str(error)) from error
-    job_id = lab.jobs.submit(body.kind, params)
+    job_id = lab.jobs.submit(body.kind, params, operator=operator.name)
     with lab.read_sessions() as session:
         return JobPublic.model_validate(_get_job(session, job_id))
 

@@ -24,7 +24,8 @@ def start_reach(body: ReachCreate, session: ReadSessionDep, lab: LabDep, operato
     check_reachable(session, body.goal_id, run_ids)
     session.rollback()
     params = body.model_dump(exclude={"run_ids"})
-    return JobsStarted(job_ids=[lab.jobs.submit("reach", params, run_id=run_id) for run_id in run_ids])
+    return JobsStarted(job_ids=[lab.jobs.submit("reach", params, run_id=run_id, operator=operator.name)
+                                for run_id in run_ids])
 
 
 @router.get("", response_model=list[GoalTrialPublic])

@@ -51,9 +51,9 @@ def publish(session, runs: Sequence[Run]) -> list[RunPublic]:
     ]
 
 
-def _start(lab: Lab, run_id: int) -> JobPublic:
-    """Queue the run's exploration job; the job as the API shows it."""
-    job_id = launch.start_exploration(lab, run_id)
+def _start(lab: Lab, run_id: int, operator: str) -> JobPublic:
+    """Queue the run's exploration job for ``operator``; the job as the API shows it."""
+    job_id = launch.start_exploration(lab, run_id, operator=operator)
     with lab.read_sessions() as reader:
         return JobPublic.model_validate(reader.get_one(Job, job_id))
 
@@ -61,7 +61,7 @@ def _start(lab: Lab, run_id: int) -> JobPublic:
 @router.post("", response_model=list[RunPublic], status_code=status.HTTP_201_CREATED, responses=errors(409))
 def create_runs(body: RunCreateBody, session: SessionDep, lab: LabDep, operator: OperatorDep) -> list[RunPublic]:
     """One run per (method, seed); with ``start`` (the default) each is queued for exploration at once."""
-    return publish(session, launch.create_runs(session, lab, body))
+    return publish(session, launch.create_runs(session, lab, body, operator=operator.name))
 
 
 @router.get("", response_model=list[RunPublic])
@@ -100,7 +100,7 @@ def start_run(run_id: PathId, session: ReadSessionDep, lab: LabDep, operator: Op
     """Queue a run that was created without starting; 409 if it is live or has started before."""
     run = service.get_run(session, run_id)
     service.check_startable(run, resume=False)
-    return _start(lab, run_id)
+    return _start(lab, run_id, operator.name)
 
 
 @router.post("/{run_id}/resume", response_model=JobPublic, status_code=status.HTTP_202_ACCEPTED, responses=errors(409))
@@ -108,7 +108,7 @@ def resume_run(run_id: PathId, session: ReadSessionDep, lab: LabDep, operator: O
     """Continue a stopped, interrupted or failed run from its last checkpoint."""
     run = service.get_run(session, run_id)
     service.check_startable(run, resume=True)
-    return _start(lab, run_id)
+    return _start(lab, run_id, operator.name)
 
 
 @router.post("/{run_id}/stop", response_model=RunPublic, status_code=status.HTTP_202_ACCEPTED, responses=errors(409))

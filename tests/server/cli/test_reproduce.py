@@ -35,7 +35,8 @@ def test_reproduce_writes_the_report_resumes_a_stopped_run_and_skips_finished_on
     from core.explore import resolve
     from server.cli import main
     from server.services.reproduce import run_reproduction
-    from storage.db import make_engine, upgrade
+    from storage import crud
+    from storage.db import make_engine, session_factory, upgrade
 
     out = lab_data / "out"
     config = ReproduceConfig(preset="smoke", targets=("cabinet",), methods=("alan", "random"), seeds=1,
@@ -48,7 +49,7 @@ def test_reproduce_writes_the_report_resumes_a_stopped_run_and_skips_finished_on
     # Stop during the second run's exploration: the first run is finished, the second is left stopped.
     seen = []
     with pytest.raises(Cancelled):
-        run_reproduction(engine, data_dir, config, out, run_progress=seen.append,
+        run_reproduction(engine, data_dir, config, out, run_progress=seen.append, operator="bea",
                          should_stop=lambda: any(e.get("run") == "cabinet/random/seed0" and e.get("kind") == "trajectory"
                                                  for e in seen))
     first_runs = _runs(engine)
@@ -67,6 +68,12 @@ def test_reproduce_writes_the_report_resumes_a_stopped_run_and_skips_finished_on
     runs = _runs(engine)
     reproduce_runs = [run for run in runs if run[1].startswith("reproduce ")]
     assert [run[0] for run in reproduce_runs] == [run[0] for run in first_runs], "no new exploration run"
+    with session_factory(engine)() as session:
+        # The job that created the runs was bea's; the command line that finished them (and reached) is no one's.
+        operators = {run.name: run.operator for run in crud.list_runs(session)}
+        assert {name: who for name, who in operators.items() if name.startswith("reproduce ")} == {
+            "reproduce cabinet/alan/seed0": "bea", "reproduce cabinet/random/seed0": "bea"}
+        assert {who for name, who in operators.items() if not name.startswith("reproduce ")} == {None}
     assert all(status == "finished" for _, _, status in runs)
     assert summary["trajectories"] == 2 * trajectories and summary["trials"] == 2 * 10
 

@@ -118,8 +118,8 @@ def test_goal_uploads_are_checked_like_the_api(view, signed_in):
     assert panels.add_goal_upload("huge.png", _png(600, 600)) is None
     assert "(413)" in panels.status.content
     with view.lab.read_sessions() as session:
-        goals = [(goal.id, goal.kitchen, goal.target, goal.source) for goal in crud.list_goals(session)]
-    assert goals == [(goal_id, "kitchen1", "knife", "uploaded")]
+        goals = [(goal.id, goal.kitchen, goal.target, goal.source, goal.operator) for goal in crud.list_goals(session)]
+    assert goals == [(goal_id, "kitchen1", "knife", "uploaded", panels.signin.operator_name)]
 
 
 def test_job_progress_bars_follow_the_job_table(view, connect):
@@ -150,6 +150,7 @@ def test_capturing_a_goal_goes_through_the_service_behind_the_api(view, signed_i
     with view.lab.read_sessions() as session:
         goal = crud.get_goal(session, goal_id)
         assert (goal.kitchen, goal.target, goal.source) == ("kitchen1", "cabinet", "captured")
+        assert goal.operator == panels.signin.operator_name is not None
         assert goal.object_state
     assert panels.goal_image.image.shape == (128, 128, 3)
     assert f"by {panels.signin.operator_name}" in panels.status.content
@@ -201,3 +202,26 @@ def test_the_mask_preview_shows_the_picked_object_large(view, connect):
         return (np.abs(pixels.astype(float) - colour).sum(axis=-1) < 120).mean()
 
     assert tinted(closeup) > 4 * tinted(image), (tinted(closeup), tinted(image))
+
+
+def test_runs_started_from_the_view_are_the_signed_in_operators(view, signed_in, run_gate, monkeypatch):
+    from server.jobs import JOB_KINDS
+    from storage import crud
+
+    # The exploration job is a gate: the panel, the launch service and the job manager are the real ones.
+    monkeypatch.setitem(JOB_KINDS, "explore", run_gate.kind)
+    view.lab.jobs.start()  # the lab behind the view serves no API here, so nothing else has started its jobs
+    try:
+        panels = signed_in.panels
+        signed_in.scene.pick("cabinet")
+        panels.preset.value = "smoke"
+        run_ids = panels.start_runs()
+        assert len(run_ids) == 1, panels.status.content
+        assert f"as {panels.signin.operator_name}" in panels.status.content
+        with view.lab.read_sessions() as session:
+            run = crud.get_run(session, run_ids[0])
+            (job,) = crud.list_jobs(session, run_id=run.id)
+            assert run.operator == job.operator == panels.signin.operator_name is not None
+    finally:
+        run_gate.release.set()
+        view.lab.jobs.shutdown(timeout=30)
