@@ -18,9 +18,10 @@ class HeadlessClient:
     a client as connected from its first camera message), then reads and drops what it is sent: the
     server builds its per-client GUI and scene for it as for a browser."""
 
-    def __init__(self, port: int, host: str = "127.0.0.1") -> None:
+    def __init__(self, port: int, host: str = "127.0.0.1", headers: dict[str, str] | None = None) -> None:
+        # ``headers`` go with the websocket's opening request, as a reverse proxy adds X-Forwarded-For.
         self.socket = connect(f"ws://{host}:{port}", subprotocols=[Subprotocol(f"viser-v{viser.__version__}")], max_size=None,
-                              open_timeout=30)
+                              open_timeout=30, additional_headers=headers)
         self.received = 0
         camera = ViewerCameraMessage(
             wxyz=(1.0, 0.0, 0.0, 0.0), position=(2.0, 0.0, 1.5), fov=1.0, near=0.01, far=100.0, image_height=720,

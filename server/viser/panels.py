@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import logging
 import threading
+from collections.abc import Callable
 from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
@@ -71,7 +72,7 @@ class OperatorPanels:
     action checks the token again and is done as that operator.
     """
 
-    def __init__(self, gui: viser.GuiApi, lab: Lab, view: PanelHost) -> None:
+    def __init__(self, gui: viser.GuiApi, lab: Lab, view: PanelHost, address: Callable[[], str] = lambda: "unknown") -> None:
         self.lab = lab
         self.view = view
         self.gui = gui
@@ -79,7 +80,7 @@ class OperatorPanels:
         self._jobs_lock = threading.Lock()
         self._last_jobs: set[int] = set()
         self.status = self.gui.add_markdown("Pick an object: click it in 3D or choose it below.")
-        self.signin = SignIn(gui, lab, self.on_operator)
+        self.signin = SignIn(gui, lab, self.on_operator, address)
         self._build_scene_panel()
         self._build_run_panel()
         self.jobs_folder = self.gui.add_folder("Jobs")

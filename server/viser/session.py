@@ -44,8 +44,9 @@ class ClientSession:
         self.show_kitchen(kitchen)
         if lab is not None:
             from server.viser.panels import OperatorPanels
+            from server.viser.signin import client_address
 
-            self.panels = OperatorPanels(client.gui, lab, self)
+            self.panels = OperatorPanels(client.gui, lab, self, lambda: client_address(client))
 
     def show_kitchen(self, kitchen: str) -> None:
         """Show ``kitchen`` (a preview until a run of it is watched), with its first object picked."""

@@ -22,6 +22,9 @@ READ_ONLY = (
 EMPTY = "Not signed in: an operator token is required. Paste it in the *Token* box, then press *Sign in*."
 REJECTED = "Sign-in refused: this token belongs to no operator. The token was not kept; the view stays read-only."
 REVOKED = "Signed out: your token no longer belongs to an operator (revoked or rotated). The view is read-only."
+LIMITED = ("Sign-in refused: too many failed sign-ins from {address} (this view and the API count them together). "
+           "Try again in {seconds} s.")
+LOOPBACK = ("127.0.0.1", "::1")
 
 # Viser's text input has no password type; browsers mask an input with this CSS. The input's own id is
 # Mantine's, but its label points at the handle's uuid, and both sit in one row.
@@ -35,9 +38,11 @@ class SignIn:
     the browser after sign-in, and a refused one is dropped at once.
     """
 
-    def __init__(self, gui: viser.GuiApi, lab: Lab, on_change: Callable[[str | None], None]) -> None:
+    def __init__(self, gui: viser.GuiApi, lab: Lab, on_change: Callable[[str | None], None],
+                 address: Callable[[], str] = lambda: "unknown") -> None:
         self.lab = lab
         self.on_change = on_change
+        self.address = address  # the browser's network address, what failed sign-ins are counted against
         self.operator_name: str | None = None
         self._token: str | None = None
         with gui.add_folder("Operator"):
@@ -69,9 +74,19 @@ class SignIn:
         if not token:
             self.notice.content = EMPTY
             return None
+        # Failed sign-ins count against the browser's address in the lab's own limit, the one the API's
+        # token checks use (10 in 60 s by default): past it, no token is even checked until they age out.
+        address = self.address()
+        wait = self.lab.failures.retry_after(address)
+        if wait > 0:
+            log.warning("a sign-in to the Viser view from %s was refused: too many failed sign-ins", address)
+            self._set(None, None)
+            self.notice.content = LIMITED.format(address=address, seconds=max(1, round(wait)))
+            return None
         name = self._authenticate(token)
         if name is None:
-            log.warning("a sign-in to the Viser view was refused (the token belongs to no operator)")
+            self.lab.failures.failed(address)
+            log.warning("a sign-in to the Viser view from %s was refused (the token belongs to no operator)", address)
             self._set(None, None)
             self.notice.content = REJECTED
             return None
@@ -104,3 +119,22 @@ class SignIn:
         self.sign_out_button.visible = name is not None
         if changed:
             self.on_change(name)
+
+
+def client_address(client: viser.ClientHandle) -> str:
+    """The address of the browser behind ``client``, as its websocket connection saw it; behind a reverse
+    proxy on loopback, the address the proxy forwarded (the last ``X-Forwarded-For`` entry, as uvicorn
+    trusts it from 127.0.0.1 for the API). "unknown" when viser does not say.
+
+    Viser has no public accessor for a client's connection: this reads its websocket server's table of
+    live connections (viser 1.1), and falls back to "unknown" (one shared budget) if that changes.
+    """
+    try:
+        connection = client._viser_server._websock_server._live_connections[client.client_id]  # noqa: SLF001
+        host = str(connection.remote_address[0])
+        forwarded = connection.request.headers.get("X-Forwarded-For") if connection.request is not None else None
+    except (AttributeError, KeyError, IndexError, TypeError):
+        return "unknown"
+    if forwarded and host in LOOPBACK:
+        return forwarded.split(",")[-1].strip() or host
+    return host

@@ -41,9 +41,9 @@ def connect(view):
     """``connect()`` opens a headless browser on the view and returns (its client, its ``ClientSession``)."""
     clients: list[HeadlessClient] = []
 
-    def open_one():
+    def open_one(headers: dict[str, str] | None = None):
         before = set(view.sessions)
-        client = HeadlessClient(view.settings.viser_port)
+        client = HeadlessClient(view.settings.viser_port, headers=headers)
         clients.append(client)
         return client, wait_for_session(view, before)
 

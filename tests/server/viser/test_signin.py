@@ -179,3 +179,44 @@ def test_each_browser_keeps_its_own_panel_state(view, connect, operator_token):
     first_client.close()
     wait(lambda: first_id not in view.sessions, 30, "the first browser's session to be dropped")
     assert second.client.client_id in view.sessions
+
+
+def test_repeated_wrong_tokens_lock_the_browsers_address_out(view, connect, operator_token, monkeypatch):
+    from server.auth import FailureLimit
+    from server.viser.signin import client_address
+
+    # A limit of its own for this test: the module's other tests sign in from the same address.
+    monkeypatch.setattr(view.lab, "failures", FailureLimit(limit=3, window_s=60))
+    token = operator_token("carol")
+    _client, session = connect()
+    signin = session.panels.signin
+    address = client_address(session.client)
+    assert address == "127.0.0.1", "the headless browser's websocket comes from loopback"
+    for _ in range(3):
+        sign_in(session, "guessing")
+        assert signin.notice.content.startswith("Sign-in refused: this token belongs to no operator")
+    # Past the limit even the right token is not checked, from any browser at that address ...
+    _other, second = connect()
+    for browser in (session, second):
+        sign_in(browser, token)
+        assert browser.panels.signin.operator_name is None
+        assert browser.panels.signin.notice.content.startswith(
+            "Sign-in refused: too many failed sign-ins from 127.0.0.1"), browser.panels.signin.notice.content
+    # ... and the API's token checks from that address meet the same count.
+    assert view.lab.failures.retry_after("127.0.0.1") > 0
+    assert view.lab.failures.retry_after("192.0.2.7") == 0
+
+
+def test_behind_a_proxy_on_loopback_the_forwarded_address_is_counted(view, connect, monkeypatch):
+    from server.auth import FailureLimit
+    from server.viser.signin import client_address
+
+    monkeypatch.setattr(view.lab, "failures", FailureLimit(limit=1, window_s=60))
+    # What nginx sends with `proxy_set_header X-Forwarded-For $proxy_add_x_forwarded_for` (docs/server.md).
+    _client, proxied = connect({"X-Forwarded-For": "198.51.100.4, 203.0.113.9"})
+    assert client_address(proxied.client) == "203.0.113.9", "the entry the proxy on loopback added"
+    sign_in(proxied, "guessing")
+    assert view.lab.failures.retry_after("203.0.113.9") > 0
+    # A browser without the proxy's header is another address, still free to sign in.
+    _direct, direct = connect()
+    assert client_address(direct.client) == "127.0.0.1" and view.lab.failures.retry_after("127.0.0.1") == 0
