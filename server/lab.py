@@ -15,7 +15,7 @@ from server.label_writer import LabelWriter
 from server.ledger import JobLedger
 from server.services.renders import FrameRenders
 from server.settings import Settings
-from storage.db import make_engine, session_factory, upgrade
+from storage.db import WalCheckpointer, make_engine, session_factory, upgrade
 from storage.store import TrajectoryStore
 
 
@@ -40,6 +40,7 @@ class Lab:
     failures: FailureLimit = field(init=False)
     labels: LabelWriter = field(init=False)
     renders: FrameRenders = field(init=False)
+    checkpointer: WalCheckpointer | None = None
 
     def __post_init__(self) -> None:
         settings = self.settings
@@ -59,25 +60,33 @@ class Lab:
 
     @classmethod
     def open(cls, settings: Settings) -> Lab:
-        engine = open_database(settings)
+        """The lab over the settings' database. On SQLite, with ``wal_checkpoint_seconds`` > 0, no request's
+        commit checkpoints the write-ahead log: a thread of the lab's does (``storage.db.WalCheckpointer``)."""
+        background = settings.wal_checkpoint_seconds > 0
+        engine = open_database(settings, autocheckpoint=not background)
+        checkpointer = (WalCheckpointer(engine, settings.wal_checkpoint_seconds).start()
+                        if background and engine.dialect.name == "sqlite" else None)
         return cls(
             settings=settings,
             engine=engine,
             sessions=session_factory(engine),
             read_sessions=session_factory(engine, read_only=True),
             store=TrajectoryStore(engine),
+            checkpointer=checkpointer,
         )
 
     def close(self) -> None:
         self.labels.close()
         self.renders.close()
+        if self.checkpointer is not None:
+            self.checkpointer.close()
         self.engine.dispose()
 
 
-def open_database(settings: Settings) -> sa.Engine:
+def open_database(settings: Settings, autocheckpoint: bool = True) -> sa.Engine:
     """An engine on the settings' database, migrated to the newest revision; the data directory is made first
-    (the default SQLite file lives in it)."""
+    (the default SQLite file lives in it). ``autocheckpoint``: ``storage.db.make_engine``'s."""
     settings.data_dir.mkdir(parents=True, exist_ok=True)
-    engine = make_engine(settings.database_url)
+    engine = make_engine(settings.database_url, autocheckpoint=autocheckpoint)
     upgrade(engine)
     return engine

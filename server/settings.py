@@ -70,10 +70,12 @@ class Settings:
     auth_failure_limit: int = 10
     auth_failure_window_seconds: float = 60.0
     ray_address: str | None = None
+    wal_checkpoint_seconds: float = 1.0
 
     def __post_init__(self) -> None:
         assert self.workers >= 1, f"workers must be >= 1, got {self.workers}"
         assert 0 < self.session_lifetime_seconds <= 12 * 3600, self.session_lifetime_seconds
+        assert self.wal_checkpoint_seconds >= 0, self.wal_checkpoint_seconds
         assert self.auth_cache_seconds >= 0 and self.auth_failure_limit >= 1, (self.auth_cache_seconds,
                                                                                self.auth_failure_limit)
         assert self.max_upload_bytes > 0 and self.max_upload_pixels > 0, (self.max_upload_bytes, self.max_upload_pixels)
@@ -94,6 +96,7 @@ class Settings:
             session_key=os.environ.get("ALAN_SESSION_KEY") or None,
             auth_cache_seconds=_float("ALAN_AUTH_CACHE_SECONDS", 5.0),
             ray_address=os.environ.get("ALAN_RAY_ADDRESS") or None,
+            wal_checkpoint_seconds=_float("ALAN_WAL_CHECKPOINT_SECONDS", 1.0),
         )
         return replace(settings, **overrides) if overrides else settings
 

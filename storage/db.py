@@ -26,6 +26,7 @@ after the other and the later ones find nothing to do.
 
 from __future__ import annotations
 
+import logging
 import sqlite3
 import threading
 import time
@@ -36,6 +37,8 @@ import sqlalchemy as sa
 from alembic import command
 from alembic.config import Config
 from sqlalchemy.orm import Session, sessionmaker
+
+log = logging.getLogger("alan.storage")
 
 MIGRATIONS = Path(__file__).with_name("migrations")
 BUSY_TIMEOUT_MS = 30_000
@@ -104,9 +107,12 @@ class WriterLock:
         return WriterConnection
 
 
-def make_engine(url: str | sa.URL, **kwargs: Any) -> sa.Engine:
+def make_engine(url: str | sa.URL, autocheckpoint: bool = True, **kwargs: Any) -> sa.Engine:
     """An engine for ``url``; SQLite gets WAL, foreign keys, a busy timeout and one writer at a time, PostgreSQL
-    the psycopg 3 driver and connections checked before use (a restarted server leaves dead ones in the pool)."""
+    the psycopg 3 driver and connections checked before use (a restarted server leaves dead ones in the pool).
+
+    ``autocheckpoint=False`` (SQLite only) turns SQLite's own WAL checkpoints off on the engine's connections:
+    whoever owns the engine then checkpoints it from a thread of its own (``WalCheckpointer``)."""
     parsed = sa.make_url(url)
     if parsed.get_backend_name() == "postgresql":
         if parsed.drivername == "postgresql":
@@ -122,8 +128,66 @@ def make_engine(url: str | sa.URL, **kwargs: Any) -> sa.Engine:
     connect_args = {"timeout": BUSY_TIMEOUT_MS / 1000, "check_same_thread": False, "factory": writer.connection_class()}
     engine = sa.create_engine(parsed, connect_args=connect_args, **kwargs)
     sa.event.listen(engine, "connect", _configure_sqlite)
+    if not autocheckpoint:
+        sa.event.listen(engine, "connect", _no_autocheckpoint)
     sa.event.listen(engine, "begin", _begin_sqlite)
     return engine
+
+
+def _no_autocheckpoint(dbapi_connection: Any, _record: Any) -> None:
+    dbapi_connection.execute("PRAGMA wal_autocheckpoint=0")
+
+
+class WalCheckpointer:
+    """Checkpoints an SQLite engine's write-ahead log from a thread of its own, every ``interval`` seconds.
+
+    SQLite's default is to checkpoint inside the commit that takes the log past 1000 pages: that commit
+    then copies the log into the database file and syncs it, 5 to 25 ms here, while every writer queued
+    behind it waits (measured: 0.6 % of small commits over 5 ms with the default, 0.03 % without; in a
+    server that commit is as likely to be a label write as a trajectory's). With the engine made with
+    ``autocheckpoint=False`` no commit does that work; this thread's PASSIVE checkpoints copy what no
+    reader still needs, beside the writers, without taking the write lock. A checkpoint that cannot finish
+    (a reader holds an old snapshot) is finished by a later one, as SQLite's own would be.
+    """
+
+    def __init__(self, engine: sa.Engine, interval: float = 1.0) -> None:
+        assert engine.dialect.name == "sqlite", engine.dialect.name
+        self.engine, self.interval = engine, interval
+        self.checkpoints = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="alan-wal-checkpoint", daemon=True)
+
+    def start(self) -> WalCheckpointer:
+        self._thread.start()
+        return self
+
+    def checkpoint(self) -> tuple[int, int, int]:
+        """One PASSIVE checkpoint now: (busy, pages in the log, pages checkpointed), as SQLite reports them."""
+        raw = self.engine.raw_connection()
+        try:
+            # The connection is in autocommit mode (``_configure_sqlite``): the pragma runs outside a transaction.
+            busy, log, done = raw.driver_connection.execute("PRAGMA wal_checkpoint(PASSIVE)").fetchone()  # type: ignore[union-attr]
+        finally:
+            raw.close()
+        self.checkpoints += 1
+        return int(busy), int(log), int(done)
+
+    def close(self) -> None:
+        """Stop the thread, then checkpoint once more (what the last commits left in the log)."""
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=30)
+        try:
+            self.checkpoint()
+        except (sqlite3.Error, sa.exc.SQLAlchemyError):
+            log.warning("the last WAL checkpoint failed; SQLite replays the log at the next open", exc_info=True)
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.interval):
+            try:
+                self.checkpoint()
+            except Exception:  # noqa: BLE001 - a failed checkpoint is retried at the next tick; the log stays valid
+                log.warning("WAL checkpoint failed", exc_info=True)
 
 
 def _begin_sqlite(connection: sa.Connection) -> None:
