@@ -30,6 +30,8 @@ ROWS = (
     ("frame_read_ms", "`frame_read_ms`", "{:.2f} ms", None, ""),
     ("list_10k_ms", "`list_10k_ms`", "{:.0f} ms", None, ""),
     ("bytes_per_trajectory", "`bytes_per_trajectory`", "{:,.0f} bytes", None, ""),
+    ("label_commit_p999_ms", "`label_commit_p999_ms` (lab's WAL checkpoints)", "{:.1f} ms",
+     "label_commit_p999_ms_sqlite_checkpoints", "SQLite's own: {:.1f} ms"),
     ("export_images_ms_per_trajectory", "`export_images_ms_per_trajectory`", "{:.0f} ms", "export_images_s",
      "{:.1f} s for `export_trajectories`"),
     ("export_video_ms_per_trajectory", "`export_video_ms_per_trajectory`", "{:.0f} ms", "export_video_s",

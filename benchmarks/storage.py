@@ -25,7 +25,7 @@ from benchmarks.postgres import bench_database
 from core.types import Trajectory
 from storage import crud
 from storage.crud import TrajectoryFilter
-from storage.db import make_engine, session_factory, upgrade
+from storage.db import WalCheckpointer, make_engine, session_factory, upgrade
 from storage.models import Label, LabelRevision
 from storage.models import Trajectory as TrajectoryRow
 from storage.store import TrajectoryStore
@@ -245,6 +245,49 @@ def measure_labels(engine: sa.Engine, trajectory_ids: list[int], writers: int = 
         "label_writes_per_s": writers * per_writer / concurrent_s,
         "label_group_writes_per_s": len(writes) / grouped_s,
     }
+
+
+def measure_commit_stalls(tmp_dir: str | Path, frames: np.ndarray | None = None, labels: int = 3000,
+                          append_every: int = 50) -> dict[str, float]:
+    """How often a label's commit stalls on SQLite, with SQLite's own WAL checkpoints (inside whichever commit
+    takes the log past 1000 pages) and with the lab's (a ``WalCheckpointer`` thread, every 1 s).
+
+    On a fresh file each time: ``labels`` one-label transactions (``crud.set_labels``, the server's label
+    writer's path, one writer), with a trajectory appended every ``append_every`` labels as an exploration
+    job beside the labellers does. label_commit_p50_ms, label_commit_p99_ms and label_commit_p999_ms with
+    the lab's checkpoints, their ``_sqlite_checkpoints`` twins with SQLite's. SQLite only. A loaded machine
+    moves all of them (a commit preempted by another process's time slice); compare the pairs.
+    """
+    frames = kitchen_frames() if frames is None else frames
+    Path(tmp_dir).mkdir(parents=True, exist_ok=True)
+    figures: dict[str, float] = {}
+    for background, suffix in ((True, ""), (False, "_sqlite_checkpoints")):
+        name = "commits_lab.db" if background else "commits_sqlite.db"
+        engine = make_engine(f"sqlite:///{Path(tmp_dir) / name}", autocheckpoint=not background)
+        upgrade(engine)
+        checkpointer = WalCheckpointer(engine).start() if background else None
+        try:
+            sessions, store, rng = session_factory(engine), TrajectoryStore(engine), np.random.default_rng(0)
+            with sessions() as session:
+                run = crud.create_run(session, kitchen="kitchen1", target="cabinet", method="random", preset="bench")
+            trajectory = trajectory_from(frames, rng)
+            ids = [store.append(run.id, index, trajectory) for index in range(4)]
+            latencies = []
+            for number in range(labels):
+                if number % append_every == 0:
+                    ids.append(store.append(run.id, len(ids), trajectory))
+                write = crud.LabelWrite(ids[number % len(ids)], f"bench-{number % 50}", number % 2 == 0)
+                began = time.perf_counter()
+                with sessions() as session:
+                    crud.set_labels(session, [write])
+                latencies.append((time.perf_counter() - began) * 1000)
+        finally:
+            if checkpointer is not None:
+                checkpointer.close()
+            engine.dispose()
+        for name, percentile in (("p50", 50), ("p99", 99), ("p999", 99.9)):
+            figures[f"label_commit_{name}_ms{suffix}"] = float(np.percentile(latencies, percentile))
+    return figures
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -48,6 +48,7 @@ class BenchSizes:
     paper_run: PaperRunBench = field(default_factory=PaperRunBench)
     store_appends: int = 10
     list_count: int = 10_000
+    commit_labels: int = 3000
     export_trajectories: int = 150
     api: ApiBench = field(default_factory=ApiBench)
 
@@ -62,6 +63,7 @@ QUICK = replace(
     trajectory=TrajectoryBench(random_trajectories=2, pretrain_updates=4, explore_trajectories=2),
     paper_run=PaperRunBench(random_trajectories=1, pretrain_updates=3, explore_trajectories=2),
     store_appends=3,
+    commit_labels=1000,
     export_trajectories=20,
     api=ApiBench(requests_per_client=4, trajectories=50, open_seconds=5.0),
 )
@@ -123,7 +125,7 @@ def run_bench(settings: Settings, sizes: BenchSizes = FULL, work_dir: Path | Non
     from benchmarks.export import measure_export
     from benchmarks.kitchen import measure_env_rates
     from benchmarks.models import measure_cem, measure_world_model
-    from benchmarks.storage import kitchen_frames, measure_storage
+    from benchmarks.storage import kitchen_frames, measure_commit_stalls, measure_storage
     from core.planning import can_compile
     from core.runtime import configure_threads, select_device
 
@@ -200,6 +202,9 @@ def run_bench(settings: Settings, sizes: BenchSizes = FULL, work_dir: Path | Non
              lambda: measure_paper_run(sizes.paper_run, scratch_dir / "paper-run", settings.data_dir))
         step("store", lambda: measure_storage(scratch_dir / "store", frames=frames(), list_count=sizes.list_count,
                                               appends=sizes.store_appends, db_url=db_url))
+        if db_url is None:
+            step("label commits beside trajectory appends (WAL checkpoints)",
+                 lambda: measure_commit_stalls(scratch_dir / "commits", frames(), sizes.commit_labels))
         step("LeRobot export (images, video)",
              lambda: measure_export(scratch_dir / "export", frames(), sizes.export_trajectories))
         step("API label latency against alan serve",

@@ -35,6 +35,7 @@ TINY = suite.BenchSizes(
     paper_run=PaperRunBench(preset="smoke", random_trajectories=1, pretrain_updates=1, explore_trajectories=2),
     store_appends=2,
     list_count=20,
+    commit_labels=20,
     export_trajectories=2,
     api=ApiBench(clients=3, requests_per_client=2, trajectories=3, open_seconds=1.0, open_job_preset="smoke"),
 )
@@ -47,6 +48,7 @@ FIGURES = {
     "peak_rss_mb", "export_images_ms_per_trajectory",
     "export_video_ms_per_trajectory", "paper_run_s", "paper_run_update_s",
     "paper_run_random_trajectory_s", "paper_run_explore_trajectory_s", "loop_cem_ms_per_action",
+    "label_commit_p50_ms", "label_commit_p999_ms", "label_commit_p999_ms_sqlite_checkpoints",
 }
 
 
