@@ -33,7 +33,9 @@ def dense_rows(engine: sa.Engine, finished_only: bool = True, explored: int | No
 
     rows = []
     with engine.connect() as connection:
-        runs = connection.execute(sa.select(Run).order_by(Run.id)).all()
+        # Only the columns read here: a store at an older revision (opened read-only, so never migrated) has them.
+        runs = connection.execute(sa.select(Run.id, Run.name, Run.kitchen, Run.target, Run.method, Run.seed, Run.preset,
+                                            Run.status, Run.config).order_by(Run.id)).all()
         for run in runs:
             if finished_only and run.status.value != "finished":
                 continue

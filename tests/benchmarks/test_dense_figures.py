@@ -69,3 +69,28 @@ def test_arm_summary_averages_an_arms_seeds_with_their_interval(explored, tmp_pa
     wins = summary["start"]["successes"]
     assert (wins.mean, wins.low, wins.high, wins.n) == (2.0, 1.0, 3.0, 2)
     assert summary["current"]["successes"].n == 1
+
+
+def test_a_store_at_an_older_revision_is_read_as_it_is(tmp_path):
+    # A grid's store, made by a frozen checkout before runs recorded their operator (0003): read-only, never migrated.
+    from storage.db import make_engine, upgrade
+
+    engine = make_engine(f"sqlite:///{tmp_path / 'alan.db'}")
+    upgrade(engine, "0002")
+    now = "2026-12-18 00:00:00"
+    with engine.begin() as connection:
+        connection.exec_driver_sql(
+            "INSERT INTO runs (name, kitchen, target, method, preset, seed, config, status, progress, created_at, "
+            "updated_at) VALUES ('old', 'kitchen1', 'cabinet', 'lexa', 'paper', 2, "
+            f"'{{\"schedule\": {{\"pretrain_updates\": 200, \"updates_per_trajectory\": 10, \"publish_every\": 5}}}}', 'finished', 1, '{now}', '{now}')")
+        for index, (success, motion) in enumerate(((0, 0.1), (1, 0.4))):
+            connection.exec_driver_sql(
+                "INSERT INTO trajectories (run_id, \"index\", phase, length, height, width, change_total, success, "
+                f"events, info, created_at) VALUES (1, {index}, 'explore', 20, 128, 128, 5, {success}, '{{}}', "
+                f"'{{\"target_motion\": {motion}, \"weights_version\": 3}}', '{now}')")
+    engine.dispose()
+    out = tmp_path / "dense.csv"
+    assert main(["--db", str(tmp_path / "alan.db"), "--out", str(out)]) == 0
+    (row,) = list(csv.DictReader(open(out)))
+    assert (row["method"], row["seed"], row["explored"], row["successes"]) == ("lexa", "2", "2", "1")
+    assert float(row["target_motion_max"]) == 0.4
