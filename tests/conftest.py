@@ -11,6 +11,9 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 os.environ.setdefault("ALAN_TORCH_THREADS", "1")
+# MKL's products independent of memory alignment (read when torch loads, so before any import of it): the tests
+# that compare a run made in a Ray worker with the same run made here need it on some CPUs (docs/scale.md).
+os.environ.setdefault("MKL_CBWR", "AUTO,STRICT")
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -6,6 +6,7 @@ importing it costs a second and a few hundred megabytes.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -15,6 +16,15 @@ from typing import Any
 # What a Ray worker needs beyond the driver's code: offscreen MuJoCo, and one torch thread per task or
 # actor (two intra-op threads per process on shared cores were measured about 25x slower; core.runtime).
 WORKER_ENVIRONMENT = {"MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "egl", "ALAN_TORCH_THREADS": "1"}
+# Passed on from the driver where it is set: MKL_CBWR=AUTO,STRICT makes MKL's products independent of memory
+# alignment, which bitwise-equal runs across processes need on some CPUs (docs/scale.md). MKL reads it when
+# torch loads, so it has to be in the environment that starts each process.
+FORWARDED = ("MKL_CBWR",)
+
+
+def worker_environment() -> dict[str, str]:
+    """``WORKER_ENVIRONMENT`` and whichever of ``FORWARDED`` this process has."""
+    return {**WORKER_ENVIRONMENT, **{name: os.environ[name] for name in FORWARDED if name in os.environ}}
 
 
 @dataclass(frozen=True)
@@ -38,7 +48,7 @@ class RayCluster:
     max_retries: int = 3
     temp_dir: Path | None = None
     object_store_bytes: int | None = None
-    environment: dict[str, str] = field(default_factory=lambda: dict(WORKER_ENVIRONMENT))
+    environment: dict[str, str] = field(default_factory=worker_environment)
 
     def __post_init__(self) -> None:
         assert self.cpus > 0, f"cpus per task must be positive, got {self.cpus}"

@@ -17,7 +17,9 @@ def test_predict_and_features_shapes(untrained: RobotSegmenter) -> None:
     assert masks.shape == (5, 128, 128) and masks.dtype == bool
     assert [tuple(f.shape) for f in features] == [(5, 8, 64, 64), (5, 16, 32, 32), (5, 32, 16, 16)]
     assert np.array_equal(untrained.predict(frames), masks)
-    assert all(torch.equal(a, b) for a, b in zip(untrained.features(frames), features, strict=True))
+    # Batches of 2 against one of 5: the convolutions may pick other kernels per batch size, so equal up to rounding.
+    for a, b in zip(untrained.features(frames), features, strict=True):
+        torch.testing.assert_close(a, b)
 
 
 def test_predicts_at_any_frame_size(untrained: RobotSegmenter) -> None:

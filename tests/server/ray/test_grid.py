@@ -212,3 +212,12 @@ def test_alan_reproduce_with_ray_writes_to_the_store_alan_db_url_names(ray_clust
     assert len(_stored(engine, summary["runs"]["cabinet/random/seed0"])) == 4 and summary["trajectories"] == 4
     assert [(row["method"], row["explored"]) for row in _rows(tmp_path / "exploration.csv")] == [("random", "2")]
     engine.dispose()
+
+
+def test_the_workers_get_the_drivers_mkl_reproducibility_setting(monkeypatch):
+    from server.services.cluster import WORKER_ENVIRONMENT, RayCluster
+
+    monkeypatch.setenv("MKL_CBWR", "AUTO,STRICT")
+    assert RayCluster().environment == {**WORKER_ENVIRONMENT, "MKL_CBWR": "AUTO,STRICT"}
+    monkeypatch.delenv("MKL_CBWR")
+    assert RayCluster().environment == WORKER_ENVIRONMENT
