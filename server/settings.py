@@ -122,3 +122,9 @@ def child_environment(data_dir: Path, **variables: str) -> dict[str, str]:
     ``variables`` on top."""
     environment = {name: value for name, value in os.environ.items() if name != "ALAN_DB_URL"}
     return {**environment, "ALAN_DATA": str(data_dir), **variables}
+
+
+def inherited(names: tuple[str, ...]) -> dict[str, str]:
+    """Those of ``names`` that this process's environment sets, as it sets them: what a child process (a Ray
+    worker) must start with to behave as this one does (``MKL_CBWR``: ``server.services.cluster``)."""
+    return {name: os.environ[name] for name in names if name in os.environ}

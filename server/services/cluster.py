@@ -6,7 +6,6 @@ importing it costs a second and a few hundred megabytes.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -24,7 +23,9 @@ FORWARDED = ("MKL_CBWR",)
 
 def worker_environment() -> dict[str, str]:
     """``WORKER_ENVIRONMENT`` and whichever of ``FORWARDED`` this process has."""
-    return {**WORKER_ENVIRONMENT, **{name: os.environ[name] for name in FORWARDED if name in os.environ}}
+    from server.settings import inherited
+
+    return {**WORKER_ENVIRONMENT, **inherited(FORWARDED)}
 
 
 @dataclass(frozen=True)
