@@ -166,11 +166,11 @@ class WalCheckpointer:
         raw = self.engine.raw_connection()
         try:
             # The connection is in autocommit mode (``_configure_sqlite``): the pragma runs outside a transaction.
-            busy, log, done = raw.driver_connection.execute("PRAGMA wal_checkpoint(PASSIVE)").fetchone()  # type: ignore[union-attr]
+            busy, pages, done = raw.driver_connection.execute("PRAGMA wal_checkpoint(PASSIVE)").fetchone()  # type: ignore[union-attr]
         finally:
             raw.close()
         self.checkpoints += 1
-        return int(busy), int(log), int(done)
+        return int(busy), int(pages), int(done)
 
     def close(self) -> None:
         """Stop the thread, then checkpoint once more (what the last commits left in the log)."""

@@ -111,15 +111,20 @@ def test_urls_with_percent_signs():
     assert alembic_config(sa.create_engine(url)).get_main_option("sqlalchemy.url") == url
 
 
+def _insert_old_run(connection: sa.Connection, now: str) -> None:
+    """A finished run as an older revision stores it: raw SQL, since the models describe the newest one."""
+    connection.exec_driver_sql(
+        "INSERT INTO runs (name, kitchen, target, method, preset, seed, config, status, progress, created_at, "
+        f"updated_at) VALUES ('old', 'kitchen1', 'cabinet', 'alan', 'smoke', 0, '{{}}', 'finished', 1, '{now}', '{now}')")
+
+
 def test_the_robot_migration_copies_each_weights_version_out_of_info(tmp_path):
     """0002 adds ``robot`` and ``weights_version``; a trajectory stored under 0001 keeps its version (from info)."""
     engine = make_engine(f"sqlite:///{tmp_path / 'old.db'}")
     upgrade(engine, "0001")
     now = "2026-12-15 00:00:00"
     with engine.begin() as connection:
-        connection.exec_driver_sql(
-            "INSERT INTO runs (name, kitchen, target, method, preset, seed, config, status, progress, created_at, "
-            f"updated_at) VALUES ('old', 'kitchen1', 'cabinet', 'alan', 'smoke', 0, '{{}}', 'finished', 1, '{now}', '{now}')")
+        _insert_old_run(connection, now)
         for index, info in enumerate(('{"weights_version": 3}', '{}')):
             connection.exec_driver_sql(
                 "INSERT INTO trajectories (run_id, \"index\", phase, length, height, width, change_total, success, "
@@ -137,9 +142,7 @@ def test_the_attribution_migration_keeps_older_rows_with_no_operator(tmp_path):
     upgrade(engine, "0002")
     now = "2026-12-18 00:00:00"
     with engine.begin() as connection:
-        connection.exec_driver_sql(
-            "INSERT INTO runs (name, kitchen, target, method, preset, seed, config, status, progress, created_at, "
-            f"updated_at) VALUES ('old', 'kitchen1', 'cabinet', 'alan', 'smoke', 0, '{{}}', 'finished', 1, '{now}', '{now}')")
+        _insert_old_run(connection, now)
         connection.exec_driver_sql(
             "INSERT INTO goals (name, kitchen, target, source, image_png, created_at) "
             f"VALUES ('door', 'kitchen1', 'cabinet', 'uploaded', x'00', '{now}')")
