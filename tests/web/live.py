@@ -13,23 +13,33 @@ from PIL import Image
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
     "--no-sandbox",
-    "--disable-gpu",
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
+    # WebGL through ANGLE on Mesa's llvmpipe (EGL, as MuJoCo renders here), not SwiftShader: with the
+    # kitchen in the Viser view, Chromium's GPU process is busy about one core either way, and llvmpipe
+    # draws 2.5 times the frames in it (66 against 27 frames in 40 s idle). The two-browser Viser test took
+    # 182 s instead of 636 s on 2 cores beside two exploration runs. SwiftShader stays the fallback.
+    "--use-gl=angle",
+    "--use-angle=gl-egl",
+    "--ignore-gpu-blocklist",
     "--enable-unsafe-swiftshader",
-    "--use-angle=swiftshader",
+    # A GPU process that a loaded machine holds up is slow, not hung: never killed for it.
+    "--disable-gpu-watchdog",
 ]
 SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
 
 
 @contextlib.contextmanager
 def chromium() -> Iterator[object]:
-    """Debian's Chromium under playwright with the flags of shared/DESIGN.md (WebGL in software)."""
+    """Debian's Chromium under playwright, WebGL in software (``CHROMIUM_ARGS``; shared/DESIGN.md's
+    SwiftShader flags were the first choice). ``ALAN_CHROMIUM_ARGS`` adds flags, to debug a browser test
+    (``--enable-logging=stderr --v=0`` with ``DEBUG=pw:browser`` shows Chromium's own log)."""
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        extra = os.environ.get("ALAN_CHROMIUM_ARGS", "").split()
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS + extra)
         try:
             yield browser
         finally:

@@ -89,7 +89,7 @@ def _open(browser, url: str):
     page.goto(url + "/")
     page.get_by_role("button", name="Start run").wait_for(timeout=180_000)
     # The kitchen opens with its first object picked.
-    page.wait_for_selector("text=Target (mask): kitchen1 / cabinet", timeout=180_000)
+    page.locator("text=Target (mask): kitchen1 / cabinet").first.wait_for(timeout=180_000)
     return page
 
 
@@ -125,13 +125,13 @@ def test_two_browsers_one_signs_in_and_picks_in_3d_the_other_stays_read_only(exp
         # A wrong token: refused, said so, and gone from the box.
         token.fill("not-a-token")
         first.get_by_role("button", name="Sign in").click()
-        first.wait_for_selector("text=Sign-in refused: this token belongs to no operator", timeout=60_000)
+        first.locator("text=Sign-in refused: this token belongs to no operator").first.wait_for(timeout=60_000)
         assert token.input_value() == "" and _read_only(first)
 
         # The lab's first operator's token: signed in, the controls open up.
         token.fill(lab.token)
         token.press("Enter")
-        first.wait_for_selector("text=Signed in as operator", timeout=60_000)
+        first.locator("text=Signed in as operator").first.wait_for(timeout=60_000)
         start = first.get_by_role("button", name="Start run")
         first.wait_for_function(
             "() => { const b = [...document.querySelectorAll('button')].find((b) => b.textContent.trim() === 'Start run');"
@@ -146,7 +146,7 @@ def test_two_browsers_one_signs_in_and_picks_in_3d_the_other_stays_read_only(exp
         )
         x, y = _where_the_browser_draws("knife", box, panel_left)
         first.mouse.click(x, y)
-        first.wait_for_selector("text=Target (mask): kitchen1 / knife", timeout=120_000)
+        first.locator("text=Target (mask): kitchen1 / knife").first.wait_for(timeout=120_000)
         # Viser's notice that WebGL runs in software would cover part of the screenshots.
         for page in (first, second):
             for close in page.locator(".mantine-Notification-closeButton").all():
@@ -166,7 +166,7 @@ def test_two_browsers_one_signs_in_and_picks_in_3d_the_other_stays_read_only(exp
         assert [(run["kitchen"], run["target"], run["method"], run["preset"]) for run in runs] == [
             ("kitchen1", "knife", "alan", "smoke")
         ]
-        first.wait_for_selector(f"text=Started run(s) #{runs[0]['id']} as operator", timeout=120_000)
+        first.locator(f"text=Started run(s) #{runs[0]['id']} as operator").first.wait_for(timeout=120_000)
 
         # The other browser saw none of it: its own object, no operator, no messages, still read-only.
         assert second.locator("text=Target (mask): kitchen1 / cabinet").count() > 0
