@@ -3,6 +3,9 @@ a keyframe every 2 frames, crf 30), and the ``info`` lerobot records for a video
 
 from __future__ import annotations
 
+import contextlib
+import os
+from collections.abc import Iterator
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -12,6 +15,25 @@ import numpy as np
 
 CODEC = "libsvtav1"
 PIXEL_FORMAT = "yuv420p"
+
+
+@contextlib.contextmanager
+def keep_scheduling() -> Iterator[None]:
+    """Give the calling thread back its scheduling policy after a call into the encoder.
+
+    libsvtav1 (4.3, in PyAV's wheel), run as root, makes the thread that opens an encoder SCHED_FIFO at
+    priority 99 and leaves it so. Every thread and process started from that thread afterwards inherits
+    real-time priority: a lab in a root container, or a test session, whose browser or worker then spins
+    starves both cores, and nothing at normal priority runs again (CI's hang after the export tests)."""
+    if not hasattr(os, "sched_getscheduler"):
+        yield
+        return
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        yield
+    finally:
+        if (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority) != (policy, param.sched_priority):
+            os.sched_setscheduler(0, policy, param)
 
 
 class VideoFile:
@@ -25,7 +47,8 @@ class VideoFile:
         self.bytes = 0
         self._container = av.open(str(path), "w")
         options = {"g": str(gop), "crf": str(crf), "preset": "12"}
-        stream = self._container.add_stream(CODEC, rate=fps, options=options)
+        with keep_scheduling():
+            stream = self._container.add_stream(CODEC, rate=fps, options=options)
         assert isinstance(stream, av.VideoStream), stream
         self._stream = stream
         self._stream.pix_fmt = PIXEL_FORMAT
@@ -37,7 +60,9 @@ class VideoFile:
         for rgb in frames:
             frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
             frame.pts, frame.time_base = self.frames, self._time_base
-            self._mux(self._stream.encode(frame))
+            with keep_scheduling():
+                packets = self._stream.encode(frame)
+            self._mux(packets)
             self.frames += 1
 
     def _mux(self, packets: list[av.Packet]) -> None:
@@ -46,8 +71,9 @@ class VideoFile:
             self._container.mux(packet)
 
     def close(self) -> None:
-        self._mux(self._stream.encode(None))
-        self._container.close()
+        with keep_scheduling():
+            self._mux(self._stream.encode(None))
+            self._container.close()
 
 
 def video_info(path: Path) -> dict[str, Any]:
