@@ -164,6 +164,9 @@ class AlanKitchenEnv(gym.Env):
         now = self.objects.object_state(self.data)
         return bool(np.max(np.abs(now - self._located_state)) > tolerance)
 
+    def _forget_prior(self) -> None:
+        self.prior_target = self._prior_arm = self._detected = self._located_state = self._standoff_scale = None
+
     def _detect_prior(self) -> None:
         """Run the detector with the arm posed at home, out of the view. The pose is kinematic only (no
         physics step), so nothing in the scene is pushed; the arm goes back where it was. When the part
@@ -228,7 +231,12 @@ class AlanKitchenEnv(gym.Env):
         if seed is not None or self._fresh or self.reset_mode == "all_objects":
             self._restore_initial_scene()
             if seed is not None or self._fresh:
-                self.interventions = 0
+                # A seeded reset starts as a new kitchen would: what earlier episodes learnt about where the
+                # prior's part is and how far its stand-off had to grow is forgotten with them, so one
+                # environment reused across runs (the in-process grid) gives each run the start it would
+                # have had alone.
+                self._forget_prior()
+                self.interventions = self.divergences = 0
             self._fresh = False
         else:
             for label in self.objects.labels:

@@ -132,6 +132,32 @@ def test_objects_persist_between_episodes_unless_all_objects_mode(kitchen_envs):
         env.reset_mode = "prior"
 
 
+def test_a_seeded_reset_starts_as_a_new_environment_would(kitchen_envs):
+    """What earlier episodes left behind (a detection made with the door 4 mm open, within the tolerance that
+    reuses it) must not shift a seeded reset's start: the in-process grid reuses one kitchen across runs."""
+    import mujoco
+
+    from core.kitchen import AlanKitchenEnv
+
+    fresh = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=IMAGE_SIZE)
+    try:
+        expected, _ = fresh.reset(seed=0)
+        expected_qpos = fresh.data.qpos.copy()
+    finally:
+        fresh.close()
+    env = kitchen_envs("kitchen1", "cabinet")
+    env.reset(seed=0)
+    door = env.objects.qpos_slices[0]
+    for opening in (-0.2, -0.004):  # each moved far enough from the last detection to detect again
+        env.data.qpos[door] = opening
+        mujoco.mj_forward(env.model, env.data)
+        env.reset()
+    observation, info = env.reset(seed=0)
+    np.testing.assert_array_equal(env.data.qpos, expected_qpos)
+    np.testing.assert_array_equal(observation, expected)
+    assert info["interventions"] == 0
+
+
 @pytest.mark.parametrize("target, move", [("knife", (0.0, 0.0, -1.3)), ("pan", (0.0, -0.2, -0.3))])
 def test_unrecoverable_objects_are_restored_and_counted(kitchen_envs, target, move):
     env = kitchen_envs("kitchen1", "knife")
