@@ -4,8 +4,9 @@ Measured under 50 concurrent labellers (docs/server.md), a label write cost the 
 CPU when every request ran its own transaction on a worker thread, even with the writers queued on a
 lock rather than in SQLite's busy handler: most of it handing requests to threads, waking the threads
 queued on the lock and the ORM's per-transaction work. The writer takes what has queued up while it was writing,
-checks the trajectories exist (a read, before the write lock), writes the group in one transaction of
-two statements (``crud.set_labels``) and answers each request's future. Requests queue on the event
+writes the group in one transaction of two statements (``crud.set_labels``) and answers each request's
+future; a group that names a trajectory that does not exist (the foreign key refuses it, nothing is
+written) is checked on a read connection and its other writes go in again. Requests queue on the event
 loop without a thread of their own. A label is answered only once it is committed.
 """
 
@@ -90,26 +91,37 @@ class LabelWriter:
 
     def _commit(self, group: list[_Request]) -> list[Label | BaseException]:
         try:
-            ids = {request.write.trajectory_id for request in group}
-            with self.read_sessions() as session:
-                known = set(session.scalars(sa.select(Trajectory.id).where(Trajectory.id.in_(ids))))
-            outcomes: list[Label | BaseException] = [
-                NotFound(f"no trajectory with id {request.write.trajectory_id}") for request in group
-            ]
-            valid = [number for number, request in enumerate(group) if request.write.trajectory_id in known]
-            labels: list[Label | BaseException]
             try:
+                # Optimistic: a label names a trajectory the operator was shown, so the whole group goes in
+                # at once and the foreign key checks it; only a group it refuses is checked id by id.
                 with self.sessions() as session:
-                    labels = list(crud.set_labels(session, [group[number].write for number in valid]))
+                    return list(crud.set_labels(session, [request.write for request in group]))
             except KeyError:
-                # A trajectory went away since the check (its run was deleted): write each on its own.
-                labels = [self._one(group[number].write) for number in valid]
-            for number, label in zip(valid, labels, strict=True):
-                outcomes[number] = label
-            return outcomes
+                return self._checked(group)
         except Exception as error:  # every request of the group hears of it (a 500), the writer goes on
             log.exception("writing %d labels failed", len(group))
             return [error] * len(group)
+
+    def _checked(self, group: list[_Request]) -> list[Label | BaseException]:
+        """The group whose write the foreign key refused: which trajectories exist is read (before the write
+        lock), the writes to those go in together, and the others are answered NotFound."""
+        ids = {request.write.trajectory_id for request in group}
+        with self.read_sessions() as session:
+            known = set(session.scalars(sa.select(Trajectory.id).where(Trajectory.id.in_(ids))))
+        outcomes: list[Label | BaseException] = [
+            NotFound(f"no trajectory with id {request.write.trajectory_id}") for request in group
+        ]
+        valid = [number for number, request in enumerate(group) if request.write.trajectory_id in known]
+        labels: list[Label | BaseException]
+        try:
+            with self.sessions() as session:
+                labels = list(crud.set_labels(session, [group[number].write for number in valid]))
+        except KeyError:
+            # A trajectory went away since the check (its run was deleted): write each on its own.
+            labels = [self._one(group[number].write) for number in valid]
+        for number, label in zip(valid, labels, strict=True):
+            outcomes[number] = label
+        return outcomes
 
     def _one(self, write: crud.LabelWrite) -> Label | BaseException:
         try:

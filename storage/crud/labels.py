@@ -39,6 +39,24 @@ def set_label(session: Session, trajectory_id: int, labeller: str, success: bool
     return set_labels(session, [LabelWrite(trajectory_id, labeller, bool(success), note)])[0]
 
 
+def _label_upsert(session: Session) -> sa.Insert:
+    """The current labels' upsert for the session's dialect, built once: a statement made anew per group cost the
+    label writer about a tenth of its time in building its excluded columns and its cache key."""
+    name = session.get_bind().dialect.name
+    statement = _UPSERTS.get(name)
+    if statement is None:
+        insert = dialect_insert(session, LABELS)
+        statement = _UPSERTS[name] = insert.on_conflict_do_update(
+            index_elements=[Label.trajectory_id, Label.labeller],
+            set_={"success": insert.excluded.success, "note": insert.excluded.note,
+                  "updated_at": insert.excluded.updated_at},
+        ).returning(Label.trajectory_id, Label.labeller, Label.id, Label.created_at)
+    return statement
+
+
+_UPSERTS: dict[str, sa.Insert] = {}
+
+
 def set_labels(session: Session, writes: Sequence[LabelWrite]) -> list[Label]:
     """Apply ``writes`` in order in one short transaction; the current label each write leaves (the last write
     of a (trajectory, labeller) pair wins, every write is kept as a revision).
@@ -56,13 +74,8 @@ def set_labels(session: Session, writes: Sequence[LabelWrite]) -> list[Label]:
     now = utcnow()
     latest = {(write.trajectory_id, write.labeller): write for write in writes}
     last = {pair: latest[pair] for pair in sorted(latest)}
-    insert = dialect_insert(session, LABELS)
-    upsert = insert.on_conflict_do_update(
-        index_elements=[Label.trajectory_id, Label.labeller],
-        set_={"success": insert.excluded.success, "note": insert.excluded.note, "updated_at": now},
-    ).returning(Label.trajectory_id, Label.labeller, Label.id, Label.created_at)
     try:
-        stored = session.execute(upsert, [
+        stored = session.execute(_label_upsert(session), [
             {"trajectory_id": trajectory_id, "labeller": labeller, "success": bool(write.success), "note": write.note,
              "created_at": now, "updated_at": now}
             for (trajectory_id, labeller), write in last.items()
