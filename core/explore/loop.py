@@ -64,8 +64,8 @@ def run_exploration(
     schedule, emit = run.schedule, run.emit
     trainer = Trainer(run.learner, store, run_id, schedule, run.trainer_rng, run.lock, run.weights.publish,
                       run.record)
+    sampler = Sampler(run)  # before the trainer publishes: its acting copy is on the weights the run starts with
     trainer.start()
-    sampler = Sampler(run)
     emit({"kind": "start", "done": sampler.start, "total": run.total, "resumed": run.resumed})
     try:
         # The sampler (Algorithm 1, first loop); the trainer thread runs the second.
@@ -93,8 +93,8 @@ def run_exploration(
 class _Weights:
     """The trainer's latest published weights and their version, handed to the sampler's acting copy."""
 
-    def __init__(self) -> None:
-        self.version = 0
+    def __init__(self, version: int = 0) -> None:
+        self.version = version  # publications so far, a resumed run's counted on from its checkpoint's
         self.weights: dict[str, dict[str, torch.Tensor]] | None = None
 
     def publish(self, weights: dict[str, dict[str, torch.Tensor]]) -> None:
@@ -147,6 +147,7 @@ class _Run:
                 "trainer_rng": self.trainer_rng.bit_generator.state,
                 "rng": rng_state(),
                 "updates": self.schedule.updates,
+                "weights_version": self.weights.version,
                 "stored": self.schedule.stored,
                 "config": self.config.to_dict(),
             }
@@ -206,16 +207,19 @@ def _set_up(config: ExploreConfig, store: ExplorationStore, run_id: int, data_di
     acting = ExplorationAgent(config, device)
     trainer_rng = np.random.default_rng([config.seed, 1])
     checkpoint = load_checkpoint(directory)
-    updates = 0
+    updates = version = 0
     if checkpoint is not None:
         learner.load_training_state(checkpoint["agent"])
         trainer_rng.bit_generator.state = checkpoint["trainer_rng"]
         restore_rng_state(checkpoint["rng"])
         updates = checkpoint["updates"]
+        # Checkpoints before the version was saved: the trainer publishes every ``publish_every`` updates (and
+        # at the end of each synchronous allowance, which those schedules' multiples of it make the same).
+        version = int(checkpoint.get("weights_version", updates // config.schedule.publish_every))
     acting.load_weights(learner.weights())
     schedule = Schedule(config.schedule, stored=store.count(run_id), updates=updates)
     return _Run(config, store, run_id, data_dir, directory, emit, write_metrics, should_stop, env, owns_env, labeller,
-                learner, acting, trainer_rng, schedule, resumed=checkpoint is not None)
+                learner, acting, trainer_rng, schedule, resumed=checkpoint is not None, weights=_Weights(version))
 
 
 class Sampler:
@@ -230,7 +234,7 @@ class Sampler:
         self.successes = sum(item.success for item in earlier)
         self.interventions = sum(int(item.info.get("interventions", 0)) for item in earlier)
         self.seconds: list[float] = []  # per explored trajectory
-        self.acting_version = 0
+        self.acting_version = run.weights.version  # the acting copy starts on the learner's weights
         self.interventions_total = 0
         self.change_pairs: list[tuple[float, float]] = []  # (predicted, realised) Σc of this session's trajectories
 

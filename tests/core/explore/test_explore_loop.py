@@ -96,6 +96,10 @@ def test_should_stop_cancels_at_a_safe_point_and_the_run_resumes(lab, kitchen, t
     seeds = [store.load(run_id, index).info["reset_seed"] for index in range(total)]
     fresh = {0: trajectory_seed(config.seed, 0), 3: trajectory_seed(config.seed, 3)}
     assert seeds == [fresh.get(index) for index in range(total)]
+    # The weights' version counts on across the resume, as the updates do.
+    versions = [store.load(run_id, index).info["weights_version"] for index in range(total)]
+    assert versions[3] >= versions[2] > 0 and versions == sorted(versions), versions
+    assert load_checkpoint(run_dir(tmp_path, run_id))["weights_version"] >= versions[-1]
 
 
 @pytest.mark.parametrize("method", ["alan", "ec"])
