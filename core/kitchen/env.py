@@ -35,6 +35,12 @@ PROPRIO_NAMES = ("ee_x", "ee_y", "ee_z", "ee_qw", "ee_qx", "ee_qy", "ee_qz", "gr
 """``AlanKitchenEnv.proprio``'s components, in order."""
 STANDOFF_SCALES = (1.0, 1.5, 2.0, 3.0)  # prior resets back off along the stand-off while the arm would push an object
 PLACEMENT_TOLERANCE = 0.005  # how much (m or rad) placing the arm may move an object's state
+REACH_TOLERANCE = 0.08
+"""How far (m) a prior reset may leave the end effector from the start it aimed at before the part counts as
+out of the arm's reach (the inverse kinematics fell short: the arm cannot get there). Then the target object
+is put back where the scene started it, the paper's human reset of an un-resettable state, counted in
+``info["interventions"]``. The cabinet's misses stayed under 6 cm over 450 resets; the knife's, once random
+play had pushed it against the back wall, were 10 cm and more (docs/science.md §21)."""
 
 
 class AlanKitchenEnv(gym.Env):
@@ -164,6 +170,16 @@ class AlanKitchenEnv(gym.Env):
         now = self.objects.object_state(self.data)
         return bool(np.max(np.abs(now - self._located_state)) > tolerance)
 
+    def _out_of_reach(self) -> bool:
+        """True when the prior reset left the end effector more than ``REACH_TOLERANCE`` from its start."""
+        return bool(np.linalg.norm(self.ee_position() - self._reset_target) > REACH_TOLERANCE)
+
+    def _target_moved(self) -> bool:
+        """True when the target object is not where the scene started it."""
+        index = self.objects.labels.index(self.target)
+        span = self.objects.qpos_slices[index]
+        return bool(np.max(np.abs(self.data.qpos[span] - self._initial_qpos[span])) > PLACEMENT_TOLERANCE)
+
     def _forget_prior(self) -> None:
         self.prior_target = self._prior_arm = self._detected = self._located_state = self._standoff_scale = None
 
@@ -250,6 +266,14 @@ class AlanKitchenEnv(gym.Env):
             if self.prior_target is None or self._moved_since_located():
                 self._detect_prior()
             self._reset_target, arm = self._prior_start(orientation)
+            if self._out_of_reach() and self._target_moved():
+                # The arm cannot get to the part where play left it (a knife pushed against the back wall):
+                # put the object back, as the paper's human does, and start again from the fresh detection.
+                self.objects.restore(self.data, self.target, self._initial_qpos)
+                mujoco.mj_forward(self.model, self.data)
+                self.interventions += 1
+                self._detect_prior()
+                self._reset_target, arm = self._prior_start(orientation)
         self.ik.posture = arm
         self._gripper_closed = False
         self._t = 0

@@ -173,6 +173,43 @@ def test_unrecoverable_objects_are_restored_and_counted(kitchen_envs, target, mo
     assert info["interventions"] == 1, "nothing else needed restoring"
 
 
+# Where seed 0's random play left the knife (docs/science.md §21): tipped on its side against the back wall,
+# inside the old "out of reach" box but where the arm cannot get to it (the reset fell 10-30 cm short).
+KNIFE_AGAINST_THE_WALL = np.array([-0.227, 0.879, 1.632, 0.567, 0.383, 0.649, -0.334])
+
+
+def test_a_target_the_reset_cannot_reach_is_put_back(kitchen_envs):
+    import mujoco
+
+    env = kitchen_envs("kitchen1", "knife")
+    _, start = env.reset(seed=0)
+    knife = env.objects.qpos_slices[env.objects.labels.index("knife")]
+    initial = env.data.qpos[knife].copy()
+    env.data.qpos[knife] = KNIFE_AGAINST_THE_WALL
+    mujoco.mj_forward(env.model, env.data)
+    _, info = env.reset()
+    assert info["interventions"] == 1
+    np.testing.assert_allclose(env.data.qpos[knife][:3], initial[:3], atol=0.005)
+    np.testing.assert_allclose(info["proprio"][:3], info["reset_target"], atol=0.02)
+    np.testing.assert_allclose(info["reset_target"], start["reset_target"], atol=0.03)
+
+
+def test_a_moved_target_the_reset_still_reaches_stays_where_it_is(kitchen_envs):
+    import mujoco
+
+    env = kitchen_envs("kitchen1", "knife")
+    _, start = env.reset(seed=0)
+    knife = env.objects.qpos_slices[env.objects.labels.index("knife")]
+    env.data.qpos[knife.start:knife.start + 2] += np.array([-0.12, 0.08])  # slid along the stove top
+    mujoco.mj_forward(env.model, env.data)
+    moved = env.data.qpos[knife].copy()
+    _, info = env.reset()
+    assert info["interventions"] == 0
+    np.testing.assert_allclose(env.data.qpos[knife], moved, atol=0.005)
+    np.testing.assert_allclose(info["proprio"][:3], info["reset_target"], atol=0.02)
+    assert info["reset_target"][0] < start["reset_target"][0] - 0.09, "the reset followed the knife"
+
+
 def test_workspace_reset_mode_starts_inside_the_workspace(kitchen_envs):
     env = kitchen_envs("kitchen2", "pot")
     env.reset_mode = "workspace"
