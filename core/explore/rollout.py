@@ -116,6 +116,9 @@ def collect_trajectory(
             "interventions_total": int(info["interventions"]),
             "reset_target": np.asarray(info["reset_target"]).tolist(),
             "reset_seed": seed,
+            # How far the reset left the end effector from the start it aimed at: more than a few centimetres
+            # means the arm could not get to the prior's part (docs/science.md §21).
+            "reset_miss": float(np.linalg.norm(proprio[0][:3] - np.asarray(info["reset_target"]))),
             # What the simulator says happened to the target (instrumentation, never seen by a method).
             "contact_steps": contact_steps,
             "grasp_hold": longest_hold,

@@ -47,12 +47,15 @@ def test_each_method_explores_end_to_end_on_smoke(lab, kitchen, tmp_path, method
         np.testing.assert_array_equal(trajectory.change_sum, trajectory.change.reshape(trajectory.length + 1, -1).sum(1))
         assert set(trajectory.events) == {"success", "event", "step"}
         assert trajectory.info["interventions"] >= 0
+        # The reset's miss is the first end-effector position's distance from the start the reset aimed at.
+        miss = np.linalg.norm(trajectory.proprio[0, :3] - np.asarray(trajectory.info["reset_target"]))
+        assert trajectory.info["reset_miss"] == pytest.approx(miss, abs=1e-5)
         planned = trajectory.phase == "explore" and method in ("alan", "ec", "lexa")
         assert (trajectory.predicted_reward is not None) == planned
     # The synchronous smoke schedule keeps the update ratio exactly.
     assert summary["updates"] == Schedule(schedule, stored=total, updates=0).allowance()
     assert metrics["loss/world_model"] > 0
-    assert {"explore/change_sum", "explore/successes", "time/trajectory_s"} <= set(metrics)
+    assert {"explore/change_sum", "explore/successes", "explore/reset_miss", "time/trajectory_s"} <= set(metrics)
     if method in ("alan", "ec", "lexa"):
         assert "time/plan_ms_per_action" in metrics
     with sessions() as session:
