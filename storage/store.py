@@ -16,7 +16,8 @@ used cache bounded in bytes, so ``sample`` does not go back to the database ever
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import cast
+from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 import sqlalchemy as sa
@@ -63,6 +64,60 @@ def _read_only(record: Trajectory) -> Trajectory:
     return record
 
 
+@dataclass(frozen=True)
+class EncodedTrajectory:
+    """A trajectory as the store writes it: its row's columns (but the run and index), its arrays and its
+    frames' PNGs. Encoding is most of a write's CPU, so it happens before the transaction, and in an
+    exploration process (``server.services.explore_process``) on that process's side of the pipe."""
+
+    row: dict[str, Any]
+    arrays: dict[str, bytes | None]
+    pngs: list[bytes]
+
+
+def normalised(trajectory: Trajectory) -> Trajectory:
+    """What will be stored, as ``load`` will return it; copies, so that the caller's arrays stay theirs."""
+    assert trajectory.change.ndim == 3, trajectory.change.shape
+    return Trajectory(
+        frames=trajectory.frames.copy(),
+        actions=trajectory.actions.astype(np.float32),
+        proprio=trajectory.proprio.astype(np.float32),
+        change=trajectory.change.astype(bool),
+        change_sum=trajectory.change_sum.astype(np.float32),
+        object_state=trajectory.object_state.astype(np.float32),
+        events=jsonable(trajectory.events),
+        predicted_reward=None
+        if trajectory.predicted_reward is None
+        else trajectory.predicted_reward.astype(np.float32),
+        phase=trajectory.phase,
+        info=jsonable(trajectory.info),
+    )
+
+
+def encode_trajectory(stored: Trajectory) -> EncodedTrajectory:
+    """The row, arrays and PNGs of a ``normalised`` trajectory."""
+    frames, events = stored.frames, stored.events
+    arrays: dict[str, bytes | None] = {
+        name: encode_array(getattr(stored, name))
+        for name in ("actions", "proprio", "object_state", "change", "change_sum")
+    }
+    arrays["predicted_reward"] = None if stored.predicted_reward is None else encode_array(stored.predicted_reward)
+    row = {
+        "phase": stored.phase,
+        "length": stored.length,
+        "height": frames.shape[1],
+        "width": frames.shape[2],
+        "change_total": float(stored.change_sum.sum()),
+        "success": bool(events.get("success", False)),
+        "event": events.get("event"),
+        "events": events,
+        "info": stored.info,
+        "robot": stored.info.get("robot"),
+        "weights_version": stored.info.get("weights_version"),
+    }
+    return EncodedTrajectory(row=row, arrays=arrays, pngs=encode_frames(frames))
+
+
 class TrajectoryStore:
     """Stores finished trajectories of runs and serves them to trainers (batches) and the UI (frames).
 
@@ -85,47 +140,21 @@ class TrajectoryStore:
 
         Raises DuplicateTrajectoryError when the run already has that index.
         """
-        assert trajectory.change.ndim == 3, trajectory.change.shape
-        # What will be stored, as load() will return it; copies, so that the caller's arrays stay theirs.
-        stored = Trajectory(
-            frames=trajectory.frames.copy(),
-            actions=trajectory.actions.astype(np.float32),
-            proprio=trajectory.proprio.astype(np.float32),
-            change=trajectory.change.astype(bool),
-            change_sum=trajectory.change_sum.astype(np.float32),
-            object_state=trajectory.object_state.astype(np.float32),
-            events=jsonable(trajectory.events),
-            predicted_reward=None
-            if trajectory.predicted_reward is None
-            else trajectory.predicted_reward.astype(np.float32),
-            phase=trajectory.phase,
-            info=jsonable(trajectory.info),
-        )
-        frames, events = stored.frames, stored.events
-        # Encode before the transaction starts, so that the write lock is held only for the inserts.
-        pngs = encode_frames(frames)
-        arrays: dict[str, bytes | None] = {
-            name: encode_array(getattr(stored, name))
-            for name in ("actions", "proprio", "object_state", "change", "change_sum")
-        }
-        arrays["predicted_reward"] = (
-            None if stored.predicted_reward is None else encode_array(stored.predicted_reward)
-        )
-        row = TrajectoryRow(
-            run_id=run_id,
-            index=index,
-            phase=trajectory.phase,
-            length=trajectory.length,
-            height=frames.shape[1],
-            width=frames.shape[2],
-            change_total=float(trajectory.change_sum.sum()),
-            success=bool(events.get("success", False)),
-            event=events.get("event"),
-            events=events,
-            info=stored.info,
-            robot=stored.info.get("robot"),
-            weights_version=stored.info.get("weights_version"),
-        )
+        stored = normalised(trajectory)
+        row_id = self.insert(run_id, index, encode_trajectory(stored))
+        self.keep(row_id, stored)
+        return row_id
+
+    def keep(self, row_id: int, stored: Trajectory) -> None:
+        """Cache a ``normalised`` trajectory just written as row ``row_id``: the trainer usually samples what the
+        sampler just appended, and this way does not decode it again."""
+        self.cache.put(row_id, _read_only(stored))
+
+    def insert(self, run_id: int, index: int, encoded: EncodedTrajectory) -> int:
+        """``append``'s write alone, of a trajectory encoded already (``encode_trajectory``, which a process
+        that explores runs before handing the write to the lab's): one transaction; returns the row's id.
+        Raises DuplicateTrajectoryError when the run already has that index."""
+        row = TrajectoryRow(run_id=run_id, index=index, **encoded.row)
         with self._write_sessions() as session:
             exists = session.scalar(
                 sa.select(TrajectoryRow.id).where(
@@ -146,14 +175,12 @@ class TrajectoryStore:
                 if stored is None:
                     raise
                 raise DuplicateTrajectoryError(f"run {run_id} already has trajectory {index} (id {stored})") from error
-            session.add(TrajectoryArrays(trajectory_id=row.id, **arrays))
+            session.add(TrajectoryArrays(trajectory_id=row.id, **encoded.arrays))
             session.execute(
                 sa.insert(Frame),
-                [{"trajectory_id": row.id, "t": t, "png": png} for t, png in enumerate(pngs)],
+                [{"trajectory_id": row.id, "t": t, "png": png} for t, png in enumerate(encoded.pngs)],
             )
             session.commit()
-        # The trainer usually samples what the sampler just appended: keep it, already decoded.
-        self.cache.put(row.id, _read_only(stored))
         return row.id
 
     # Reading: the replay protocol
@@ -175,9 +202,11 @@ class TrajectoryStore:
         assert batch > 0 and length > 0, (batch, length)
         with self._read_sessions() as session:
             candidates = session.execute(
-                sa.select(TrajectoryRow.id, TrajectoryRow.length).where(
-                    TrajectoryRow.run_id == run_id, TrajectoryRow.length >= length
-                )
+                sa.select(TrajectoryRow.id, TrajectoryRow.length)
+                .where(TrajectoryRow.run_id == run_id, TrajectoryRow.length >= length)
+                # An order every database gives: the one SQLite's (run, change) index has always returned here, so
+                # SQLite runs sample as they did; PostgreSQL's unordered result followed its plan.
+                .order_by(TrajectoryRow.change_total, TrajectoryRow.id)
             ).all()
         if not candidates:
             raise ValueError(f"run {run_id} has no trajectory with at least {length} actions to sample from")

@@ -109,6 +109,24 @@ def test_sample_is_reproducible_and_skips_short_trajectories(store, run, rng):
         store.sample(run.id, 1, 7, rng)
 
 
+def test_sample_draws_in_an_order_every_database_gives(store, run, rng):
+    """The candidates are taken in (total change, id) order, what SQLite's index on (run, change) returns, on any
+    database: PostgreSQL's own order follows its plan (a heap scan, or that index), so the same generator could
+    draw other trajectories from the same data, and a run written there would train on other batches."""
+    for index in range(8):
+        store.append(run.id, index, make_trajectory(rng, steps=5))
+    loaded = [store.load(run.id, index) for index in range(8)]
+    totals = [float(item.change_sum.sum()) for item in loaded]
+    assert sorted(totals) != totals, "the test needs change totals out of insertion order"
+    order = sorted(range(8), key=lambda index: (totals[index], index))
+    with store.engine.begin() as connection:  # statistics, as a database's background analysis gathers them
+        connection.execute(sa.text("ANALYZE"))
+    batch = store.sample(run.id, 16, 5, np.random.default_rng(11))
+    picks = np.random.default_rng(11).integers(8, size=16)
+    for column, pick in enumerate(picks):
+        np.testing.assert_array_equal(batch["actions"][:, column], loaded[order[pick]].actions)
+
+
 def test_sample_uses_the_cache(store, run, rng):
     for index in range(2):
         store.append(run.id, index, make_trajectory(rng))
