@@ -46,7 +46,9 @@ class Settings:
     is trusted without asking the database: a revoked token works at most that much longer). ``mujoco_gl`` records ``MUJOCO_GL`` (the rendering backend) for
     ``alan bench``'s machine description. ``ALAN_RAY_ADDRESS`` names the Ray cluster (``HOST:PORT`` of
     ``ray start --head``, or ``auto``) that a reproduction or fleet job may ask for; without it jobs run on
-    the lab's own worker threads only.
+    the lab's own worker threads only. ``ALAN_JOB_PROCESSES`` (``0`` turns it off) runs each exploration job's
+    loop in a process of its own, supervised from its worker thread (``server.services.explore_process``), so
+    that its planning and training do not take the GIL from the requests.
     """
 
     data_dir: Path
@@ -71,6 +73,7 @@ class Settings:
     auth_failure_window_seconds: float = 60.0
     ray_address: str | None = None
     wal_checkpoint_seconds: float = 1.0
+    job_processes: bool = True
 
     def __post_init__(self) -> None:
         assert self.workers >= 1, f"workers must be >= 1, got {self.workers}"
@@ -97,6 +100,7 @@ class Settings:
             auth_cache_seconds=_float("ALAN_AUTH_CACHE_SECONDS", 5.0),
             ray_address=os.environ.get("ALAN_RAY_ADDRESS") or None,
             wal_checkpoint_seconds=_float("ALAN_WAL_CHECKPOINT_SECONDS", 1.0),
+            job_processes=os.environ.get("ALAN_JOB_PROCESSES", "1") not in ("0", "false", "off"),
         )
         return replace(settings, **overrides) if overrides else settings
 

@@ -11,8 +11,9 @@ from server.services import exploration
 
 
 def run_explore(context: JobContext) -> dict[str, Any]:
-    """Run (or continue, from the run's last checkpoint) the exploration the run's config describes; the
-    job's ledger keeps the run's status and progress."""
+    """Run (or continue, from the run's last checkpoint) the exploration the run's config describes, in a process
+    of its own unless the lab's settings say otherwise (``ALAN_JOB_PROCESSES``); the job's ledger keeps the
+    run's status and progress."""
     assert context.run_id is not None, "an exploration job belongs to a run"
     lab = context.lab
     config = exploration.stored_config(lab.read_sessions, context.run_id)
@@ -25,7 +26,7 @@ def run_explore(context: JobContext) -> dict[str, Any]:
         fleet = Fleet(RayCluster(address=lab.settings.ray_address), int(context.params["robots"]))
     summary = exploration.explore_run(lab.sessions, lab.store, lab.data_dir, context.run_id, config,
                                       progress=context.progress, should_stop=context.should_stop, track_status=False,
-                                      fleet=fleet)
+                                      fleet=fleet, own_process=lab.settings.job_processes and fleet is None)
     return jsonable(summary)
 
 

@@ -48,6 +48,7 @@ def explore_run(
     track_status: bool = True,
     record_checkpoints: bool = False,
     fleet: Fleet | None = None,
+    own_process: bool = False,
 ) -> dict[str, Any]:
     """Explore (or resume) run ``run_id`` of the store to ``config``'s total; returns the loop's summary.
 
@@ -55,7 +56,9 @@ def explore_run(
     does it) the run reads "running", then "finished", "stopped" (``Cancelled`` or Ctrl-C) or "failed",
     and its progress follows the trajectories stored; ``record_checkpoints`` adds a Checkpoint row per
     saved step. ``progress`` gets the loop's own events. With ``fleet`` the run is sampled by that many Ray
-    actors feeding one trainer here (``server.services.fleet``); a fleet explores a new run only.
+    actors feeding one trainer here (``server.services.fleet``); a fleet explores a new run only. With
+    ``own_process`` the loop runs in a spawned process that writes through ``store``
+    (``server.services.explore_process``; not with ``env`` or ``fleet``).
     """
     from core.explore import run_exploration
 
@@ -75,6 +78,13 @@ def explore_run(
             crud.log_metrics(session, run_id, step, finite_metrics(run_id, step, values))
 
     def explore() -> dict[str, Any]:
+        if own_process:
+            from server.services.explore_process import explore_in_process
+
+            assert env is None and fleet is None, "a run in its own process builds its own kitchen and samples itself"
+            url = store.engine.url.render_as_string(hide_password=False)
+            return explore_in_process(url, data_dir, run_id, config, store, progress=on_event,
+                                      should_stop=should_stop or (lambda: False), metrics=metrics)
         if fleet is None:
             return run_exploration(config, store, run_id, data_dir=data_dir, progress=on_event,
                                    should_stop=should_stop, metrics=metrics, env=env)

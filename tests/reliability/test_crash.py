@@ -4,6 +4,8 @@ on PostgreSQL)."""
 from __future__ import annotations
 
 import signal
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -58,13 +60,38 @@ def assert_decodable(server: LiveServer, rows: list[dict]) -> None:
         engine.dispose()
 
 
+def children(pid: int) -> set[int]:
+    """The processes ``pid`` started (Linux's /proc)."""
+    found: set[int] = set()
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        found.update(int(child) for child in (task / "children").read_text().split())
+    return found
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"
+
+
 def test_sigkill_loses_nothing_committed_and_the_run_resumes(tmp_path, db_url):
     server = LiveServer(tmp_path / "lab", db_url=db_url).start()
     try:
         run = start_run(server, TRAJECTORIES)
         seen = server.wait_for(lambda: rows if len(rows := stored(server, run["id"])) >= 2 else None, WAIT,
                                "two stored trajectories")
+        assert server.process is not None
+        # The run explores in a process of its own (ALAN_JOB_PROCESSES' default), which must not outlive its lab:
+        # left running, it would go on checkpointing the run the restarted lab resumes.
+        explorers = children(server.process.pid)
+        assert explorers, "the exploration job runs in a child process"
         server.signal(signal.SIGKILL)
+        deadline = time.monotonic() + 30
+        while any(alive(pid) for pid in explorers) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not any(alive(pid) for pid in explorers), "the exploration process outlived its lab"
         assert integrity(server) == []
 
         server.start()
