@@ -47,8 +47,8 @@ class Settings:
     ``alan bench``'s machine description. ``ALAN_RAY_ADDRESS`` names the Ray cluster (``HOST:PORT`` of
     ``ray start --head``, or ``auto``) that a reproduction or fleet job may ask for; without it jobs run on
     the lab's own worker threads only. ``ALAN_JOB_PROCESSES`` (``0`` turns it off) runs each exploration job's
-    loop in a process of its own, supervised from its worker thread (``server.services.explore_process``), so
-    that its planning and training do not take the GIL from the requests.
+    loop in a process of its own, supervised from its worker thread (``server.services.explore_process``): a
+    crash in the simulator ends the job, not the lab, and the server does not load torch and MuJoCo.
     """
 
     data_dir: Path

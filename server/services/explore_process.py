@@ -1,10 +1,10 @@
 """An exploration run in a process of its own, supervised from the job's worker thread.
 
-The sampler's planning and the trainer's updates hold the GIL for much of a run, and in the server's
-process they take it from the event loop that answers labellers (docs/server.md, "Label writes under
-load"). Here the run's loop (``core.explore.run_exploration``) runs in a spawned child; the lab's process
-keeps every write, so SQLite's writers still queue on the one lock per process instead of polling each
-other across processes:
+The run's loop (``core.explore.run_exploration``) runs in a spawned child: a crash in the simulator or a
+native library ends the job, not the lab, and the server's process never loads torch, MuJoCo and the
+models (docs/server.md measures both, and that the labellers' latency on two cores did not change: the job
+takes CPU, not the GIL, from the requests). The lab's process keeps every write, so SQLite's writers still
+queue on the one lock per process instead of polling each other across processes:
 
 - the child encodes each trajectory (the PNGs, the arrays: most of a write's CPU) and sends it; the lab's
   side inserts it (``TrajectoryStore.insert``) and answers with its id or the error, which the child raises
