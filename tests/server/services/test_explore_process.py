@@ -103,3 +103,28 @@ def test_a_stop_ends_the_process_at_a_safe_point_with_a_checkpoint(lab_dir):
     summary = explore_in_process(str(engine.url), data_dir, run_id, config, store, progress=lambda event: None,
                                  should_stop=lambda: False, metrics=lambda step, values: None)
     assert summary["stored"] == store.count(run_id) == config.schedule.total_trajectories
+
+
+def test_a_child_that_dies_fails_the_run_and_its_lab_goes_on(lab_dir):
+    import multiprocessing
+    import os
+    import signal
+
+    from core.explore import resolve
+
+    config = resolve("smoke", method="random", seed=0)
+    data_dir, engine = lab_dir("killed")
+    run_id = _new_run(engine, config)
+    store = TrajectoryStore(engine)
+
+    def kill_the_child(event):  # as a crash in the simulator would end it, after its first trajectory
+        if event["kind"] == "trajectory":
+            for child in multiprocessing.active_children():
+                if child.name == f"alan-explore-{run_id}":
+                    os.kill(child.pid, signal.SIGKILL)
+
+    with pytest.raises(ExplorationProcessFailed, match="died"):
+        explore_in_process(str(engine.url), data_dir, run_id, config, store, progress=kill_the_child,
+                           should_stop=lambda: False, metrics=lambda step, values: None)
+    assert store.count(run_id) >= 1, "what it stored before it died is kept"
+    assert not [child for child in multiprocessing.active_children() if child.name.startswith("alan-explore-")]
