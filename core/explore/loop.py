@@ -301,6 +301,7 @@ def trajectory_metrics_of(trajectory: Trajectory, timings: RolloutTimings, actor
         "explore/target_motion": float(trajectory.info["target_motion"]),
         "explore/contact_steps": float(trajectory.info["contact_steps"]),
         "explore/reset_miss": float(trajectory.info["reset_miss"]),
+        "explore/others_moved": float(len(trajectory.info["others_moved"])),
         "explore/grasp_hold": float(trajectory.info["grasp_hold"]),
         "time/trajectory_s": elapsed,
         **timings.as_metrics(trajectory.length),

@@ -9,6 +9,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from core.kitchen import layout
 from core.types import Phase, Trajectory
 
 
@@ -101,6 +102,7 @@ def collect_trajectory(
     steps = len(actions)
     assert change.shape[0] == steps + 1 and change.dtype == bool, (change.shape, change.dtype)
     predicted_array = np.asarray(predicted, dtype=np.float32)
+    motions = layout.object_motions(env.kitchen, np.stack(object_state))
     trajectory = Trajectory(
         frames=frame_array,
         actions=np.stack(actions).astype(np.float32),
@@ -123,6 +125,11 @@ def collect_trajectory(
             "contact_steps": contact_steps,
             "grasp_hold": longest_hold,
             "target_motion": env.objects.max_motion(env.target, np.stack(object_state)),
+            # Every object's, and which of the others moved: an explorer drawn to another object's change
+            # (the pan beside the knife, docs/science.md §22-23) shows here, not in the target's figures.
+            "object_motion": motions,
+            "others_moved": sorted(label for label, motion in motions.items()
+                                   if label != env.target and layout.moved(label, motion)),
         },
     )
     return trajectory, RolloutTimings(act=act_seconds, env=env_seconds, label=label_seconds)

@@ -59,6 +59,34 @@ OBJECTS: dict[str, ObjectLayout] = {
     "fridge": ObjectLayout("fridge", "hinge", "fridge_door", "fridge_door", ("fridge_handle",), (0.0, -0.06, 0.0), "forward"),
 }
 
+MOVED_TOLERANCE: dict[str, float] = {"hinge": 0.02, "slide": 0.01, "free": 0.01}
+"""How far an object's state must move over a trajectory to count as moved, by kind (radians for a door,
+metres for a panel or a free body): a nudge the change image can see, above the settling of a resting body."""
+
+
+def object_motions(kitchen: str, object_states: np.ndarray) -> dict[str, float]:
+    """Each object's largest motion over a trajectory's (T+1, K) object states, from the first: a door's angle or
+    a panel's travel, or a free body's displacement in metres (``SceneObjects.motion``, without a model)."""
+    states = np.asarray(object_states, dtype=np.float64)
+    sizes = [OBJECTS[label].state_size for label in KITCHENS[kitchen]]
+    if states.ndim != 2 or states.shape[1] != sum(sizes):
+        raise ValueError(f"{kitchen}'s object states are (T+1, {sum(sizes)}), got {states.shape}")
+    motions, start = {}, 0
+    for label, size in zip(KITCHENS[kitchen], sizes, strict=True):
+        part = states[:, start:start + size]
+        if OBJECTS[label].kind == "free":
+            motions[label] = float(np.linalg.norm(part[:, :3] - part[0, :3], axis=1).max())
+        else:
+            motions[label] = float(np.abs(part[:, 0] - part[0, 0]).max())
+        start += size
+    return motions
+
+
+def moved(label: str, motion: float) -> bool:
+    """Whether a motion from ``object_motions`` counts as the object having moved (``MOVED_TOLERANCE``)."""
+    return motion > MOVED_TOLERANCE[OBJECTS[label].kind]
+
+
 # Authored fixtures (world frame).
 KNIFE_POSE = (np.array([0.0, 0.34, STOVE_TOP_Z + 0.0131]), np.array([1.0, 0.0, 0.0, 0.0]))
 PAN_PEG_BASE = np.array([0.34, 0.70, 2.05])  # the pan stand's peg leaves the post here, pointing -y

@@ -9,6 +9,7 @@ from core.explore import resolve, run_exploration
 from core.explore.checkpoint import load_checkpoint, run_dir
 from core.explore.loop import trajectory_seed
 from core.explore.trainer import Schedule
+from core.kitchen import layout as kitchen_layout
 from core.types import Cancelled
 from storage import crud
 
@@ -50,12 +51,20 @@ def test_each_method_explores_end_to_end_on_smoke(lab, kitchen, tmp_path, method
         # The reset's miss is the first end-effector position's distance from the start the reset aimed at.
         miss = np.linalg.norm(trajectory.proprio[0, :3] - np.asarray(trajectory.info["reset_target"]))
         assert trajectory.info["reset_miss"] == pytest.approx(miss, abs=1e-5)
+        # Every object's motion is recorded, the target's agreeing with target_motion, and others_moved names
+        # exactly the other objects past their tolerance.
+        motions = trajectory.info["object_motion"]
+        assert set(motions) == set(kitchen_layout.KITCHENS[kitchen.kitchen])
+        assert motions[kitchen.target] == pytest.approx(trajectory.info["target_motion"], abs=1e-5)
+        assert trajectory.info["others_moved"] == sorted(
+            label for label, motion in motions.items()
+            if label != kitchen.target and motion > kitchen_layout.MOVED_TOLERANCE[kitchen_layout.OBJECTS[label].kind])
         planned = trajectory.phase == "explore" and method in ("alan", "ec", "lexa")
         assert (trajectory.predicted_reward is not None) == planned
     # The synchronous smoke schedule keeps the update ratio exactly.
     assert summary["updates"] == Schedule(schedule, stored=total, updates=0).allowance()
     assert metrics["loss/world_model"] > 0
-    assert {"explore/change_sum", "explore/successes", "explore/reset_miss", "time/trajectory_s"} <= set(metrics)
+    assert {"explore/change_sum", "explore/successes", "explore/reset_miss", "explore/others_moved", "time/trajectory_s"} <= set(metrics)
     if method in ("alan", "ec", "lexa"):
         assert "time/plan_ms_per_action" in metrics
     with sessions() as session:

@@ -42,3 +42,29 @@ def test_a_latched_gripper_holds_between_the_deadband_and_a_plain_one_follows_th
     assert seen["plain"] == [True, True, False, False, True]
     latched.close()
     plain.close()
+
+
+def test_object_motions_read_every_object_from_the_states_alone_and_agree_with_the_scene():
+    import pytest
+
+    from core.kitchen import layout
+
+    env = AlanKitchenEnv("kitchen1", "cabinet", image_size=32)
+    _, info = env.reset(seed=0)
+    start = info["object_state"].astype(np.float64)
+    parts = env.objects.split(start.astype(np.float32))
+    assert list(parts) == ["cabinet", "knife", "pan"]
+    # The cabinet door turned 0.015 rad (under its tolerance), the knife slid 3 cm, the pan rose 4 mm (settling).
+    later = start.copy()
+    later[0] += 0.015
+    later[1:4] += (0.03, 0.0, 0.0)
+    later[8 + 2] += 0.004
+    states = np.stack([start, later, start])
+    motions = layout.object_motions("kitchen1", states)
+    assert motions == pytest.approx({"cabinet": 0.015, "knife": 0.03, "pan": 0.004}, abs=1e-6)
+    for label in motions:
+        assert motions[label] == pytest.approx(env.objects.max_motion(label, states.astype(np.float32)), abs=1e-5)
+    assert [label for label, motion in motions.items() if layout.moved(label, motion)] == ["knife"]
+    with pytest.raises(ValueError, match="kitchen2"):
+        layout.object_motions("kitchen2", states[:, :8])
+    env.close()
