@@ -1,0 +1,37 @@
+"""benchmarks/objective_probe.py replays a finished ALAN run's networks under other objective weightings."""
+
+import numpy as np
+import pytest
+
+from benchmarks.objective_probe import WEIGHTINGS, main, probe, summarise
+
+
+def test_each_weighting_plans_from_the_same_starts_with_the_runs_networks(explored, capsys, monkeypatch):
+    from core.explore.checkpoint import run_dir
+
+    _, _, run_id, _, data_dir = explored
+    directory = run_dir(data_dir, run_id)
+    result = probe(directory, starts=2, first_start=30_000, weightings=["current", "disagreement_only"], data_dir=data_dir)
+    rows = result["rows"]
+    assert [(row["weighting"], row["start"]) for row in rows] == [
+        ("current", 30_000), ("current", 30_001), ("disagreement_only", 30_000), ("disagreement_only", 30_001)]
+    assert all(row["group"] in ("target_moved", "other_only", "nothing") for row in rows)
+    assert all(np.isfinite(row["change_sum"]) and row["motion"] >= 0 for row in rows)
+    # The planner logged both terms' spreads under every weighting.
+    assert all({"plan/spread_change", "plan/spread_change_disagreement"} <= set(row["metrics"]) for row in rows)
+    table = summarise(rows)
+    assert set(table) == {"current", "disagreement_only"}
+    assert all(row["trajectories"] == 2 and row["target_moved"] + row["other_only"] + row["nothing"] == 2
+               for row in table.values())
+    assert result["updates"] > 0 and result["stored"] > 0
+
+    monkeypatch.setenv("ALAN_DATA", str(data_dir))
+    assert main(["--run-dir", str(directory), "--starts", "1", "--weightings", "current"]) == 0
+    assert "kitchen1/cabinet current:" in capsys.readouterr().out
+    with pytest.raises(SystemExit, match="at least 1"):
+        main(["--run-dir", str(directory), "--starts", "0"])
+
+
+def test_the_weightings_name_alans_two_terms_only():
+    assert WEIGHTINGS["current"].change == 1.0 and WEIGHTINGS["current"].change_disagreement == 10.0
+    assert WEIGHTINGS["balanced"].normalize and WEIGHTINGS["disagreement_only"].change == 0.0
