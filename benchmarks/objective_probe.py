@@ -77,7 +77,11 @@ def probe(run_dir: Path, starts: int, first_start: int, weightings: list[str], d
             agent.load_weights(trained.weights())
             for start in range(first_start, first_start + starts):
                 sequence = np.random.SeedSequence([start, 7])
-                generator = torch.Generator(device=device).manual_seed(int(sequence.generate_state(1)[0]))
+                seed = int(sequence.generate_state(1)[0])
+                generator = torch.Generator(device=device).manual_seed(seed)
+                # The AWR proposal's imagined rollout draws from torch's global generator: seeding it per start
+                # makes each trajectory independent of the weightings and starts that ran before it.
+                torch.manual_seed(seed)
                 actor = method_actor(agent, generator, lambda: None)
                 began = time.perf_counter()
                 trajectory, _ = collect_trajectory(env, actor, labeller, "explore", seed=start)

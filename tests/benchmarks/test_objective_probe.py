@@ -24,6 +24,12 @@ def test_each_weighting_plans_from_the_same_starts_with_the_runs_networks(explor
     assert all(row["trajectories"] == 2 and row["target_moved"] + row["other_only"] + row["nothing"] == 2
                for row in table.values())
     assert result["updates"] > 0 and result["stored"] > 0
+    # A trajectory depends on its weighting and start only, not on what ran before it in the process.
+    (alone,) = probe(directory, starts=1, first_start=30_001, weightings=["current"], data_dir=data_dir)["rows"]
+    after = rows[1]
+    assert (alone["start"], alone["weighting"]) == (after["start"], after["weighting"])
+    assert alone["change_sum"] == after["change_sum"] and alone["motion"] == after["motion"]
+    assert alone["metrics"]["plan/score_mean"] == after["metrics"]["plan/score_mean"]
 
     monkeypatch.setenv("ALAN_DATA", str(data_dir))
     assert main(["--run-dir", str(directory), "--starts", "1", "--weightings", "current"]) == 0
