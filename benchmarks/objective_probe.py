@@ -53,10 +53,10 @@ def probe(run_dir: Path, starts: int, first_start: int, weightings: list[str], d
 
     config = load_config(run_dir)
     if config.method != "alan":
-        raise SystemExit(f"{run_dir} is a {config.method} run; the weightings are ALAN's")
+        raise ValueError(f"{run_dir} is a {config.method} run; the weightings are ALAN's")
     checkpoint = load_checkpoint(run_dir)
     if checkpoint is None:
-        raise SystemExit(f"{run_dir} has no checkpoint")
+        raise ValueError(f"{run_dir} has no checkpoint")
     configure_threads()
     device = select_device(config.device)
     trained = ExplorationAgent(config, device)
@@ -121,10 +121,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.starts < 1:
         raise SystemExit("--starts must be at least 1")
+    from core.explore.checkpoint import CONFIG_NAME
     from server.settings import Settings
 
-    result = probe(args.run_dir, args.starts, args.first_start, args.weightings, Settings.from_env().data_dir,
-                   progress=lambda message: print(message, file=sys.stderr, flush=True))
+    if not (args.run_dir / CONFIG_NAME).is_file():
+        raise SystemExit(f"no run at {args.run_dir} (a run's directory holds {CONFIG_NAME})")
+    try:
+        result = probe(args.run_dir, args.starts, args.first_start, args.weightings, Settings.from_env().data_dir,
+                       progress=lambda message: print(message, file=sys.stderr, flush=True))
+    except ValueError as error:
+        raise SystemExit(str(error)) from None
     result["summary"] = summarise(result["rows"])
     if args.json:
         json.dump(result, sys.stdout, indent=2)

@@ -124,7 +124,7 @@ def collect_trajectory(
             # What the simulator says happened to the target (instrumentation, never seen by a method).
             "contact_steps": contact_steps,
             "grasp_hold": longest_hold,
-            "target_motion": env.objects.max_motion(env.target, np.stack(object_state)),
+            "target_motion": motions[env.target],
             # Every object's, and which of the others moved: an explorer drawn to another object's change
             # (the pan beside the knife, docs/science.md §22-23) shows here, not in the target's figures.
             "object_motion": motions,

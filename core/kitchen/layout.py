@@ -64,20 +64,25 @@ MOVED_TOLERANCE: dict[str, float] = {"hinge": 0.02, "slide": 0.01, "free": 0.01}
 metres for a panel or a free body): a nudge the change image can see, above the settling of a resting body."""
 
 
+def motion(label: str, start: np.ndarray, now: np.ndarray) -> float:
+    """How far one object's state (its part of ``object_state``) moved from ``start``: a door's angle or a panel's
+    travel, or a free body's displacement in metres."""
+    if OBJECTS[label].kind == "free":
+        return float(np.linalg.norm(now[:3] - start[:3]))
+    return float(abs(now[0] - start[0]))
+
+
 def object_motions(kitchen: str, object_states: np.ndarray) -> dict[str, float]:
-    """Each object's largest motion over a trajectory's (T+1, K) object states, from the first: a door's angle or
-    a panel's travel, or a free body's displacement in metres (``SceneObjects.motion``, without a model)."""
-    states = np.asarray(object_states, dtype=np.float64)
+    """Each object's largest ``motion`` over a trajectory's (T+1, K) object states, from the first (no model
+    needed: stored trajectories are read the same way)."""
+    states = np.asarray(object_states)
     sizes = [OBJECTS[label].state_size for label in KITCHENS[kitchen]]
     if states.ndim != 2 or states.shape[1] != sum(sizes):
         raise ValueError(f"{kitchen}'s object states are (T+1, {sum(sizes)}), got {states.shape}")
     motions, start = {}, 0
     for label, size in zip(KITCHENS[kitchen], sizes, strict=True):
         part = states[:, start:start + size]
-        if OBJECTS[label].kind == "free":
-            motions[label] = float(np.linalg.norm(part[:, :3] - part[0, :3], axis=1).max())
-        else:
-            motions[label] = float(np.abs(part[:, 0] - part[0, 0]).max())
+        motions[label] = max(motion(label, part[0], now) for now in part)
         start += size
     return motions
 

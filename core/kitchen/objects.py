@@ -63,16 +63,12 @@ class SceneObjects:
         return parts
 
     def motion(self, label: str, start: np.ndarray, now: np.ndarray) -> float:
-        """How far one object's state (``split``'s part) moved from ``start``: a door's angle or a panel's
-        travel, or a free body's displacement in metres."""
-        if self.layouts[self.labels.index(label)].kind in ("hinge", "slide"):
-            return float(abs(now[0] - start[0]))
-        return float(np.linalg.norm(now[:3] - start[:3]))
+        """How far one object's state (``split``'s part) moved from ``start`` (``layout.motion``)."""
+        return layout.motion(label, start, now)
 
     def max_motion(self, label: str, object_states: np.ndarray) -> float:
         """The largest ``motion`` of ``label`` over a trajectory's (T+1, K) object states from its first."""
-        states = [self.split(state)[label] for state in object_states]
-        return max(self.motion(label, states[0], state) for state in states)
+        return layout.object_motions(self.kitchen, object_states)[label]
 
     def in_contact(self, data: mujoco.MjData, label: str) -> bool:
         """Whether a robot geom touches one of the object's geoms now."""

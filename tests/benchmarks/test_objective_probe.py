@@ -34,6 +34,8 @@ def test_each_weighting_plans_from_the_same_starts_with_the_runs_networks(explor
     monkeypatch.setenv("ALAN_DATA", str(data_dir))
     assert main(["--run-dir", str(directory), "--starts", "1", "--weightings", "current"]) == 0
     assert "kitchen1/cabinet current:" in capsys.readouterr().out
+    with pytest.raises(SystemExit, match="no run at"):
+        main(["--run-dir", str(data_dir / "runs" / "absent")])
     with pytest.raises(SystemExit, match="at least 1"):
         main(["--run-dir", str(directory), "--starts", "0"])
 
