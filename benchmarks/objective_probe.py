@@ -1,6 +1,6 @@
 """What a finished run's networks do under other objective weightings: same model, same fresh starts.
 
-Run: ``MUJOCO_GL=egl .venv/bin/python -m benchmarks.objective_probe --run-dir data/grid/runs/1 --starts 16 --json``.
+Run: ``MUJOCO_GL=egl .venv/bin/python -m benchmarks.objective_probe --run-dir data/grid/runs/1 --starts 16 --out probe.csv``.
 
 The run's last checkpoint (world model, change ensemble, AWR policy: what its planner acted with at the end)
 plans from fresh kitchens (``reset(seed)`` for seeds ``--first-start`` and up: the kitchen as authored, the arm
@@ -15,6 +15,7 @@ chosen on development-seed runs, not here.
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
 import json
 import sys
@@ -111,33 +112,59 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
     return table
 
 
+CSV_COLUMNS = ("kitchen", "target", "seed", "run_dir", "first_start", "weighting", "trajectories", "target_moved",
+               "other_only", "nothing", "successes", "motion", "change_sum")
+"""``--out``'s columns: one row per (run, weighting), ``summarise``'s figures."""
+
+
+def write_csv(results: list[dict[str, Any]], path: Path, first_start: int) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(CSV_COLUMNS)
+        for result in results:
+            for name, row in summarise(result["rows"]).items():
+                values = {**row, "kitchen": result["kitchen"], "target": result["target"], "seed": result["seed"],
+                          "run_dir": result["run_dir"], "first_start": first_start, "weighting": name}
+                writer.writerow([f"{values[key]:.4f}" if isinstance(values[key], float) else values[key]
+                                 for key in CSV_COLUMNS])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--run-dir", type=Path, required=True, help="a finished ALAN run's directory (runs/<id>)")
+    parser.add_argument("--run-dir", type=Path, nargs="+", required=True,
+                        help="one or more finished ALAN runs' directories (runs/<id>)")
     parser.add_argument("--starts", type=int, default=16)
     parser.add_argument("--first-start", type=int, default=20_000, help="the first fresh kitchen's seed")
     parser.add_argument("--weightings", nargs="+", default=list(WEIGHTINGS), choices=list(WEIGHTINGS))
-    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--out", type=Path, default=None, help="write each run's summary per weighting to this CSV")
+    parser.add_argument("--json", action="store_true", help="print every trajectory's row, a list with one entry a run")
     args = parser.parse_args(argv)
     if args.starts < 1:
         raise SystemExit("--starts must be at least 1")
     from core.explore.checkpoint import CONFIG_NAME
     from server.settings import Settings
 
-    if not (args.run_dir / CONFIG_NAME).is_file():
-        raise SystemExit(f"no run at {args.run_dir} (a run's directory holds {CONFIG_NAME})")
-    try:
-        result = probe(args.run_dir, args.starts, args.first_start, args.weightings, Settings.from_env().data_dir,
-                       progress=lambda message: print(message, file=sys.stderr, flush=True))
-    except ValueError as error:
-        raise SystemExit(str(error)) from None
-    result["summary"] = summarise(result["rows"])
+    missing = [str(path) for path in args.run_dir if not (path / CONFIG_NAME).is_file()]
+    if missing:
+        raise SystemExit(f"no run at {', '.join(missing)} (a run's directory holds {CONFIG_NAME})")
+    results = []
+    for run_dir in args.run_dir:
+        try:
+            result = probe(run_dir, args.starts, args.first_start, args.weightings, Settings.from_env().data_dir,
+                           progress=lambda message: print(message, file=sys.stderr, flush=True))
+        except ValueError as error:
+            raise SystemExit(str(error)) from None
+        result["summary"] = summarise(result["rows"])
+        results.append(result)
+        if not args.json:
+            for name, row in result["summary"].items():
+                print(f"{result['kitchen']}/{result['target']} {name}: {row}")
+    if args.out:
+        write_csv(results, args.out, args.first_start)
     if args.json:
-        json.dump(result, sys.stdout, indent=2)
+        json.dump(results, sys.stdout, indent=2)
         print()
-    else:
-        for name, row in result["summary"].items():
-            print(f"{result['kitchen']}/{result['target']} {name}: {row}")
     return 0
 
 

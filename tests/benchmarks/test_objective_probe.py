@@ -1,12 +1,14 @@
 """benchmarks/objective_probe.py replays a finished ALAN run's networks under other objective weightings."""
 
+import csv
+
 import numpy as np
 import pytest
 
 from benchmarks.objective_probe import WEIGHTINGS, main, probe, summarise
 
 
-def test_each_weighting_plans_from_the_same_starts_with_the_runs_networks(explored, capsys, monkeypatch):
+def test_each_weighting_plans_from_the_same_starts_with_the_runs_networks(explored, capsys, monkeypatch, tmp_path):
     from core.explore.checkpoint import run_dir
 
     _, _, run_id, _, data_dir = explored
@@ -34,6 +36,13 @@ def test_each_weighting_plans_from_the_same_starts_with_the_runs_networks(explor
     monkeypatch.setenv("ALAN_DATA", str(data_dir))
     assert main(["--run-dir", str(directory), "--starts", "1", "--weightings", "current"]) == 0
     assert "kitchen1/cabinet current:" in capsys.readouterr().out
+    out = tmp_path / "probe.csv"
+    assert main(["--run-dir", str(directory), str(directory), "--starts", "1", "--first-start", "30001",
+                 "--weightings", "current", "--out", str(out)]) == 0
+    written = list(csv.DictReader(open(out)))
+    assert [(row["weighting"], row["trajectories"], row["first_start"]) for row in written] == [("current", "1", "30001")] * 2
+    # The same start as ``alone`` above: the CSV carries that trajectory's figures.
+    assert float(written[0]["change_sum"]) == pytest.approx(alone["change_sum"], abs=1e-3)
     with pytest.raises(SystemExit, match="no run at"):
         main(["--run-dir", str(data_dir / "runs" / "absent")])
     with pytest.raises(SystemExit, match="at least 1"):
