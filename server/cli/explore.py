@@ -69,6 +69,7 @@ def _fleet(args: argparse.Namespace) -> Any:
 
 def _handle(args: argparse.Namespace) -> int:
     from core.types import Cancelled
+    from server.cli._stopping import StopOnSignal
     from server.lab import open_database
     from server.services.exploration import explore_run
     from server.settings import Settings
@@ -95,8 +96,9 @@ def _handle(args: argparse.Namespace) -> int:
     run_id, config = _run_to_explore(args, settings.data_dir, sessions, overlay)
     bar = _Bar(f"run {run_id} {config.method} {config.target}", config.schedule.total_trajectories)
     try:
-        summary = explore_run(sessions, TrajectoryStore(engine), settings.data_dir, run_id, config,
-                              progress=bar.progress, record_checkpoints=True, fleet=fleet)
+        with StopOnSignal(f"run {run_id}") as stop:
+            summary = explore_run(sessions, TrajectoryStore(engine), settings.data_dir, run_id, config,
+                                  progress=bar.progress, should_stop=stop, record_checkpoints=True, fleet=fleet)
     except (Cancelled, KeyboardInterrupt):
         print(f"run {run_id} stopped; resume with: alan explore --resume {run_id}", file=sys.stderr)
         return 130

@@ -124,6 +124,7 @@ class _Bars:
 def _handle(args: argparse.Namespace) -> int:
     from core.runtime import configure_threads
     from core.types import Cancelled
+    from server.cli._stopping import StopOnSignal
     from server.lab import open_database
     from server.services.ray_grid import CellsFailed
     from server.services.reproduce import run_reproduction
@@ -136,8 +137,10 @@ def _handle(args: argparse.Namespace) -> int:
     engine = open_database(settings)
     bars = _Bars((2 if config.reach else 1) * len(config.keys()))
     try:
-        summary = run_reproduction(engine, settings.data_dir, config, Path(args.out), bars.stage, bars.run,
-                                   results=args.results, goal_results=args.goal_results, cluster=cluster)
+        with StopOnSignal("the reproduction") as stop:
+            summary = run_reproduction(engine, settings.data_dir, config, Path(args.out), bars.stage, bars.run,
+                                       should_stop=stop, results=args.results, goal_results=args.goal_results,
+                                       cluster=cluster)
     except (Cancelled, KeyboardInterrupt):
         print("reproduction stopped; run the same command again to continue", file=sys.stderr)
         return 130

@@ -119,3 +119,45 @@ def test_explore_set_rejects_a_bad_assignment_before_making_a_run(cli_settings, 
     assert message in capsys.readouterr().err
     data = cli_settings.data_dir
     assert not (data / "runs").exists() and not (data / "alan.db").exists()
+
+
+def test_sigterm_stops_the_run_at_a_safe_point_with_a_checkpoint_of_everything_stored(lab, tmp_path, capsys,
+                                                                                      monkeypatch):
+    """No periodic checkpoint falls before the signal (every 100 trajectories), so the one the run leaves is
+    the one it saved on stopping: it holds every stored trajectory and the training done on them."""
+    store, sessions = lab
+    total, signal_after = 6, 3
+    env = {**os.environ, "ALAN_DATA": str(tmp_path), "ALAN_TORCH_THREADS": "1", "MUJOCO_GL": "egl",
+           "PYTHONPATH": str(REPO)}
+    command = [sys.executable, "-m", "server.cli", "explore", "--preset", "smoke", "--method", "alan",
+               "--target", "cabinet", "--trajectories", str(total), "--seed", "5",
+               "--set", "schedule.checkpoint_every=100"]
+    process = subprocess.Popen(command, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    run_id = 1
+    try:
+        deadline = time.monotonic() + 300
+        while store.count(run_id) < signal_after:
+            assert process.poll() is None, process.stderr.read().decode()[-2000:]
+            assert time.monotonic() < deadline, "the run did not reach the signal point"
+            time.sleep(0.05)
+        process.send_signal(signal.SIGTERM)
+        _, stderr = process.communicate(timeout=300)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    message = stderr.decode()
+    assert process.returncode == 130, message[-2000:]
+    assert "SIGTERM: stopping run 1 at its next safe point" in message
+    assert f"resume with: alan explore --resume {run_id}" in message
+    stored = store.count(run_id)
+    assert signal_after <= stored < total
+    checkpoint = load_checkpoint(run_dir(tmp_path, run_id))
+    assert checkpoint is not None and checkpoint["stored"] == stored and checkpoint["updates"] > 0
+    with sessions() as session:
+        assert crud.get_run(session, run_id).status == Status.STOPPED
+
+    monkeypatch.setenv("ALAN_DATA", str(tmp_path))
+    assert main(["explore", "--resume", str(run_id), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["resumed_from"] == stored and summary["stored"] == store.count(run_id) == total
