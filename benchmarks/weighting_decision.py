@@ -1,0 +1,150 @@
+"""docs/science.md §24's decision, made by a command from the eight development stores: does ALAN's balanced
+objective (its two terms standardised per plan, weighted equally) replace the current weights?
+
+    python -m benchmarks.weighting_decision --db data/dev9/*/alan.db --out docs/results/dev_weighting_decision.csv
+
+The rule was fixed before the runs (§24) and is written here as it stands there: ``balanced`` becomes the
+default only if, summed over the development seeds 10 and 11, on both the cabinet and the knife (a) more
+explored trajectories move the target than under ``current`` and (b) the oracle's successes are not fewer,
+and on the knife (c) fewer trajectories move only another object. Each run is put in its arm by the planner
+weights saved with it; a store whose weights are neither arm's is an error. The verdict is ``incomplete``
+until every one of the eight runs has finished its 125 explored trajectories, whatever the partial sums say.
+Counts come from ``benchmarks.what_moved`` (the stored object states); the CSV holds each arm's sums per
+target, each criterion and the verdict.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import sqlalchemy as sa
+
+from benchmarks.what_moved import moved_rows
+
+ARMS: dict[str, dict[str, Any]] = {
+    "current": {"change": 1.0, "change_disagreement": 10.0, "latent_disagreement": 1.0, "normalize": False},
+    "balanced": {"change": 1.0, "change_disagreement": 1.0, "latent_disagreement": 1.0, "normalize": True},
+}
+TARGETS = ("cabinet", "knife")
+OTHER_ONLY_TARGETS = ("knife",)
+SEEDS = (10, 11)
+EXPLORED = 125
+COUNTS = ("explored", "successes", "target_moved", "other_only", "nothing")
+COLUMNS = ("row", "target", "arm", "seeds", *COUNTS, "criterion", "current", "balanced", "met")
+
+
+def arm_of(weights: dict[str, Any]) -> str | None:
+    """The arm whose planner weights these are, or None."""
+    for name, arm in ARMS.items():
+        if set(weights) == set(arm) and all(float(weights[key]) == float(value) for key, value in arm.items()):
+            return name
+    return None
+
+
+def store_rows(engine: sa.Engine) -> list[dict[str, Any]]:
+    """One row per run of the store: ``what_moved``'s counts over its explored trajectories, its arm and status."""
+    from storage.models import Run
+
+    with engine.connect() as connection:
+        runs = {run.id: run for run in connection.execute(sa.select(Run.id, Run.config, Run.status, Run.method))}
+    rows = []
+    for row in moved_rows(engine, finished_only=False):
+        run = runs[row["run"]]
+        weights = (run.config or {}).get("planner", {}).get("weights", {})
+        arm = arm_of(weights)
+        if arm is None:
+            raise ValueError(f"run {row['run']} ({row['name']}) has planner weights {weights}, neither arm's")
+        rows.append({**row, "arm": arm, "status": run.status.value, "method": run.method})
+    return rows
+
+
+@dataclass(frozen=True)
+class Decision:
+    verdict: str  # "adopt", "keep" or "incomplete"
+    reasons: list[str]
+    totals: dict[tuple[str, str], dict[str, Any]]  # (target, arm) -> seeds and summed counts
+    criteria: list[tuple[str, str, int, int, bool]]  # (criterion, target, current, balanced, met)
+
+
+def decide(rows: list[dict[str, Any]]) -> Decision:
+    """§24's rule over per-run rows (``store_rows``)."""
+    missing: list[str] = []
+    totals: dict[tuple[str, str], dict[str, Any]] = {}
+    for target in TARGETS:
+        for arm in ARMS:
+            runs = [row for row in rows if row["target"] == target and row["arm"] == arm]
+            seeds = sorted(int(row["seed"]) for row in runs)
+            if seeds != sorted(SEEDS):
+                missing.append(f"{target}/{arm}: seeds {seeds}, not {list(SEEDS)}")
+            for row in runs:
+                if row["method"] != "alan":
+                    missing.append(f"{target}/{arm}/seed {row['seed']}: method {row['method']}, not alan")
+                if row["status"] != "finished" or row["explored"] != EXPLORED:
+                    missing.append(f"{target}/{arm}/seed {row['seed']}: {row['status']}, {row['explored']} of "
+                                   f"{EXPLORED} explored")
+            totals[(target, arm)] = {"seeds": " ".join(map(str, seeds)),
+                                     **{name: sum(int(row[name]) for row in runs) for name in COUNTS}}
+    criteria = []
+    for target in TARGETS:
+        current, balanced = totals[(target, "current")], totals[(target, "balanced")]
+        criteria.append(("a: more trajectories move the target", target, current["target_moved"],
+                         balanced["target_moved"], balanced["target_moved"] > current["target_moved"]))
+        criteria.append(("b: successes not fewer", target, current["successes"], balanced["successes"],
+                         balanced["successes"] >= current["successes"]))
+    for target in OTHER_ONLY_TARGETS:
+        current, balanced = totals[(target, "current")], totals[(target, "balanced")]
+        criteria.append(("c: fewer move only another object", target, current["other_only"],
+                         balanced["other_only"], balanced["other_only"] < current["other_only"]))
+    if missing:
+        return Decision("incomplete", missing, totals, criteria)
+    failed = [f"{criterion} on the {target}: current {c}, balanced {b}" for criterion, target, c, b, met in criteria
+              if not met]
+    return Decision("keep" if failed else "adopt", failed, totals, criteria)
+
+
+def write_csv(decision: Decision, handle) -> None:
+    writer = csv.DictWriter(handle, COLUMNS, restval="")
+    writer.writeheader()
+    for (target, arm), total in decision.totals.items():
+        writer.writerow({"row": "arm", "target": target, "arm": arm, **total})
+    for criterion, target, current, balanced, met in decision.criteria:
+        writer.writerow({"row": "criterion", "target": target, "criterion": criterion, "current": current,
+                         "balanced": balanced, "met": str(met).lower()})
+    writer.writerow({"row": "verdict", "criterion": decision.verdict})
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--db", type=Path, nargs="+", required=True, help="the development stores (opened read-only)")
+    parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
+    args = parser.parse_args(argv)
+    missing = [str(path) for path in args.db if not path.is_file()]
+    if missing:
+        raise SystemExit(f"no database at {', '.join(missing)}")
+    rows = []
+    for path in args.db:
+        engine = sa.create_engine(f"sqlite:///file:{path}?mode=ro&uri=true")
+        try:
+            rows += store_rows(engine)
+        except ValueError as error:
+            raise SystemExit(f"{path}: {error}") from error
+        finally:
+            engine.dispose()
+    decision = decide(rows)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        with open(args.out, "w", newline="") as handle:
+            write_csv(decision, handle)
+    else:
+        write_csv(decision, sys.stdout)
+    print(f"verdict: {decision.verdict}", *(f"  {reason}" for reason in decision.reasons), sep="\n", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
