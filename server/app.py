@@ -77,6 +77,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         # Any request body over the upload cap (plus room for the multipart framing) is refused with 413
         # while it arrives, before it is buffered; the goal upload then applies the exact cap to the file.
         max_body_size=settings.max_upload_bytes + MULTIPART_OVERHEAD,
+        # FastAPI's OpenTelemetry hooks look up the global tracer, meter and logger providers on every request
+        # (os.environ reads included: 3.5 % of the event loop under 50 labellers, docs/server.md) even where
+        # none is configured. Off unless ALAN_TELEMETRY asks for them; then FastAPI's defaults apply.
+        telemetry=None if settings.telemetry else {"tracing": False, "metrics": False, "logs": False},
     )
     app.add_middleware(RefuseDotSegments)
     if settings.cors_origins:

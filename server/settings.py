@@ -74,6 +74,7 @@ class Settings:
     ray_address: str | None = None
     wal_checkpoint_seconds: float = 1.0
     job_processes: bool = True
+    telemetry: bool = False
 
     def __post_init__(self) -> None:
         assert self.workers >= 1, f"workers must be >= 1, got {self.workers}"
@@ -101,6 +102,7 @@ class Settings:
             ray_address=os.environ.get("ALAN_RAY_ADDRESS") or None,
             wal_checkpoint_seconds=_float("ALAN_WAL_CHECKPOINT_SECONDS", 1.0),
             job_processes=os.environ.get("ALAN_JOB_PROCESSES", "1") not in ("0", "false", "off"),
+            telemetry=os.environ.get("ALAN_TELEMETRY", "0") not in ("0", "false", "off", ""),
         )
         return replace(settings, **overrides) if overrides else settings
 

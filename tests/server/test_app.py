@@ -144,3 +144,26 @@ def test_services_speak_no_http():
                      else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             for name in names:
                 assert not name.startswith(("fastapi", "starlette", "server.api")), (path.name, name)
+
+
+@pytest.mark.parametrize("telemetry", [False, True])
+def test_fastapis_telemetry_hooks_run_per_request_only_when_alan_telemetry_asks(settings, monkeypatch, telemetry):
+    """Off by default: FastAPI then looks up no OpenTelemetry provider per request (a cost under load for a lab
+    that configures none); ``ALAN_TELEMETRY=1`` gives FastAPI's own behaviour back."""
+    from opentelemetry import trace
+
+    monkeypatch.setenv("ALAN_TELEMETRY", "1" if telemetry else "0")
+    assert Settings.from_env().telemetry is telemetry
+    lookups: list[object] = []
+    original = trace.get_tracer_provider
+
+    def counted():
+        lookups.append(None)
+        return original()
+
+    monkeypatch.setattr(trace, "get_tracer_provider", counted)
+    with TestClient(create_app(replace(settings, telemetry=telemetry))) as client:
+        lookups.clear()
+        for _ in range(3):
+            assert client.get("/api/health").status_code == 200
+    assert (len(lookups) >= 3) is telemetry, lookups
