@@ -38,6 +38,13 @@ class ApiBench:
     open_job_trajectories: int = 10_000
     job_start_timeout_s: float = 300.0
     startup_timeout_s: float = 120.0
+    repeats: int = 3  # the whole sequence, each on a fresh server and database; the figures are their medians
+
+
+# Figures a goal is set on (docs/benchmarks.md), and which way is worse: their worst repeat is reported beside
+# the median, so that a tail that crosses a goal in one repeat shows.
+WORST = {"api_label_open_p50_ms": max, "api_label_open_p99_ms": max, "api_label_open_idle_p50_ms": max,
+         "api_label_open_idle_p99_ms": max, "api_label_requests_per_s": min}
 
 
 @dataclass
@@ -227,12 +234,34 @@ def measure_api_labels(bench: ApiBench, work_dir: Path, db_url: str | None = Non
     """Closed-loop latency percentiles and throughput of label writes under ``bench.clients`` concurrent
     operators, open-loop percentiles at the offered rate without and with an exploration job, and the server
     process's peak RSS. Every request must succeed (200) and every label be stored as sent. The server's
-    database: SQLite in ``work_dir``, or a scratch database on the PostgreSQL server that ``db_url`` names."""
+    database: SQLite in ``work_dir``, or a scratch database on the PostgreSQL server that ``db_url`` names.
+
+    The sequence runs ``bench.repeats`` times, each on a fresh server and database; each figure is the median
+    over the repeats (the peak RSS their maximum), and each goal's figure (``WORST``) also comes as
+    ``<name>_worst``, the worst repeat's."""
     from benchmarks.postgres import bench_database
 
-    work_dir.mkdir(parents=True, exist_ok=True)
-    with bench_database(work_dir, db_url) as url:
-        return _measure_api_labels(bench, work_dir, url)
+    assert bench.repeats >= 1, bench.repeats
+    runs = []
+    for repeat in range(bench.repeats):
+        directory = work_dir / f"repeat-{repeat}"
+        directory.mkdir(parents=True, exist_ok=True)
+        with bench_database(directory, db_url) as url:
+            runs.append(_measure_api_labels(bench, directory, url))
+    return summarize(runs)
+
+
+def summarize(runs: list[dict[str, float]]) -> dict[str, float]:
+    """The median of each figure over ``runs`` (the peak RSS: the maximum), each goal figure's worst run as
+    ``<name>_worst``, and ``api_repeats``."""
+    figures = {name: float(np.median([run[name] for run in runs])) for name in runs[0]}
+    if "api_server_peak_rss_mb" in figures:
+        figures["api_server_peak_rss_mb"] = max(run["api_server_peak_rss_mb"] for run in runs)
+    for name, worse in WORST.items():
+        if name in figures:
+            figures[f"{name}_worst"] = float(worse(run[name] for run in runs))
+    figures["api_repeats"] = float(len(runs))
+    return figures
 
 
 def _measure_api_labels(bench: ApiBench, work_dir: Path, url: str) -> dict[str, float]:

@@ -40,10 +40,15 @@ ROWS = (
     ("api_label_p99_ms", "`api_label_p99_ms`", "{:.0f} ms", None, ""),
     ("api_label_requests_per_s", "label requests per second", "{:.0f}", "api_label_server_cpu_ms",
      "server {:.2f} ms a label"),
-    ("api_label_open_idle_p50_ms", "`api_label_open_idle_p50_ms` (100/s offered)", "{:.1f} ms", None, ""),
-    ("api_label_open_idle_p99_ms", "`api_label_open_idle_p99_ms`", "{:.1f} ms", None, ""),
-    ("api_label_open_p50_ms", "`api_label_open_p50_ms` (with a small job)", "{:.1f} ms", None, ""),
-    ("api_label_open_p99_ms", "`api_label_open_p99_ms`", "{:.1f} ms", None, ""),
+    ("api_label_requests_per_s_worst", "the slowest repeat's", "{:.0f}", "api_repeats", "of {:.0f} repeats"),
+    ("api_label_open_idle_p50_ms", "`api_label_open_idle_p50_ms` (100/s offered)", "{:.1f} ms",
+     "api_label_open_idle_p50_ms_worst", "worst repeat {:.1f} ms"),
+    ("api_label_open_idle_p99_ms", "`api_label_open_idle_p99_ms`", "{:.1f} ms", "api_label_open_idle_p99_ms_worst",
+     "worst repeat {:.1f} ms"),
+    ("api_label_open_p50_ms", "`api_label_open_p50_ms` (with a small job)", "{:.1f} ms", "api_label_open_p50_ms_worst",
+     "worst repeat {:.1f} ms"),
+    ("api_label_open_p99_ms", "`api_label_open_p99_ms`", "{:.1f} ms", "api_label_open_p99_ms_worst",
+     "worst repeat {:.1f} ms"),
     ("peak_rss_mb", "`peak_rss_mb`", "{:.0f} MiB", None, ""),
 )
 
@@ -64,6 +69,8 @@ def results_markdown(figures: dict[str, Any]) -> str:
         "|---|---|---|",
     ]
     for name, title, style, twin, twin_style in ROWS:
+        if name.endswith("_worst") and name not in figures:
+            continue  # a run from before the API step had repeats
         value = style.format(figures[name]) if name in figures else "failed"
         twin_text = twin_style.format(figures[twin]) if twin and twin in figures else ""
         lines.append(f"| {title} | {value} | {twin_text} |")

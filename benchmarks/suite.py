@@ -65,7 +65,7 @@ QUICK = replace(
     store_appends=3,
     commit_labels=1000,
     export_trajectories=20,
-    api=ApiBench(requests_per_client=4, trajectories=50, open_seconds=5.0),
+    api=ApiBench(requests_per_client=4, trajectories=50, open_seconds=5.0, repeats=1),
 )
 
 

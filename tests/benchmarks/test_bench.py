@@ -37,7 +37,8 @@ TINY = suite.BenchSizes(
     list_count=20,
     commit_labels=20,
     export_trajectories=2,
-    api=ApiBench(clients=3, requests_per_client=2, trajectories=3, open_seconds=1.0, open_job_preset="smoke"),
+    api=ApiBench(clients=3, requests_per_client=2, trajectories=3, open_seconds=1.0, open_job_preset="smoke",
+                repeats=1),
 )
 
 FIGURES = {
