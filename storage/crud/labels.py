@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import cast
+from datetime import datetime
+from typing import Any, cast
 
 import sqlalchemy as sa
 from sqlalchemy.exc import IntegrityError
@@ -61,7 +62,7 @@ def set_labels(session: Session, writes: Sequence[LabelWrite]) -> list[Label]:
     """Apply ``writes`` in order in one short transaction; the current label each write leaves (the last write
     of a (trajectory, labeller) pair wins, every write is kept as a revision).
 
-    Two statements whatever the count: the current labels are upserted first (``ON CONFLICT`` on the
+    Two statements whatever the count (one on PostgreSQL, ``_ONE_STATEMENT``): the current labels are upserted first (``ON CONFLICT`` on the
     pair, which SQLite and PostgreSQL both have; PostgreSQL refuses one pair twice in one statement, so
     only each pair's last write goes in), so that on PostgreSQL the row locks they take order concurrent
     writers of a pair and their revisions follow in that order. The pairs go in sorted, so that two
@@ -72,6 +73,8 @@ def set_labels(session: Session, writes: Sequence[LabelWrite]) -> list[Label]:
     if not writes:
         return []
     now = utcnow()
+    if session.get_bind().dialect.name == "postgresql":
+        return _set_labels_in_one_statement(session, writes, now)
     latest = {(write.trajectory_id, write.labeller): write for write in writes}
     last = {pair: latest[pair] for pair in sorted(latest)}
     try:
@@ -90,6 +93,56 @@ def set_labels(session: Session, writes: Sequence[LabelWrite]) -> list[Label]:
         session.rollback()
         missing = sorted({write.trajectory_id for write in writes})
         raise KeyError(f"no trajectory among {missing}") from error
+    return _labels_left(session, writes, stored, now)
+
+
+# PostgreSQL: the group in one statement, so one round trip on a connection in autocommit (the statement is its
+# own transaction) instead of BEGIN, two statements and COMMIT; measured 4-5x less per group beside a loaded
+# machine's other work (docs/server.md). Each pair's last write is upserted in sorted order (so two groups
+# lock shared pairs in one order), and the revisions read the upsert's rows, so they are written after its row
+# locks are held, in the order of the writes.
+_ONE_STATEMENT = """
+WITH incoming (ordinal, trajectory_id, labeller, success, note) AS (VALUES {rows}),
+up AS (
+    INSERT INTO labels (trajectory_id, labeller, success, note, created_at, updated_at)
+    SELECT DISTINCT ON (trajectory_id, labeller) trajectory_id, labeller, success, note, :now, :now
+    FROM incoming ORDER BY trajectory_id, labeller, ordinal DESC
+    ON CONFLICT (trajectory_id, labeller) DO UPDATE
+        SET success = excluded.success, note = excluded.note, updated_at = excluded.updated_at
+    RETURNING trajectory_id, labeller, id, created_at),
+revisions AS (
+    INSERT INTO label_revisions (trajectory_id, labeller, success, note, created_at)
+    SELECT incoming.trajectory_id, incoming.labeller, incoming.success, incoming.note, :now
+    FROM incoming JOIN up ON up.trajectory_id = incoming.trajectory_id AND up.labeller = incoming.labeller
+    ORDER BY incoming.ordinal)
+SELECT trajectory_id, labeller, id, created_at FROM up
+"""
+
+
+def _set_labels_in_one_statement(session: Session, writes: Sequence[LabelWrite], now: datetime) -> list[Label]:
+    rows = ", ".join(f"({n}, CAST(:t{n} AS INTEGER), CAST(:l{n} AS VARCHAR), CAST(:s{n} AS BOOLEAN), CAST(:n{n} AS TEXT))"
+                     for n in range(len(writes)))
+    parameters: dict[str, object] = {"now": now}
+    for n, write in enumerate(writes):
+        parameters.update({f"t{n}": write.trajectory_id, f"l{n}": write.labeller, f"s{n}": bool(write.success),
+                           f"n{n}": write.note})
+    # A session that has not begun takes an autocommit connection; one inside a transaction runs the statement
+    # in it, and commits it, as the two-statement path does.
+    options = {} if session.in_transaction() else {"isolation_level": "AUTOCOMMIT"}
+    try:
+        stored = session.connection(execution_options=options).execute(
+            sa.text(_ONE_STATEMENT.format(rows=rows)), parameters).all()
+        session.commit()
+    except IntegrityError as error:
+        session.rollback()
+        missing = sorted({write.trajectory_id for write in writes})
+        raise KeyError(f"no trajectory among {missing}") from error
+    return _labels_left(session, writes, stored, now)
+
+
+def _labels_left(session: Session, writes: Sequence[LabelWrite], stored: Sequence[Any],
+                 now: datetime) -> list[Label]:
+    """The current label each write leaves, from the upsert's (trajectory, labeller, id, created_at) rows."""
     rows = {(trajectory_id, labeller): (label_id, created_at) for trajectory_id, labeller, label_id, created_at in stored}
     # The statements went around the ORM: an instance of these labels the session already holds is stale.
     for label_id, _ in rows.values():
