@@ -4,7 +4,7 @@ Measured under 50 concurrent labellers (docs/server.md), a label write cost the 
 CPU when every request ran its own transaction on a worker thread, even with the writers queued on a
 lock rather than in SQLite's busy handler: most of it handing requests to threads, waking the threads
 queued on the lock and the ORM's per-transaction work. The writer takes what has queued up while it was writing,
-writes the group in one transaction of two statements (``crud.set_labels``) and answers each request's
+writes the group in one transaction of two statements (one on PostgreSQL; ``crud.set_labels``) and answers each request's
 future; a group that names a trajectory that does not exist (the foreign key refuses it, nothing is
 written) is checked on a read connection and its other writes go in again. Requests queue on the event
 loop without a thread of their own. A label is answered only once it is committed.
