@@ -24,7 +24,7 @@ from typing import Any
 
 import sqlalchemy as sa
 
-from benchmarks.what_moved import moved_rows
+from benchmarks.what_moved import moved_rows, read_stores
 
 ARMS: dict[str, dict[str, Any]] = {
     "current": {"change": 1.0, "change_disagreement": 10.0, "latent_disagreement": 1.0, "normalize": False},
@@ -123,18 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--db", type=Path, nargs="+", required=True, help="the development stores (opened read-only)")
     parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
     args = parser.parse_args(argv)
-    missing = [str(path) for path in args.db if not path.is_file()]
-    if missing:
-        raise SystemExit(f"no database at {', '.join(missing)}")
-    rows = []
-    for path in args.db:
-        engine = sa.create_engine(f"sqlite:///file:{path}?mode=ro&uri=true")
-        try:
-            rows += store_rows(engine)
-        except ValueError as error:
-            raise SystemExit(f"{path}: {error}") from error
-        finally:
-            engine.dispose()
+    rows = read_stores(args.db, store_rows)
     decision = decide(rows)
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)

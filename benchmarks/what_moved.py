@@ -79,6 +79,24 @@ def moved_rows(engine: sa.Engine, finished_only: bool = True, block: int | None 
     return rows
 
 
+def read_stores(paths: list[Path], read) -> list:
+    """``read(engine)``'s rows from each store in turn, opened read-only; SystemExit naming the missing ones, or
+    the store whose reading raised ValueError."""
+    missing = [str(path) for path in paths if not path.is_file()]
+    if missing:
+        raise SystemExit(f"no database at {', '.join(missing)}")
+    rows: list = []
+    for path in paths:
+        engine = sa.create_engine(f"sqlite:///file:{path}?mode=ro&uri=true")
+        try:
+            rows += read(engine)
+        except ValueError as error:
+            raise SystemExit(f"{path}: {error}") from error
+        finally:
+            engine.dispose()
+    return rows
+
+
 def write_csv(rows: list[dict[str, object]], handle) -> None:
     writer = csv.writer(handle)
     writer.writerow(COLUMNS)
@@ -96,16 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.block is not None and args.block < 1:
         raise SystemExit("--block must be at least 1")
-    missing = [str(path) for path in args.db if not path.is_file()]
-    if missing:
-        raise SystemExit(f"no database at {', '.join(missing)}")
-    rows = []
-    for path in args.db:
-        engine = sa.create_engine(f"sqlite:///file:{path}?mode=ro&uri=true")
-        try:
-            rows += moved_rows(engine, finished_only=not args.all, block=args.block)
-        finally:
-            engine.dispose()
+    rows = read_stores(args.db, lambda engine: moved_rows(engine, finished_only=not args.all, block=args.block))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         with open(args.out, "w", newline="") as handle:

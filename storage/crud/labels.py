@@ -90,9 +90,7 @@ def set_labels(session: Session, writes: Sequence[LabelWrite]) -> list[Label]:
         ])
         session.commit()
     except IntegrityError as error:
-        session.rollback()
-        missing = sorted({write.trajectory_id for write in writes})
-        raise KeyError(f"no trajectory among {missing}") from error
+        raise _refused(session, writes) from error
     return _labels_left(session, writes, stored, now)
 
 
@@ -134,10 +132,14 @@ def _set_labels_in_one_statement(session: Session, writes: Sequence[LabelWrite],
             sa.text(_ONE_STATEMENT.format(rows=rows)), parameters).all()
         session.commit()
     except IntegrityError as error:
-        session.rollback()
-        missing = sorted({write.trajectory_id for write in writes})
-        raise KeyError(f"no trajectory among {missing}") from error
+        raise _refused(session, writes) from error
     return _labels_left(session, writes, stored, now)
+
+
+def _refused(session: Session, writes: Sequence[LabelWrite]) -> KeyError:
+    """The foreign key refused the group (nothing was written): roll back and name its trajectories."""
+    session.rollback()
+    return KeyError(f"no trajectory among {sorted({write.trajectory_id for write in writes})}")
 
 
 def _labels_left(session: Session, writes: Sequence[LabelWrite], stored: Sequence[Any],
