@@ -207,19 +207,19 @@ def merge_results(path: Path, results: Sequence[RunResult]) -> None:
     seed, preset) and keeping every other row, so reproductions add to one results file."""
     rows = [{name: str(value) for name, value in dataclasses.asdict(result).items()} | {"wall_s": f"{result.wall_s:.0f}"}
             for result in results]
-    _merge_rows(Path(path), RESULT_COLUMNS, rows)
+    merge_rows(Path(path), RESULT_COLUMNS, rows)
 
 
 def merge_goal_results(path: Path, results: Sequence[GoalResult]) -> None:
     """``merge_results`` for ``docs/results/goals.csv`` (``GOAL_COLUMNS``)."""
-    _merge_rows(Path(path), GOAL_COLUMNS, [{name: str(value) for name, value in dataclasses.asdict(result).items()}
+    merge_rows(Path(path), GOAL_COLUMNS, [{name: str(value) for name, value in dataclasses.asdict(result).items()}
                                             for result in results])
 
 
 _KEY = ("kitchen", "target", "method", "seed", "preset")
 
 
-def _merge_rows(path: Path, columns: Sequence[str], new_rows: Sequence[dict[str, str]]) -> None:
+def merge_rows(path: Path, columns: Sequence[str], new_rows: Sequence[dict[str, str]]) -> None:
     """Rows keyed by (kitchen, target, method, seed, preset): the new replace the old, the rest are kept;
     written in (preset, object, method, seed) order through a temporary file, so a crash mid-write
     leaves the old file whole."""

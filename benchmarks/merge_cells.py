@@ -1,0 +1,64 @@
+"""Merge finished wave cells (``benchmarks/waves/cell.sh``) into the committed results: each cell's row, written by
+``alan reproduce --results`` into the cell's ``exploration.csv``, into ``docs/results/exploration.csv``, and the
+dense figures of its store's finished runs (``benchmarks.dense_figures``) into ``docs/results/exploration_dense.csv``.
+
+Both files are keyed by (kitchen, target, method, seed, preset): a cell replaces its own rows and every other
+row is kept. A cell that has not finished (no row yet) is named and skipped, so nothing unfinished is counted.
+
+    python -m benchmarks.merge_cells data/grid9a/*/
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from benchmarks.dense_figures import COLUMNS as DENSE_COLUMNS
+from benchmarks.dense_figures import dense_rows
+from benchmarks.what_moved import read_stores
+from core.reproduce.report import merge_results, merge_rows
+from core.reproduce.summary import read_results
+
+RESULTS = Path("docs/results/exploration.csv")
+DENSE = Path("docs/results/exploration_dense.csv")
+
+
+def dense_strings(row: dict[str, object]) -> dict[str, str]:
+    """A dense row as ``benchmarks.dense_figures.write_csv`` writes it (floats to four places)."""
+    return {name: f"{row[name]:.4f}" if isinstance(row[name], float) else str(row[name]) for name in DENSE_COLUMNS}
+
+
+def merge_cells(cells: list[Path], results: Path = RESULTS, dense: Path = DENSE) -> tuple[list[Path], list[Path]]:
+    """Merge each finished cell; returns (merged, skipped). A cell is finished when its ``exploration.csv``
+    exists; its store must then hold the finished run (SystemExit otherwise, before anything is written)."""
+    finished = [cell for cell in cells if (cell / "exploration.csv").is_file()]
+    skipped = [cell for cell in cells if cell not in finished]
+    rows = [result for cell in finished for result in read_results(cell / "exploration.csv")]
+    figures = read_stores([cell / "alan.db" for cell in finished], dense_rows)
+    keys = {(row.kitchen, row.target, row.method, row.seed, row.preset) for row in rows}
+    found = {(str(row["kitchen"]), str(row["target"]), str(row["method"]), int(str(row["seed"])), str(row["preset"]))
+             for row in figures}
+    if keys - found:
+        raise SystemExit(f"no finished run in the stores for {sorted(keys - found)}")
+    if rows:
+        merge_results(results, rows)
+        merge_rows(dense, DENSE_COLUMNS, [dense_strings(row) for row in figures])
+    return finished, skipped
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("cells", type=Path, nargs="+", help="cell folders (data/WAVE/TARGET-METHOD-SEED)")
+    parser.add_argument("--results", type=Path, default=RESULTS, help=f"the results file (default {RESULTS})")
+    parser.add_argument("--dense", type=Path, default=DENSE, help=f"the dense figures file (default {DENSE})")
+    args = parser.parse_args(argv)
+    merged, skipped = merge_cells(args.cells, args.results, args.dense)
+    for cell in merged:
+        print(f"merged {cell}")
+    for cell in skipped:
+        print(f"not finished, skipped: {cell}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# One cell of an evaluation wave (docs/science.md §27): `alan reproduce` for one (object, method, seed) at the
+# paper preset, from a frozen checkout, into a store of its own; resumable (run it again: the manifest resumes
+# the cell from its checkpoint, or skips it once finished). SIGTERM (benchmarks/waves/stop.sh) stops it at its
+# next safe point with a checkpoint.
+#
+#   nohup bash benchmarks/waves/cell.sh WAVE TARGET METHOD SEED [more alan reproduce arguments] &
+#
+# The store is $LAB/data/WAVE/TARGET-METHOD-SEED/alan.db, the row its exploration.csv, the log its log.
+# GRID_TREE: the frozen checkout the cell runs (default /work/wt/grid7s; §26 says how to rebuild it);
+# LAB: the checkout holding data/ and .venv (default the one this script is in).
+set -euo pipefail
+if [ $# -lt 4 ]; then
+  echo "usage: $0 WAVE TARGET METHOD SEED [alan reproduce arguments]" >&2
+  exit 2
+fi
+LAB=${LAB:-$(cd "$(dirname "$0")/../.." && pwd)}
+GRID_TREE=${GRID_TREE:-/work/wt/grid7s}
+# A session of its own, whose autogroup runs at nice 10: this machine schedules by autogroup, so a plain nice
+# counts only against the processes of the same session (§26).
+if [ -z "${ALAN_CELL_SESSION:-}" ]; then
+  ALAN_CELL_SESSION=1 exec setsid bash "$0" "$@"
+fi
+echo 10 > /proc/self/autogroup 2>/dev/null || renice -n 10 $$ >/dev/null
+wave=$1 target=$2 method=$3 seed=$4
+shift 4
+dir=$LAB/data/$wave/$target-$method-$seed
+mkdir -p "$dir"
+cd "$GRID_TREE"
+echo "$(date -u +%FT%TZ) start $(git rev-parse --short HEAD) $*" >> "$dir/log"
+ALAN_DATA=$dir MUJOCO_GL=egl PYOPENGL_PLATFORM=egl ALAN_TORCH_THREADS=1 \
+  "$LAB/.venv/bin/python" -m server.cli reproduce --preset paper --out "$dir/out" --targets "$target" \
+  --methods "$method" --first-seed "$seed" --seeds 1 --no-reach --results "$dir/exploration.csv" "$@" \
+  >> "$dir/log" 2>&1 || rc=$?
+echo "$(date -u +%FT%TZ) exit ${rc:-0}" >> "$dir/log"

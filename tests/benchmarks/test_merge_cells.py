@@ -1,0 +1,58 @@
+"""benchmarks/merge_cells.py: finished wave cells join the committed results, unfinished ones are skipped."""
+
+import csv
+import shutil
+
+import pytest
+import sqlalchemy as sa
+
+from benchmarks.dense_figures import COLUMNS as DENSE_COLUMNS
+from benchmarks.merge_cells import main, merge_cells
+from core.reproduce.report import RunResult, merge_results
+
+
+def _cell(explored_run, root, name, status="finished", row=True):
+    """A cell folder holding a copy of the explored run's store, its status set, and its row when ``row``."""
+    source, run_id, _ = explored_run
+    cell = root / name
+    cell.mkdir(parents=True)
+    shutil.copy(source / "alan.db", cell / "alan.db")
+    engine = sa.create_engine(f"sqlite:///{cell / 'alan.db'}")
+    with engine.begin() as connection:
+        connection.execute(sa.text("UPDATE runs SET status = :status WHERE id = :id"), {"status": status, "id": run_id})
+    engine.dispose()
+    if row:
+        merge_results(cell / "exploration.csv", [RunResult("kitchen1", "cabinet", "alan", 0, "smoke", 4, 1, 12.0)])
+    return cell
+
+
+def _rows(path):
+    with open(path, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_a_finished_cell_replaces_its_own_rows_and_keeps_the_others(explored_run, tmp_path, capsys):
+    results, dense = tmp_path / "exploration.csv", tmp_path / "dense.csv"
+    merge_results(results, [RunResult("kitchen1", "cabinet", "alan", 0, "smoke", 4, 0, 99.0),
+                            RunResult("kitchen1", "knife", "lexa", 1, "paper", 125, 4, 3000.0)])
+    finished = _cell(explored_run, tmp_path / "wave", "cabinet-alan-0")
+    running = _cell(explored_run, tmp_path / "wave", "knife-alan-2", status="running", row=False)
+
+    assert main([str(finished), str(running), "--results", str(results), "--dense", str(dense)]) == 0
+    out = capsys.readouterr().out
+    assert f"merged {finished}" in out and f"not finished, skipped: {running}" in out
+    rows = {(row["target"], row["method"], row["seed"], row["preset"]): row for row in _rows(results)}
+    assert len(rows) == 2, "the cell replaced its own row and kept the other"
+    assert (rows["cabinet", "alan", "0", "smoke"]["successes"], rows["cabinet", "alan", "0", "smoke"]["wall_s"]) == ("1", "12")
+    assert rows["knife", "lexa", "1", "paper"]["successes"] == "4"
+    figures = _rows(dense)
+    assert len(figures) == 1 and tuple(figures[0]) == DENSE_COLUMNS
+    assert (figures[0]["target"], figures[0]["method"], figures[0]["seed"]) == ("cabinet", "alan", "0")
+
+
+def test_a_row_without_its_finished_run_in_the_store_writes_nothing(explored_run, tmp_path):
+    results, dense = tmp_path / "exploration.csv", tmp_path / "dense.csv"
+    cell = _cell(explored_run, tmp_path / "wave", "cabinet-alan-0", status="running")
+    with pytest.raises(SystemExit, match="no finished run"):
+        merge_cells([cell], results, dense)
+    assert not results.exists() and not dense.exists()
