@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# One development run of docs/science.md §24 (wave 9): `alan explore --preset paper`, method alan, on kitchen1's
+# TARGET, development SEED, objective ARM (current: the defaults; balanced: both terms standardised per plan,
+# weighted equally), from the frozen checkout, into a store of its own; resumable (run it again: it resumes the
+# store's run from its checkpoint, and does nothing once the run has finished).
+#
+#   nohup bash benchmarks/waves/dev.sh TARGET SEED ARM &
+#
+# The store is $LAB/data/dev9/TARGET-SEED-ARM/alan.db. GRID_TREE and LAB as in cell.sh.
+set -euo pipefail
+if [ $# -ne 3 ]; then
+  echo "usage: $0 TARGET SEED current|balanced" >&2
+  exit 2
+fi
+LAB=${LAB:-$(cd "$(dirname "$0")/../.." && pwd)}
+GRID_TREE=${GRID_TREE:-/work/wt/grid7s}
+if [ -z "${ALAN_CELL_SESSION:-}" ]; then
+  ALAN_CELL_SESSION=1 exec setsid bash "$0" "$@"
+fi
+echo 10 > /proc/self/autogroup 2>/dev/null || renice -n 10 $$ >/dev/null
+target=$1 seed=$2 arm=$3
+case $arm in
+  current) weights=() ;;
+  balanced) weights=(--set planner.weights.normalize=true --set planner.weights.change_disagreement=1) ;;
+  *) echo "unknown arm $arm" >&2; exit 2 ;;
+esac
+dir=$LAB/data/dev9/$target-$seed-$arm
+mkdir -p "$dir"
+if grep -q " exit 0$" "$dir/log" 2>/dev/null; then
+  echo "finished already: $dir" >&2
+  exit 0
+fi
+resume=()
+[ -f "$dir/alan.db" ] && resume=(--resume 1)
+cd "$GRID_TREE"
+echo "$(date -u +%FT%TZ) start $(git rev-parse --short HEAD) ${resume[*]}" >> "$dir/log"
+ALAN_DATA=$dir MUJOCO_GL=egl PYOPENGL_PLATFORM=egl ALAN_TORCH_THREADS=1 \
+  "$LAB/.venv/bin/python" -m server.cli explore --preset paper --kitchen kitchen1 --target "$target" --method alan \
+  --seed "$seed" --name "dev-$seed-$arm" "${weights[@]}" "${resume[@]}" >> "$dir/log" 2>&1 || rc=$?
+echo "$(date -u +%FT%TZ) exit ${rc:-0}" >> "$dir/log"
