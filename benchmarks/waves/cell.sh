@@ -8,7 +8,8 @@
 #
 # The store is $LAB/data/WAVE/TARGET-METHOD-SEED/alan.db, the row its exploration.csv, the log its log.
 # GRID_TREE: the frozen checkout the cell runs (default /work/wt/grid7s; §26 says how to rebuild it);
-# LAB: the checkout holding data/ and .venv (default the one this script is in).
+# LAB: the checkout holding data/ and .venv (default the one this script is in); ALAN_NICE: the autogroup nice
+# value (default 10; 19 for runs that should take only what the others leave).
 set -euo pipefail
 if [ $# -lt 4 ]; then
   echo "usage: $0 WAVE TARGET METHOD SEED [alan reproduce arguments]" >&2
@@ -21,7 +22,7 @@ GRID_TREE=${GRID_TREE:-/work/wt/grid7s}
 if [ -z "${ALAN_CELL_SESSION:-}" ]; then
   ALAN_CELL_SESSION=1 exec setsid bash "$0" "$@"
 fi
-echo 10 > /proc/self/autogroup 2>/dev/null || renice -n 10 $$ >/dev/null
+echo "${ALAN_NICE:-10}" > /proc/self/autogroup 2>/dev/null || renice -n "${ALAN_NICE:-10}" $$ >/dev/null
 wave=$1 target=$2 method=$3 seed=$4
 shift 4
 dir=$LAB/data/$wave/$target-$method-$seed

@@ -6,7 +6,7 @@
 #
 #   nohup bash benchmarks/waves/dev.sh TARGET SEED ARM &
 #
-# The store is $LAB/data/dev9/TARGET-SEED-ARM/alan.db. GRID_TREE and LAB as in cell.sh.
+# The store is $LAB/data/dev9/TARGET-SEED-ARM/alan.db. GRID_TREE, LAB and ALAN_NICE as in cell.sh.
 set -euo pipefail
 if [ $# -ne 3 ]; then
   echo "usage: $0 TARGET SEED current|balanced" >&2
@@ -17,7 +17,7 @@ GRID_TREE=${GRID_TREE:-/work/wt/grid7s}
 if [ -z "${ALAN_CELL_SESSION:-}" ]; then
   ALAN_CELL_SESSION=1 exec setsid bash "$0" "$@"
 fi
-echo 10 > /proc/self/autogroup 2>/dev/null || renice -n 10 $$ >/dev/null
+echo "${ALAN_NICE:-10}" > /proc/self/autogroup 2>/dev/null || renice -n "${ALAN_NICE:-10}" $$ >/dev/null
 target=$1 seed=$2 arm=$3
 case $arm in
   current) weights=() ;;
