@@ -11,6 +11,14 @@ weights saved with it; a store whose weights are neither arm's is an error. The 
 until every one of the eight runs has finished its 125 explored trajectories, whatever the partial sums say.
 Counts come from ``benchmarks.what_moved`` (the stored object states); the CSV holds each arm's sums per
 target, each criterion and the verdict.
+
+A session keeps only what is committed, and the eight runs take more than one session (§27), so the per-run
+counts are kept in a committed file too: with ``--runs docs/results/dev_weighting_runs.csv`` each finished run
+of the stores given replaces the file's row of the same (target, arm, seed), the file is written back, and the
+decision is taken over its rows (``--db`` may then be left out):
+
+    python -m benchmarks.weighting_decision --db data/dev9/*/alan.db --runs docs/results/dev_weighting_runs.csv \
+        --out docs/results/dev_weighting_decision.csv
 """
 
 from __future__ import annotations
@@ -36,6 +44,7 @@ SEEDS = (10, 11)
 EXPLORED = 125
 COUNTS = ("explored", "successes", "target_moved", "other_only", "nothing")
 COLUMNS = ("row", "target", "arm", "seeds", *COUNTS, "criterion", "current", "balanced", "met")
+RUN_COLUMNS = ("target", "arm", "seed", "method", "status", *COUNTS, "run", "name")
 
 
 def arm_of(weights: dict[str, Any]) -> str | None:
@@ -61,6 +70,36 @@ def store_rows(engine: sa.Engine) -> list[dict[str, Any]]:
             raise ValueError(f"run {row['run']} ({row['name']}) has planner weights {weights}, neither arm's")
         rows.append({**row, "arm": arm, "status": run.status.value, "method": run.method})
     return rows
+
+
+def read_runs(path: Path) -> list[dict[str, Any]]:
+    """The per-run rows of a file ``merge_runs`` wrote (none when it does not exist yet)."""
+    if not path.is_file():
+        return []
+    with open(path, newline="") as handle:
+        reader = csv.DictReader(handle)
+        if tuple(reader.fieldnames or ()) != RUN_COLUMNS:
+            raise SystemExit(f"{path}: columns {reader.fieldnames}, not {list(RUN_COLUMNS)}")
+        return [{**row, **{name: int(row[name]) for name in ("seed", *COUNTS)}} for row in reader]
+
+
+def merge_runs(path: Path, rows: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The finished runs among ``rows`` replace the file's rows of the same (target, arm, seed); the file is
+    written back (through a temporary file) and its rows returned, with the unfinished runs left out."""
+    kept = {(row["target"], row["arm"], int(row["seed"])): row for row in read_runs(path)}
+    unfinished = [row for row in rows if row["status"] != "finished"]
+    for row in rows:
+        if row["status"] == "finished":
+            kept[(row["target"], row["arm"], int(row["seed"]))] = {name: row[name] for name in RUN_COLUMNS}
+    merged = [kept[key] for key in sorted(kept)]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.name + ".partial")
+    with open(partial, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, RUN_COLUMNS)
+        writer.writeheader()
+        writer.writerows(merged)
+    partial.replace(path)
+    return merged, unfinished
 
 
 @dataclass(frozen=True)
@@ -120,10 +159,20 @@ def write_csv(decision: Decision, handle) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--db", type=Path, nargs="+", required=True, help="the development stores (opened read-only)")
+    parser.add_argument("--db", type=Path, nargs="+", default=[], help="the development stores (opened read-only)")
+    parser.add_argument("--runs", type=Path, default=None,
+                        help="the committed per-run file: the stores' finished runs are merged into it and the "
+                        "decision is taken over its rows")
     parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
     args = parser.parse_args(argv)
+    if not args.db and args.runs is None:
+        parser.error("give --db, --runs or both")
     rows = read_stores(args.db, store_rows)
+    if args.runs is not None:
+        rows, unfinished = merge_runs(args.runs, rows)
+        for row in unfinished:
+            print(f"not finished, not merged: {row['target']}/{row['arm']}/seed {row['seed']} ({row['explored']} "
+                  f"explored)", file=sys.stderr)
     decision = decide(rows)
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -5,7 +5,8 @@ import json
 
 import pytest
 
-from benchmarks.weighting_decision import ARMS, COLUMNS, EXPLORED, SEEDS, arm_of, decide, main, store_rows
+from benchmarks.weighting_decision import (ARMS, COLUMNS, EXPLORED, RUN_COLUMNS, SEEDS, arm_of, decide, main, merge_runs,
+                                          read_runs, store_rows)
 from core.explore import ExploreConfig
 
 
@@ -80,3 +81,26 @@ def test_a_store_is_read_into_its_arm_and_the_command_writes_the_csv(explored, t
         main(["--db", str(data_dir / "alan.db")])
     with pytest.raises(SystemExit, match="no database"):
         main(["--db", str(tmp_path / "absent.db")])
+
+
+def test_the_committed_runs_file_gathers_runs_finished_in_different_sessions(tmp_path, capsys):
+    runs = tmp_path / "runs.csv"
+    grid = _grid()
+    first, second = grid[:4], grid[4:]  # the cabinet's four runs in one session, the knife's in the next
+    merged, unfinished = merge_runs(runs, first + [{**second[0], "status": "running", "explored": 30}])
+    assert len(merged) == 4 and len(unfinished) == 1, "an unfinished run is not written"
+    assert decide(read_runs(runs)).verdict == "incomplete"
+    merge_runs(runs, second)
+    rows = read_runs(runs)
+    assert len(rows) == 8 and tuple(rows[0]) == RUN_COLUMNS
+    assert decide(rows).verdict == "adopt"
+    # A run finished again (a rerun) replaces its row rather than adding one.
+    merge_runs(runs, [{**second[0], "successes": 9}])
+    rows = read_runs(runs)
+    assert len(rows) == 8 and sum(row["successes"] for row in rows if row["target"] == "knife") == 9 + 0 + 3 + 3
+    out = tmp_path / "decision.csv"
+    assert main(["--runs", str(runs), "--out", str(out)]) == 0
+    assert list(csv.DictReader(open(out)))[-1]["criterion"] == "keep", "9 successes under current: (b) fails"
+    assert "verdict: keep" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--out", str(out)])  # neither stores nor the runs file
