@@ -5,8 +5,19 @@ import json
 
 import pytest
 
-from benchmarks.weighting_decision import (ARMS, COLUMNS, EXPLORED, RUN_COLUMNS, SEEDS, arm_of, decide, main, merge_runs,
-                                          read_runs, store_rows)
+from benchmarks.weighting_decision import (
+    ARMS,
+    COLUMNS,
+    EXPLORED,
+    RUN_COLUMNS,
+    SEEDS,
+    arm_of,
+    decide,
+    main,
+    merge_runs,
+    read_runs,
+    store_rows,
+)
 from core.explore import ExploreConfig
 
 
