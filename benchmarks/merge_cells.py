@@ -1,9 +1,12 @@
 """Merge finished wave cells (``benchmarks/waves/cell.sh``) into the committed results: each cell's row, written by
-``alan reproduce --results`` into the cell's ``exploration.csv``, into ``docs/results/exploration.csv``, and the
-dense figures of its store's finished runs (``benchmarks.dense_figures``) into ``docs/results/exploration_dense.csv``.
+``alan reproduce --results`` into the cell's ``exploration.csv``, into ``docs/results/exploration.csv``; the
+dense figures of its store's finished runs (``benchmarks.dense_figures``) into ``docs/results/exploration_dense.csv``;
+and what moved in them (``benchmarks.what_moved``), per run into ``docs/results/exploration_moved.csv`` and per
+25 explored trajectories into ``docs/results/exploration_moved_blocks.csv``. A session keeps only what is
+committed, so these files, not the stores, are what later analyses read.
 
-Both files are keyed by (kitchen, target, method, seed, preset): a cell replaces its own rows and every other
-row is kept. A cell that has not finished (no row yet) is named and skipped, so nothing unfinished is counted.
+The files are keyed by (kitchen, target, method, seed, preset), the blocks also by their first trajectory: a
+cell replaces its own rows and every other row is kept. A cell that has not finished (no row yet) is named and skipped, so nothing unfinished is counted.
 
     python -m benchmarks.merge_cells data/grid9a/*/
 """
@@ -15,12 +18,16 @@ from pathlib import Path
 
 from benchmarks.dense_figures import COLUMNS as DENSE_COLUMNS
 from benchmarks.dense_figures import dense_rows
-from benchmarks.what_moved import read_stores
-from core.reproduce.report import merge_results, merge_rows
+from benchmarks.what_moved import COLUMNS as MOVED_COLUMNS
+from benchmarks.what_moved import moved_rows, read_stores
+from core.reproduce.report import ROW_KEY, merge_results, merge_rows
 from core.reproduce.summary import read_results
 
 RESULTS = Path("docs/results/exploration.csv")
 DENSE = Path("docs/results/exploration_dense.csv")
+MOVED = Path("docs/results/exploration_moved.csv")
+MOVED_BLOCKS = Path("docs/results/exploration_moved_blocks.csv")
+BLOCK = 25
 
 
 def dense_strings(row: dict[str, object]) -> dict[str, str]:
@@ -28,7 +35,13 @@ def dense_strings(row: dict[str, object]) -> dict[str, str]:
     return {name: f"{row[name]:.4f}" if isinstance(row[name], float) else str(row[name]) for name in DENSE_COLUMNS}
 
 
-def merge_cells(cells: list[Path], results: Path = RESULTS, dense: Path = DENSE) -> tuple[list[Path], list[Path]]:
+def moved_strings(row: dict[str, object]) -> dict[str, str]:
+    """A what-moved row as ``benchmarks.what_moved.write_csv`` writes it (floats to one place)."""
+    return {name: f"{row[name]:.1f}" if isinstance(row[name], float) else str(row[name]) for name in MOVED_COLUMNS}
+
+
+def merge_cells(cells: list[Path], results: Path = RESULTS, dense: Path = DENSE, moved: Path = MOVED,
+                moved_blocks: Path = MOVED_BLOCKS) -> tuple[list[Path], list[Path]]:
     """Merge each finished cell; returns (merged, skipped). A cell is finished when its ``exploration.csv``
     exists; its store must then hold the finished run (SystemExit otherwise, before anything is written)."""
     finished = [cell for cell in cells if (cell / "exploration.csv").is_file()]
@@ -41,8 +54,13 @@ def merge_cells(cells: list[Path], results: Path = RESULTS, dense: Path = DENSE)
     if keys - found:
         raise SystemExit(f"no finished run in the stores for {sorted(keys - found)}")
     if rows:
+        stores = [cell / "alan.db" for cell in finished]
+        per_run = read_stores(stores, moved_rows)
+        blocks = read_stores(stores, lambda engine: moved_rows(engine, block=BLOCK))
         merge_results(results, rows)
         merge_rows(dense, DENSE_COLUMNS, [dense_strings(row) for row in figures])
+        merge_rows(moved, MOVED_COLUMNS, [moved_strings(row) for row in per_run])
+        merge_rows(moved_blocks, MOVED_COLUMNS, [moved_strings(row) for row in blocks], key=(*ROW_KEY, "first"))
     return finished, skipped
 
 
@@ -51,8 +69,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("cells", type=Path, nargs="+", help="cell folders (data/WAVE/TARGET-METHOD-SEED)")
     parser.add_argument("--results", type=Path, default=RESULTS, help=f"the results file (default {RESULTS})")
     parser.add_argument("--dense", type=Path, default=DENSE, help=f"the dense figures file (default {DENSE})")
+    parser.add_argument("--moved", type=Path, default=MOVED, help=f"what moved, per run (default {MOVED})")
+    parser.add_argument("--moved-blocks", type=Path, default=MOVED_BLOCKS,
+                        help=f"what moved, per {BLOCK} explored trajectories (default {MOVED_BLOCKS})")
     args = parser.parse_args(argv)
-    merged, skipped = merge_cells(args.cells, args.results, args.dense)
+    merged, skipped = merge_cells(args.cells, args.results, args.dense, args.moved, args.moved_blocks)
     for cell in merged:
         print(f"merged {cell}")
     for cell in skipped:

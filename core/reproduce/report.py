@@ -216,24 +216,28 @@ def merge_goal_results(path: Path, results: Sequence[GoalResult]) -> None:
                                             for result in results])
 
 
-_KEY = ("kitchen", "target", "method", "seed", "preset")
+ROW_KEY = ("kitchen", "target", "method", "seed", "preset")
+"""What identifies a row of the results files: one run."""
 
 
-def merge_rows(path: Path, columns: Sequence[str], new_rows: Sequence[dict[str, str]]) -> None:
-    """Rows keyed by (kitchen, target, method, seed, preset): the new replace the old, the rest are kept;
-    written in (preset, object, method, seed) order through a temporary file, so a crash mid-write
-    leaves the old file whole."""
+def merge_rows(path: Path, columns: Sequence[str], new_rows: Sequence[dict[str, str]],
+               key: Sequence[str] = ROW_KEY) -> None:
+    """Rows keyed by ``key`` (kitchen, target, method, seed, preset, and any more integer columns): the new
+    replace the old, the rest are kept; written in (preset, object, method, seed, the rest of the key) order
+    through a temporary file, so a crash mid-write leaves the old file whole."""
     rows: dict[tuple[str, ...], dict[str, str]] = {}
     if path.exists():
         with open(path, newline="") as handle:
             for row in csv.DictReader(handle):
                 assert tuple(row) == tuple(columns), (path, tuple(row))
-                rows[tuple(row[name] for name in _KEY)] = row
+                rows[tuple(row[name] for name in key)] = row
     for row in new_rows:
-        rows[tuple(row[name] for name in _KEY)] = row
+        rows[tuple(row[name] for name in key)] = row
     path.parent.mkdir(parents=True, exist_ok=True)
+    rest = [name for name in key if name not in ROW_KEY]
     ordered = sorted(rows.values(), key=lambda row: (row["preset"], _rank(row["target"], TARGET_ORDER),
-                                                     _rank(row["method"], METHOD_ORDER), int(row["seed"])))
+                                                     _rank(row["method"], METHOD_ORDER), int(row["seed"]),
+                                                     *(int(row[name]) for name in rest)))
     partial = path.with_name(path.name + ".partial")
     _write_csv(partial, columns, [[row[name] for name in columns] for row in ordered])
     partial.replace(path)

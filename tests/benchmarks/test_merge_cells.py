@@ -8,6 +8,7 @@ import sqlalchemy as sa
 
 from benchmarks.dense_figures import COLUMNS as DENSE_COLUMNS
 from benchmarks.merge_cells import main, merge_cells
+from benchmarks.what_moved import COLUMNS as MOVED_COLUMNS
 from core.reproduce.report import RunResult, merge_results
 
 
@@ -33,12 +34,14 @@ def _rows(path):
 
 def test_a_finished_cell_replaces_its_own_rows_and_keeps_the_others(explored_run, tmp_path, capsys):
     results, dense = tmp_path / "exploration.csv", tmp_path / "dense.csv"
+    moved, blocks = tmp_path / "moved.csv", tmp_path / "blocks.csv"
     merge_results(results, [RunResult("kitchen1", "cabinet", "alan", 0, "smoke", 4, 0, 99.0),
                             RunResult("kitchen1", "knife", "lexa", 1, "paper", 125, 4, 3000.0)])
     finished = _cell(explored_run, tmp_path / "wave", "cabinet-alan-0")
     running = _cell(explored_run, tmp_path / "wave", "knife-alan-2", status="running", row=False)
 
-    assert main([str(finished), str(running), "--results", str(results), "--dense", str(dense)]) == 0
+    assert main([str(finished), str(running), "--results", str(results), "--dense", str(dense), "--moved", str(moved),
+                 "--moved-blocks", str(blocks)]) == 0
     out = capsys.readouterr().out
     assert f"merged {finished}" in out and f"not finished, skipped: {running}" in out
     rows = {(row["target"], row["method"], row["seed"], row["preset"]): row for row in _rows(results)}
@@ -48,11 +51,20 @@ def test_a_finished_cell_replaces_its_own_rows_and_keeps_the_others(explored_run
     figures = _rows(dense)
     assert len(figures) == 1 and tuple(figures[0]) == DENSE_COLUMNS
     assert (figures[0]["target"], figures[0]["method"], figures[0]["seed"]) == ("cabinet", "alan", "0")
+    (per_run,) = _rows(moved)
+    assert tuple(per_run) == MOVED_COLUMNS and int(per_run["explored"]) == int(figures[0]["explored"])
+    assert sum(int(per_run[group]) for group in ("target_moved", "other_only", "nothing")) == int(per_run["explored"])
+    assert [int(row["explored"]) for row in _rows(blocks)] == [int(per_run["explored"])], "fewer than 25: one block"
+    # Merged again, the cell replaces its rows instead of adding to them.
+    assert main([str(finished), "--results", str(results), "--dense", str(dense), "--moved", str(moved),
+                 "--moved-blocks", str(blocks)]) == 0
+    assert (len(_rows(results)), len(_rows(dense)), len(_rows(moved)), len(_rows(blocks))) == (2, 1, 1, 1)
 
 
 def test_a_row_without_its_finished_run_in_the_store_writes_nothing(explored_run, tmp_path):
     results, dense = tmp_path / "exploration.csv", tmp_path / "dense.csv"
     cell = _cell(explored_run, tmp_path / "wave", "cabinet-alan-0", status="running")
+    moved, blocks = tmp_path / "moved.csv", tmp_path / "blocks.csv"
     with pytest.raises(SystemExit, match="no finished run"):
-        merge_cells([cell], results, dense)
-    assert not results.exists() and not dense.exists()
+        merge_cells([cell], results, dense, moved, blocks)
+    assert not any(path.exists() for path in (results, dense, moved, blocks))
