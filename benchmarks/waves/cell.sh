@@ -28,7 +28,7 @@ shift 4
 dir=$LAB/data/$wave/$target-$method-$seed
 mkdir -p "$dir"
 cd "$GRID_TREE"
-echo "$(date -u +%FT%TZ) start $(git rev-parse --short HEAD) $*" >> "$dir/log"
+echo "$(date -u +%FT%TZ) start $(git describe --always --dirty) $*" >> "$dir/log"
 ALAN_DATA=$dir MUJOCO_GL=egl PYOPENGL_PLATFORM=egl ALAN_TORCH_THREADS=1 \
   "$LAB/.venv/bin/python" -m server.cli reproduce --preset paper --out "$dir/out" --targets "$target" \
   --methods "$method" --first-seed "$seed" --seeds 1 --no-reach --results "$dir/exploration.csv" "$@" \

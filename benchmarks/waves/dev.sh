@@ -33,7 +33,7 @@ fi
 resume=()
 [ -f "$dir/alan.db" ] && resume=(--resume 1)
 cd "$GRID_TREE"
-echo "$(date -u +%FT%TZ) start $(git rev-parse --short HEAD) ${resume[*]}" >> "$dir/log"
+echo "$(date -u +%FT%TZ) start $(git describe --always --dirty) ${resume[*]}" >> "$dir/log"
 ALAN_DATA=$dir MUJOCO_GL=egl PYOPENGL_PLATFORM=egl ALAN_TORCH_THREADS=1 \
   "$LAB/.venv/bin/python" -m server.cli explore --preset paper --kitchen kitchen1 --target "$target" --method alan \
   --seed "$seed" --name "dev-$seed-$arm" "${weights[@]}" "${resume[@]}" >> "$dir/log" 2>&1 || rc=$?
