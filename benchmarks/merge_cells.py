@@ -6,7 +6,8 @@ and what moved in them (``benchmarks.what_moved``), per run into ``docs/results/
 committed, so these files, not the stores, are what later analyses read.
 
 The files are keyed by (kitchen, target, method, seed, preset), the blocks also by their first trajectory: a
-cell replaces its own rows and every other row is kept. A cell that has not finished (no row yet) is named and skipped, so nothing unfinished is counted.
+cell replaces its own rows and every other row is kept. A cell that has not finished (no row yet) is named and
+skipped, so nothing unfinished is counted.
 
     python -m benchmarks.merge_cells data/grid9a/*/
 """
@@ -47,14 +48,14 @@ def merge_cells(cells: list[Path], results: Path = RESULTS, dense: Path = DENSE,
     finished = [cell for cell in cells if (cell / "exploration.csv").is_file()]
     skipped = [cell for cell in cells if cell not in finished]
     rows = [result for cell in finished for result in read_results(cell / "exploration.csv")]
-    figures = read_stores([cell / "alan.db" for cell in finished], dense_rows)
+    stores = [cell / "alan.db" for cell in finished]
+    figures = read_stores(stores, dense_rows)
     keys = {(row.kitchen, row.target, row.method, row.seed, row.preset) for row in rows}
     found = {(str(row["kitchen"]), str(row["target"]), str(row["method"]), int(str(row["seed"])), str(row["preset"]))
              for row in figures}
     if keys - found:
         raise SystemExit(f"no finished run in the stores for {sorted(keys - found)}")
     if rows:
-        stores = [cell / "alan.db" for cell in finished]
         per_run = read_stores(stores, moved_rows)
         blocks = read_stores(stores, lambda engine: moved_rows(engine, block=BLOCK))
         merge_results(results, rows)
