@@ -15,14 +15,7 @@ if [ $# -lt 4 ]; then
   echo "usage: $0 WAVE TARGET METHOD SEED [alan reproduce arguments]" >&2
   exit 2
 fi
-LAB=${LAB:-$(cd "$(dirname "$0")/../.." && pwd)}
-GRID_TREE=${GRID_TREE:-/work/wt/grid7s}
-# A session of its own, whose autogroup runs at nice 10: this machine schedules by autogroup, so a plain nice
-# counts only against the processes of the same session (§26).
-if [ -z "${ALAN_CELL_SESSION:-}" ]; then
-  ALAN_CELL_SESSION=1 exec setsid bash "$0" "$@"
-fi
-echo "${ALAN_NICE:-10}" > /proc/self/autogroup 2>/dev/null || renice -n "${ALAN_NICE:-10}" $$ >/dev/null
+source "$(dirname "$0")/session.sh"
 wave=$1 target=$2 method=$3 seed=$4
 shift 4
 dir=$LAB/data/$wave/$target-$method-$seed

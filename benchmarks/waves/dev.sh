@@ -12,12 +12,7 @@ if [ $# -ne 3 ]; then
   echo "usage: $0 TARGET SEED current|balanced" >&2
   exit 2
 fi
-LAB=${LAB:-$(cd "$(dirname "$0")/../.." && pwd)}
-GRID_TREE=${GRID_TREE:-/work/wt/grid7s}
-if [ -z "${ALAN_CELL_SESSION:-}" ]; then
-  ALAN_CELL_SESSION=1 exec setsid bash "$0" "$@"
-fi
-echo "${ALAN_NICE:-10}" > /proc/self/autogroup 2>/dev/null || renice -n "${ALAN_NICE:-10}" $$ >/dev/null
+source "$(dirname "$0")/session.sh"
 target=$1 seed=$2 arm=$3
 case $arm in
   current) weights=() ;;
