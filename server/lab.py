@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -90,3 +92,14 @@ def open_database(settings: Settings, autocheckpoint: bool = True) -> sa.Engine:
     engine = make_engine(settings.database_url, autocheckpoint=autocheckpoint)
     upgrade(engine)
     return engine
+
+
+@contextmanager
+def opened_database(settings: Settings, autocheckpoint: bool = True) -> Iterator[sa.Engine]:
+    """``open_database`` for a command: the engine is disposed on the way out, so a command run in-process (the
+    tests, a notebook) leaves no pooled connection for the garbage collector to find open."""
+    engine = open_database(settings, autocheckpoint=autocheckpoint)
+    try:
+        yield engine
+    finally:
+        engine.dispose()

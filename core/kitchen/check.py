@@ -31,16 +31,25 @@ class SettingReport:
 
 
 def run_env_checker(env: AlanKitchenEnv) -> tuple[bool, list[str]]:
-    """gymnasium.utils.env_checker.check_env; passed means no error and no warning."""
+    """gymnasium.utils.env_checker.check_env; passed means no error and no warning from the check.
+
+    A ResourceWarning is not the check's: the garbage collector emits it when it finalises some unclosed object
+    (a database connection another part of the process dropped, say) at whatever moment it runs, so it says
+    nothing about the env under check. Garbage pending from before is collected first; a ResourceWarning that
+    still lands during the check is left out of the report, never turned into a failure of the env.
+    """
+    import gc
+
     from gymnasium.utils.env_checker import check_env
 
+    gc.collect()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             check_env(env)
         except Exception as error:  # noqa: BLE001 - the checker raises many kinds; the report keeps the message
             return False, [f"{type(error).__name__}: {error}"]
-    messages = [str(warning.message) for warning in caught]
+    messages = [str(warning.message) for warning in caught if not issubclass(warning.category, ResourceWarning)]
     return not messages, messages
 
 

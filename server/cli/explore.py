@@ -70,7 +70,7 @@ def _fleet(args: argparse.Namespace) -> Any:
 def _handle(args: argparse.Namespace) -> int:
     from core.types import Cancelled
     from server.cli._stopping import StopOnSignal
-    from server.lab import open_database
+    from server.lab import opened_database
     from server.services.exploration import explore_run
     from server.settings import Settings
     from storage.db import session_factory
@@ -91,19 +91,20 @@ def _handle(args: argparse.Namespace) -> int:
         print(f"alan explore: {error}", file=sys.stderr)
         return 2
     settings = Settings.from_env()
-    engine = open_database(settings)
-    sessions = session_factory(engine)
-    run_id, config = _run_to_explore(args, settings.data_dir, sessions, overlay)
-    bar = _Bar(f"run {run_id} {config.method} {config.target}", config.schedule.total_trajectories)
-    try:
-        with StopOnSignal(f"run {run_id}") as stop:
-            summary = explore_run(sessions, TrajectoryStore(engine), settings.data_dir, run_id, config,
-                                  progress=bar.progress, should_stop=stop, record_checkpoints=True, fleet=fleet)
-    except (Cancelled, KeyboardInterrupt):
-        print(f"run {run_id} stopped; resume with: alan explore --resume {run_id}", file=sys.stderr)
-        return 130
-    finally:
-        bar.close()
+    with opened_database(settings) as engine:
+        sessions = session_factory(engine)
+        run_id, config = _run_to_explore(args, settings.data_dir, sessions, overlay)
+        bar = _Bar(f"run {run_id} {config.method} {config.target}", config.schedule.total_trajectories)
+        try:
+            with StopOnSignal(f"run {run_id}") as stop:
+                summary = explore_run(sessions, TrajectoryStore(engine), settings.data_dir, run_id, config,
+                                      progress=bar.progress, should_stop=stop, record_checkpoints=True,
+                                      fleet=fleet)
+        except (Cancelled, KeyboardInterrupt):
+            print(f"run {run_id} stopped; resume with: alan explore --resume {run_id}", file=sys.stderr)
+            return 130
+        finally:
+            bar.close()
     if args.json:
         print(json.dumps(summary, sort_keys=True))
     else:

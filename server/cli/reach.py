@@ -10,7 +10,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    import sqlalchemy as sa
     from sqlalchemy.orm import Session, sessionmaker
+
+    from server.settings import Settings
 
 FEATURE_CHOICES_HELP = "goal features phi: tcn (default, trained per kitchen), world_model, pixels, or a plugged-in one"
 
@@ -114,17 +117,22 @@ class _Bars:
 
 
 def _handle(args: argparse.Namespace) -> int:
+    from server.lab import opened_database
+    from server.settings import Settings
+
+    settings = Settings.from_env()
+    with opened_database(settings) as engine:
+        return _reach(args, settings, engine)
+
+
+def _reach(args: argparse.Namespace, settings: Settings, engine: sa.Engine) -> int:
     from core.goals import ReachConfig
     from core.runtime import configure_threads
     from core.types import Cancelled
     from server.errors import DomainError
-    from server.lab import open_database
     from server.services.reach import reach_stored_goal
-    from server.settings import Settings
     from storage.db import session_factory
 
-    settings = Settings.from_env()
-    engine = open_database(settings)
     if args.table:
         return _print_table(session_factory(engine, read_only=True), args.json)
     if args.goal is None or args.run is None:

@@ -125,7 +125,7 @@ def _handle(args: argparse.Namespace) -> int:
     from core.runtime import configure_threads
     from core.types import Cancelled
     from server.cli._stopping import StopOnSignal
-    from server.lab import open_database
+    from server.lab import opened_database
     from server.services.ray_grid import CellsFailed
     from server.services.reproduce import run_reproduction
     from server.settings import Settings
@@ -134,10 +134,9 @@ def _handle(args: argparse.Namespace) -> int:
     cluster = _cluster(args)
     configure_threads()
     settings = Settings.from_env()
-    engine = open_database(settings)
     bars = _Bars((2 if config.reach else 1) * len(config.keys()))
     try:
-        with StopOnSignal("the reproduction") as stop:
+        with opened_database(settings) as engine, StopOnSignal("the reproduction") as stop:
             summary = run_reproduction(engine, settings.data_dir, config, Path(args.out), bars.stage, bars.run,
                                        should_stop=stop, results=args.results, goal_results=args.goal_results,
                                        cluster=cluster)

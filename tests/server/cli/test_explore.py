@@ -3,12 +3,14 @@ and on PostgreSQL, named by ``ALAN_DB_URL``); ``--compile`` without a compiler f
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -98,8 +100,14 @@ def test_explore_set_overrides_a_field_and_saves_it_with_the_run(lab, tmp_path, 
     store, sessions = lab
     monkeypatch.setenv("ALAN_DATA", str(tmp_path))
     monkeypatch.setenv("MUJOCO_GL", "egl")
-    assert main(["explore", "--preset", "smoke", "--trajectories", "2", "--method", "random",
-                 "--set", "planner.weights.normalize=true", "--set", "schedule.awr_every=3"]) == 0
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(["explore", "--preset", "smoke", "--trajectories", "2", "--method", "random",
+                     "--set", "planner.weights.normalize=true", "--set", "schedule.awr_every=3"]) == 0
+        gc.collect()
+    # The command disposes its engine: no pooled connection is left for the garbage collector to find open
+    # (psycopg warns of one; CI once failed another test on such a warning).
+    assert not [str(w.message) for w in caught if issubclass(w.category, ResourceWarning)]
     from core.explore.checkpoint import load_config
 
     config = load_config(run_dir(tmp_path, 1))
