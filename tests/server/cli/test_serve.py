@@ -43,6 +43,7 @@ def test_serve_brings_the_lab_up_and_down(tmp_path):
         with pytest.raises(urllib.error.HTTPError) as refused:
             urllib.request.urlopen(f"http://127.0.0.1:{port}/api/jobs/events", timeout=30)
         assert refused.value.code == 401
+        refused.value.close()  # the error holds the response's socket
         assert urllib.request.urlopen(f"http://127.0.0.1:{viser_port}/", timeout=30).status == 200
         assert urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=30).status == 200
     finally:
