@@ -4,6 +4,10 @@ disagreement's (``plan/spread_change`` / (w · ``plan/spread_change_disagreement
 over its plans; w the run's own ``planner.weights.change_disagreement``). Above 1 the change term decides the
 ranking (docs/science.md §23, §28).
 
+The spreads are logged before any standardisation. A run with ``planner.weights.normalize`` (``normalized`` true)
+standardises both terms across each plan's candidates, so what ranks them there is 1 : w whatever the raw
+spreads; its ratio says only how far apart the raw terms' scales were, not which term decided.
+
     python -m benchmarks.term_spreads --db data/grid9a/knife-alan-2/alan.db [--block 25]
 """
 
@@ -19,7 +23,8 @@ import sqlalchemy as sa
 
 from benchmarks.what_moved import read_stores
 
-COLUMNS = ("kitchen", "target", "method", "seed", "preset", "first", "trajectories", "median_ratio", "run", "name")
+COLUMNS = ("kitchen", "target", "method", "seed", "preset", "first", "trajectories", "median_ratio", "normalized", "run",
+           "name")
 
 
 def spread_rows(engine: sa.Engine, block: int = 25) -> list[dict[str, object]]:
@@ -30,7 +35,8 @@ def spread_rows(engine: sa.Engine, block: int = 25) -> list[dict[str, object]]:
     with engine.connect() as connection:
         for run in connection.execute(sa.select(Run.id, Run.name, Run.kitchen, Run.target, Run.method, Run.seed,
                                                 Run.preset, Run.config).order_by(Run.id)).all():
-            weight = float(run.config["planner"]["weights"]["change_disagreement"])
+            weights = run.config["planner"]["weights"]
+            weight, normalized = float(weights["change_disagreement"]), bool(weights.get("normalize", False))
             explored = [index for (index,) in connection.execute(
                 sa.select(Trajectory.index).where(Trajectory.run_id == run.id, Trajectory.phase == "explore")
                 .order_by(Trajectory.index))]
@@ -49,7 +55,8 @@ def spread_rows(engine: sa.Engine, block: int = 25) -> list[dict[str, object]]:
                 if chunk:
                     rows.append({"kitchen": run.kitchen, "target": run.target, "method": run.method, "seed": run.seed,
                                  "preset": run.preset, "first": explored[start], "trajectories": len(chunk),
-                                 "median_ratio": float(np.median(chunk)), "run": run.id, "name": run.name or ""})
+                                 "median_ratio": float(np.median(chunk)), "normalized": str(normalized).lower(),
+                                 "run": run.id, "name": run.name or ""})
     return rows
 
 

@@ -49,3 +49,12 @@ def test_each_blocks_ratio_is_the_median_of_its_trajectories_ratios(alan_run, tm
     assert main(["--db", str(data_dir / "alan.db"), "--block", "1", "--out", str(out)]) == 0
     written = list(csv.DictReader(open(out)))
     assert tuple(written[0]) == COLUMNS and len(written) == len(ratios)
+
+
+def test_a_normalised_run_is_marked_since_its_raw_ratio_does_not_say_which_term_ranked(alan_run):
+    engine, run_id, _ = alan_run
+    assert {row["normalized"] for row in spread_rows(engine)} == {"false"}
+    with engine.begin() as connection:
+        connection.execute(sa.text("UPDATE runs SET config = json_set(config, '$.planner.weights.normalize', json('true')) "
+                                   "WHERE id = :id"), {"id": run_id})
+    assert {row["normalized"] for row in spread_rows(engine)} == {"true"}
