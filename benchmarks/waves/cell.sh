@@ -20,6 +20,7 @@ wave=$1 target=$2 method=$3 seed=$4
 shift 4
 dir=$LAB/data/$wave/$target-$method-$seed
 mkdir -p "$dir"
+refuse_if_running "$dir"
 cd "$GRID_TREE"
 echo "$(date -u +%FT%TZ) start $(git describe --always --dirty) $*" >> "$dir/log"
 ALAN_DATA=$dir MUJOCO_GL=egl PYOPENGL_PLATFORM=egl ALAN_TORCH_THREADS=1 \

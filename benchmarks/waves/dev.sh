@@ -21,6 +21,7 @@ case $arm in
 esac
 dir=$LAB/data/dev9/$target-$seed-$arm
 mkdir -p "$dir"
+refuse_if_running "$dir"
 if grep -q " exit 0$" "$dir/log" 2>/dev/null; then
   echo "finished already: $dir" >&2
   exit 0
