@@ -184,4 +184,9 @@ def test_two_browsers_one_signs_in_and_picks_in_3d_the_other_stays_read_only(exp
 
         run = lab.api("GET", f"/runs/{runs[0]['id']}")
         if run["status"] in ("queued", "running"):
-            lab.api("POST", f"/runs/{run['id']}/stop")
+            stop = lab.client.post(f"/runs/{run['id']}/stop")
+            # 202, or 409 where the smoke run finished between the read and the stop (a finished run is not
+            # stoppable; CI saw this race on a loaded machine).
+            assert stop.status_code == 202 or (
+                stop.status_code == 409 and lab.api("GET", f"/runs/{run['id']}")["status"] == "finished"
+            ), stop.text
