@@ -27,7 +27,9 @@ if grep -q " exit 0$" "$dir/log" 2>/dev/null; then
   exit 0
 fi
 resume=()
-[ -f "$dir/alan.db" ] && resume=(--resume 1)
+# A resumed run keeps the config it was started with (`alan explore` refuses --set with --resume), so the arm's
+# weights go to a new run only; its stored config already holds them.
+[ -f "$dir/alan.db" ] && resume=(--resume 1) weights=()
 cd "$GRID_TREE"
 echo "$(date -u +%FT%TZ) start $(git describe --always --dirty) ${resume[*]}" >> "$dir/log"
 ALAN_DATA=$dir MUJOCO_GL=egl PYOPENGL_PLATFORM=egl ALAN_TORCH_THREADS=1 \

@@ -29,3 +29,33 @@ def test_a_run_still_going_is_left_alone_and_a_stopped_one_goes_on(tmp_path):
         running.kill()
         running.wait()
     assert "would-start" in _would_start(store).stdout
+
+
+DEV = SESSION.parent / "dev.sh"
+
+
+def _dev_args(lab: Path, store_exists: bool) -> list[str]:
+    """The arguments dev.sh gives `python -m server.cli` for the balanced arm (a stand-in python records them)."""
+    python = lab / ".venv" / "bin" / "python"
+    python.parent.mkdir(parents=True, exist_ok=True)
+    python.write_text('#!/usr/bin/env bash\nprintf "%s\\n" "$@" > "$ALAN_DATA/args"\n')
+    python.chmod(0o755)
+    store = lab / "data" / "dev9" / "knife-11-balanced"
+    if store_exists:
+        store.mkdir(parents=True, exist_ok=True)
+        (store / "alan.db").write_bytes(b"")
+    tree = lab / "tree"
+    tree.mkdir(exist_ok=True)
+    done = subprocess.run(["bash", str(DEV), "knife", "11", "balanced"], capture_output=True, text=True, timeout=60,
+                          env={**os.environ, "LAB": str(lab), "GRID_TREE": str(tree), "ALAN_CELL_SESSION": "1"})
+    assert done.returncode == 0, done.stderr
+    assert (store / "log").read_text().rstrip().endswith(" exit 0")
+    return (store / "args").read_text().split()
+
+
+def test_dev_run_passes_its_arm_to_a_new_run_and_resumes_a_stored_one_as_started(tmp_path):
+    new = _dev_args(tmp_path / "new", store_exists=False)
+    assert "planner.weights.normalize=true" in new and "--resume" not in new
+    resumed = _dev_args(tmp_path / "resumed", store_exists=True)
+    # `alan explore` refuses --set on a resumed run: the stored config already holds the arm's weights.
+    assert resumed[-2:] == ["--resume", "1"] and "--set" not in resumed
