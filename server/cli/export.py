@@ -37,12 +37,11 @@ def _handle(args: argparse.Namespace) -> int:
 
     from core.types import Cancelled
     from server.errors import DomainError
-    from server.lab import open_database
+    from server.lab import opened_database
     from server.services.export import export_lerobot
     from server.settings import Settings
     from storage.store import TrajectoryStore
 
-    engine = open_database(Settings.from_env())
     bar: Any = None
 
     def progress(event: dict[str, Any]) -> None:
@@ -54,8 +53,9 @@ def _handle(args: argparse.Namespace) -> int:
         bar.set_postfix(run=event["run_id"], refresh=True)
 
     try:
-        summary = export_lerobot(engine, TrajectoryStore(engine), args.runs, args.out, video=args.video,
-                                 progress=progress)
+        with opened_database(Settings.from_env()) as engine:
+            summary = export_lerobot(engine, TrajectoryStore(engine), args.runs, args.out, video=args.video,
+                                     progress=progress)
     except DomainError as error:
         print(f"alan export lerobot: {error.detail}", file=sys.stderr)
         return 2
@@ -65,7 +65,6 @@ def _handle(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-        engine.dispose()
     if args.json:
         print(json.dumps(summary, sort_keys=True))
     else:

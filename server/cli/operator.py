@@ -4,6 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sqlalchemy.orm import Session
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -21,27 +27,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     listing.set_defaults(handler=_list)
 
 
-def _sessions():
-    from server.lab import open_database
+@contextmanager
+def _session() -> Iterator[Session]:
+    """One session on the lab's database; the engine is disposed on the way out (``server.lab.opened_database``)."""
+    from server.lab import opened_database
     from server.settings import Settings
     from storage.db import session_factory
 
-    engine = open_database(Settings.from_env())
-    return engine, session_factory(engine)
+    with opened_database(Settings.from_env()) as engine, session_factory(engine)() as session:
+        yield session
 
 
 def _add(args: argparse.Namespace) -> int:
     from server.auth import add_operator
 
-    engine, sessions = _sessions()
     try:
-        with sessions() as session:
+        with _session() as session:
             operator, token = add_operator(session, args.name)
     except ValueError as error:
         print(f"alan operator add: {error}", file=sys.stderr)
         return 1
-    finally:
-        engine.dispose()
     print(f"operator {operator.name!r} added; their token (shown only now):", file=sys.stderr)
     print(token)
     return 0
@@ -50,9 +55,7 @@ def _add(args: argparse.Namespace) -> int:
 def _list(args: argparse.Namespace) -> int:
     from storage import crud
 
-    engine, sessions = _sessions()
-    with sessions() as session:
+    with _session() as session:
         for operator in crud.list_operators(session):
             print(f"{operator.id}\t{operator.name}\tcreated {operator.created_at.isoformat()}")
-    engine.dispose()
     return 0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import gc
+import warnings
 from dataclasses import replace
 
 import pytest
@@ -33,3 +35,15 @@ def test_operator_add_prints_a_token_that_authenticates(cli_settings, capsys):
     assert main(["operator", "list"]) == 0
     listed = capsys.readouterr().out
     assert "alice" in listed and token not in listed
+
+
+def test_operator_commands_leave_no_connection_open(cli_settings, capsys):
+    """Both commands dispose their engine, even when ``add`` is refused: nothing is left for the collector."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(["operator", "add", "bob"]) == 0
+        assert main(["operator", "add", "bob"]) == 1
+        assert main(["operator", "list"]) == 0
+        gc.collect()
+    assert not [str(w.message) for w in caught if issubclass(w.category, ResourceWarning)]
+    assert "bob" in capsys.readouterr().out
