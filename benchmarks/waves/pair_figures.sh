@@ -24,8 +24,8 @@ for arm in current balanced; do
 done
 python=.venv/bin/python
 out=docs/results/dev9
-for arm in current balanced; do
-  $python -m benchmarks.dense_figures --db "data/dev9/$target-$seed-$arm/alan.db" --out "$out/$target-$seed-${arm}_dense.csv"
+for db in "${dbs[@]}"; do
+  $python -m benchmarks.dense_figures --db "$db" --out "$out/$(basename "$(dirname "$db")")_dense.csv"
 done
 $python -m benchmarks.what_moved --db "${dbs[@]}" --block 25 --out "$out/$target-${seed}_moved_blocks.csv"
 $python -m benchmarks.term_spreads --db "${dbs[@]}" --block 25 --out "$out/$target-${seed}_term_spreads.csv"
