@@ -8,8 +8,10 @@ default only if, summed over the development seeds 10 and 11, on both the cabine
 explored trajectories move the target than under ``current`` and (b) the oracle's successes are not fewer,
 and on the knife (c) fewer trajectories move only another object. Each run is put in its arm by the planner
 weights saved with it; a store whose weights are neither arm's is an error. The verdict is ``incomplete``
-until every one of the eight runs has finished its 125 explored trajectories, whatever the partial sums say.
-Counts come from ``benchmarks.what_moved`` (the stored object states); the CSV holds each arm's sums per
+until every one of the eight runs has finished its 125 explored trajectories, whatever the partial sums say,
+with one exception that the rule's form makes safe: it is a conjunction, so a criterion failed on an object
+whose four runs have all finished cannot be undone by the other object's runs, and the verdict is then
+``keep`` at once (docs/science.md §30). ``adopt`` always needs all eight. Counts come from ``benchmarks.what_moved`` (the stored object states); the CSV holds each arm's sums per
 target, each criterion and the verdict.
 
 A session keeps only what is committed, and the eight runs take more than one session (§27), so the per-run
@@ -112,19 +114,19 @@ class Decision:
 
 def decide(rows: list[dict[str, Any]]) -> Decision:
     """§24's rule over per-run rows (``store_rows``)."""
-    missing: list[str] = []
+    missing: dict[str, list[str]] = {target: [] for target in TARGETS}
     totals: dict[tuple[str, str], dict[str, Any]] = {}
     for target in TARGETS:
         for arm in ARMS:
             runs = [row for row in rows if row["target"] == target and row["arm"] == arm]
             seeds = sorted(int(row["seed"]) for row in runs)
             if seeds != sorted(SEEDS):
-                missing.append(f"{target}/{arm}: seeds {seeds}, not {list(SEEDS)}")
+                missing[target].append(f"{target}/{arm}: seeds {seeds}, not {list(SEEDS)}")
             for row in runs:
                 if row["method"] != "alan":
-                    missing.append(f"{target}/{arm}/seed {row['seed']}: method {row['method']}, not alan")
+                    missing[target].append(f"{target}/{arm}/seed {row['seed']}: method {row['method']}, not alan")
                 if row["status"] != "finished" or row["explored"] != EXPLORED:
-                    missing.append(f"{target}/{arm}/seed {row['seed']}: {row['status']}, {row['explored']} of "
+                    missing[target].append(f"{target}/{arm}/seed {row['seed']}: {row['status']}, {row['explored']} of "
                                    f"{EXPLORED} explored")
             totals[(target, arm)] = {"seeds": " ".join(map(str, seeds)),
                                      **{name: sum(int(row[name]) for row in runs) for name in COUNTS}}
@@ -139,11 +141,17 @@ def decide(rows: list[dict[str, Any]]) -> Decision:
         current, balanced = totals[(target, "current")], totals[(target, "balanced")]
         criteria.append(("c: fewer move only another object", target, current["other_only"],
                          balanced["other_only"], balanced["other_only"] < current["other_only"]))
-    if missing:
-        return Decision("incomplete", missing, totals, criteria)
+    # The rule is a conjunction: a criterion failed on an object whose runs have all finished decides it (no run
+    # still to come can change that object's sums); anything else waits for all eight runs.
     failed = [f"{criterion} on the {target}: current {c}, balanced {b}" for criterion, target, c, b, met in criteria
-              if not met]
-    return Decision("keep" if failed else "adopt", failed, totals, criteria)
+              if not met and not missing[target]]
+    unfinished = [reason for target in TARGETS for reason in missing[target]]
+    if failed:
+        return Decision("keep", failed + [f"not needed for the verdict: {reason}" for reason in unfinished], totals,
+                        criteria)
+    if unfinished:
+        return Decision("incomplete", unfinished, totals, criteria)
+    return Decision("adopt", [], totals, criteria)
 
 
 def write_csv(decision: Decision, handle) -> None:

@@ -74,6 +74,20 @@ def test_partial_runs_decide_nothing_whatever_their_sums_say():
     assert decide(_grid()[1:]).verdict == "incomplete", "a missing seed"
 
 
+def test_a_criterion_failed_on_an_object_whose_runs_have_all_finished_keeps_the_weights_at_once():
+    """The rule is a conjunction: the knife's four finished runs failing (b) decide it, the cabinet's runs to come
+    cannot undo that (§30). A failure on an object with a run still going decides nothing."""
+    rows = [row for row in _grid(knife_current_11={"successes": 9}) if (row["target"], row["seed"]) != ("cabinet", 11)]
+    decision = decide(rows)
+    assert decision.verdict == "keep"
+    assert decision.reasons[0] == "b: successes not fewer on the knife: current 9, balanced 6"
+    assert any("not needed for the verdict: cabinet/current: seeds [10]" in reason for reason in decision.reasons)
+    running = _grid(cabinet_current_11={"successes": 9})
+    running[0] = {**running[0], "status": "running", "explored": 80}  # cabinet/current/10 still going
+    assert decide(running).verdict == "incomplete"
+    assert decide(_grid(cabinet_current_11={"successes": 9})).verdict == "keep"
+
+
 def test_a_store_is_read_into_its_arm_and_the_command_writes_the_csv(explored, tmp_path):
     engine, store, run_id, _, data_dir = explored
     (row,) = store_rows(engine)
