@@ -11,8 +11,9 @@ weights saved with it; a store whose weights are neither arm's is an error. The 
 until every one of the eight runs has finished its 125 explored trajectories, whatever the partial sums say,
 with one exception that the rule's form makes safe: it is a conjunction, so a criterion failed on an object
 whose four runs have all finished cannot be undone by the other object's runs, and the verdict is then
-``keep`` at once (docs/science.md §30). ``adopt`` always needs all eight. Counts come from ``benchmarks.what_moved`` (the stored object states); the CSV holds each arm's sums per
-target, each criterion and the verdict.
+``keep`` at once (docs/science.md §30); ``adopt`` always needs all eight. Counts come from
+``benchmarks.what_moved`` (the stored object states); the CSV holds each arm's sums per target, each criterion
+and the verdict.
 
 A session keeps only what is committed, and the eight runs take more than one session (§27), so the per-run
 counts are kept in a committed file too: with ``--runs docs/results/dev_weighting_runs.csv`` each finished run
@@ -126,8 +127,8 @@ def decide(rows: list[dict[str, Any]]) -> Decision:
                 if row["method"] != "alan":
                     missing[target].append(f"{target}/{arm}/seed {row['seed']}: method {row['method']}, not alan")
                 if row["status"] != "finished" or row["explored"] != EXPLORED:
-                    missing[target].append(f"{target}/{arm}/seed {row['seed']}: {row['status']}, {row['explored']} of "
-                                   f"{EXPLORED} explored")
+                    missing[target].append(f"{target}/{arm}/seed {row['seed']}: {row['status']}, "
+                                           f"{row['explored']} of {EXPLORED} explored")
             totals[(target, arm)] = {"seeds": " ".join(map(str, seeds)),
                                      **{name: sum(int(row[name]) for row in runs) for name in COUNTS}}
     criteria = []
