@@ -46,15 +46,24 @@ def _dev_args(lab: Path, store_exists: bool) -> list[str]:
         (store / "alan.db").write_bytes(b"")
     tree = lab / "tree"
     tree.mkdir(exist_ok=True)
-    done = subprocess.run(["bash", str(DEV), "knife", "11", "balanced"], capture_output=True, text=True, timeout=60,
+    # In a session of its own, as ``_would_start``: session.sh sets its autogroup's nice, not pytest's.
+    done = subprocess.run(["setsid", "bash", str(DEV), "knife", "11", "balanced"], capture_output=True, text=True,
+                          timeout=60,
                           env={**os.environ, "LAB": str(lab), "GRID_TREE": str(tree), "ALAN_CELL_SESSION": "1"})
     assert done.returncode == 0, done.stderr
     assert (store / "log").read_text().rstrip().endswith(" exit 0")
     return (store / "args").read_text().split()
 
 
+def _autogroup() -> str:
+    path = Path("/proc/self/autogroup")
+    return path.read_text() if path.exists() else ""
+
+
 def test_dev_run_passes_its_arm_to_a_new_run_and_resumes_a_stored_one_as_started(tmp_path):
+    before = _autogroup()
     new = _dev_args(tmp_path / "new", store_exists=False)
+    assert _autogroup() == before, "dev.sh reniced the test run's own autogroup"
     assert "planner.weights.normalize=true" in new and "--resume" not in new
     resumed = _dev_args(tmp_path / "resumed", store_exists=True)
     # `alan explore` refuses --set on a resumed run: the stored config already holds the arm's weights.
