@@ -1,6 +1,8 @@
 # Sourced by cell.sh and dev.sh (with their arguments): LAB and GRID_TREE, then the run re-executed in a session
 # of its own whose autogroup runs at nice ALAN_NICE (default 10). This machine schedules by autogroup, so a plain
 # nice counts only against the processes of the same session (docs/science.md §26).
+# Change the scripts here by replacing the file (write a new one, `mv` it over), never in place: a running bash
+# reads its script as it goes, so an in-place edit changes what a running cell or dev run does next.
 LAB=${LAB:-$(cd "$(dirname "$0")/../.." && pwd)}
 GRID_TREE=${GRID_TREE:-/work/wt/grid7s}
 if [ -z "${ALAN_CELL_SESSION:-}" ]; then
