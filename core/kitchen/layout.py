@@ -72,19 +72,21 @@ def motion(label: str, start: np.ndarray, now: np.ndarray) -> float:
     return float(abs(now[0] - start[0]))
 
 
-def object_motions(kitchen: str, object_states: np.ndarray) -> dict[str, float]:
-    """Each object's largest ``motion`` over a trajectory's (T+1, K) object states, from the first (no model
-    needed: stored trajectories are read the same way)."""
+def object_parts(kitchen: str, object_states: np.ndarray) -> dict[str, np.ndarray]:
+    """A trajectory's (T+1, K) object states split per object: label -> (T+1, state_size), in the kitchen's order."""
     states = np.asarray(object_states)
     sizes = [OBJECTS[label].state_size for label in KITCHENS[kitchen]]
     if states.ndim != 2 or states.shape[1] != sum(sizes):
         raise ValueError(f"{kitchen}'s object states are (T+1, {sum(sizes)}), got {states.shape}")
-    motions, start = {}, 0
-    for label, size in zip(KITCHENS[kitchen], sizes, strict=True):
-        part = states[:, start:start + size]
-        motions[label] = max(motion(label, part[0], now) for now in part)
-        start += size
-    return motions
+    offsets = np.cumsum([0, *sizes])
+    return {label: states[:, offsets[n]:offsets[n + 1]] for n, label in enumerate(KITCHENS[kitchen])}
+
+
+def object_motions(kitchen: str, object_states: np.ndarray) -> dict[str, float]:
+    """Each object's largest ``motion`` over a trajectory's (T+1, K) object states, from the first (no model
+    needed: stored trajectories are read the same way)."""
+    return {label: max(motion(label, part[0], now) for now in part)
+            for label, part in object_parts(kitchen, object_states).items()}
 
 
 def moved(label: str, motion: float) -> bool:

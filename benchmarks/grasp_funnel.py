@@ -1,0 +1,175 @@
+"""How far each explored trajectory got towards its target's success, read from a lab's store: touched the
+target, held it in a closed gripper, moved it, raised it (free bodies), succeeded. A lift or a pull needs every
+stage in turn; where a method's trajectories fall out of the funnel says what its objective does not reach
+(docs/science.md §31: ALAN's knife runs that held the knife for many steps without raising it).
+
+    python -m benchmarks.grasp_funnel --db data/grid*/*/alan.db --out docs/results/grasp_funnel.csv
+    python -m benchmarks.grasp_funnel --db data/grid/alan.db --block 25   # the same, per 25 explored trajectories
+
+``touched``: the simulator saw the robot in contact with the target on at least one step (``contact_steps``);
+``held``: the gripper was commanded closed while in contact for at least ``--hold`` consecutive steps
+(``grasp_hold``), which counts closed fingers pressed onto the part as well as a grasp; ``pinched``: for at least
+``--pinch`` consecutive steps the fingers were commanded shut on this step and the one before and still stood
+more than ``PINCH_WIDTH`` apart, i.e. something stopped them (a grasp; the proprioception cannot say of which
+object); ``moved``: the target moved past ``layout.MOVED_TOLERANCE``; ``held_moved``: both;
+``raised``: a free body's centre rose at least ``--raise`` metres above where the trajectory found it (empty for
+hinged and sliding parts). Read from the stored instrumentation and object states: no method ever sees them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import sqlalchemy as sa
+
+from benchmarks.what_moved import read_stores
+from core.kitchen import layout
+
+COLUMNS = ("kitchen", "target", "method", "seed", "preset", "first", "explored", "touched", "held", "pinched",
+           "moved", "held_moved", "pinched_moved", "raised", "successes", "hold_max", "pinch_max", "rise_max", "run",
+           "name")
+HOLD = 3
+PINCH = 2
+PINCH_WIDTH = 0.005  # metres between the finger pads: shut on nothing they close to about 0 (open: 0.08)
+RAISE = 0.02
+
+
+def longest_pinch(actions: np.ndarray, proprio: np.ndarray, deadband: float = 0.0) -> int:
+    """The longest run of steps whose fingers were commanded shut on that step and the one before (the fingers
+    had a step to close) and were still more than ``PINCH_WIDTH`` apart after it. ``actions`` (T, 7), ``proprio``
+    (T+1, 15) of one trajectory; the gripper starts a trajectory open (``AlanKitchenEnv.reset``)."""
+    from core.kitchen.controller import gripper_closed
+    from core.kitchen.env import PROPRIO_NAMES
+
+    width = np.asarray(proprio)[1:, PROPRIO_NAMES.index("gripper_width")]
+    closed, previous, run, best = False, False, 0, 0
+    for command, after in zip(np.asarray(actions)[:, 6], width, strict=True):
+        previous, closed = closed, gripper_closed(float(command), closed, deadband)
+        run = run + 1 if closed and previous and after > PINCH_WIDTH else 0
+        best = max(best, run)
+    return best
+
+
+@dataclass(frozen=True)
+class Stages:
+    """How far one trajectory got (``stages``)."""
+
+    touched: bool
+    held: bool
+    pinched: bool
+    moved: bool
+    raised: bool | None  # None: the target is not a free body
+    rise: float  # metres; NaN likewise
+    hold: int  # longest hold, steps
+    pinch: int  # longest pinch, steps
+
+
+def stages(kitchen: str, target: str, info: dict, object_states: np.ndarray, actions: np.ndarray,
+           proprio: np.ndarray, deadband: float = 0.0, hold: int = HOLD, pinch: int = PINCH,
+           raise_by: float = RAISE) -> Stages:
+    """One trajectory's stages: touched, held, pinched, moved (bools), raised (bool, None for a part that is not a
+    free body), its rise in metres (NaN likewise) and its longest hold and pinch in steps."""
+    if "contact_steps" not in info or "grasp_hold" not in info:
+        raise ValueError("trajectories without contact instrumentation (contact_steps, grasp_hold)")
+    part = layout.object_parts(kitchen, object_states)[target]
+    moved = layout.moved(target, max(layout.motion(target, part[0], now) for now in part))
+    free = layout.OBJECTS[target].kind == "free"
+    rise = float(part[:, 2].max() - part[0, 2]) if free else float("nan")
+    pinched = longest_pinch(actions, proprio, deadband)
+    return Stages(touched=info["contact_steps"] > 0, held=info["grasp_hold"] >= hold, pinched=pinched >= pinch,
+                  moved=moved, raised=(rise >= raise_by) if free else None, rise=rise, hold=int(info["grasp_hold"]),
+                  pinch=pinched)
+
+
+def funnel_rows(engine: sa.Engine, finished_only: bool = True, block: int | None = None, hold: int = HOLD,
+                pinch: int = PINCH, raise_by: float = RAISE) -> list[dict[str, object]]:
+    """One row per run (or per ``block`` of its explored trajectories, in order): how many reached each stage."""
+    from storage.codecs import decode_array
+    from storage.models import Run, Trajectory, TrajectoryArrays
+
+    rows: list[dict[str, object]] = []
+    with engine.connect() as connection:
+        runs = connection.execute(sa.select(Run.id, Run.name, Run.kitchen, Run.target, Run.method, Run.seed, Run.preset,
+                                            Run.status, Run.config).order_by(Run.id)).all()
+        for run in runs:
+            if finished_only and run.status.value != "finished":
+                continue
+            trajectories = connection.execute(
+                sa.select(Trajectory.index.label("position"), Trajectory.success, Trajectory.info,
+                          TrajectoryArrays.object_state, TrajectoryArrays.actions, TrajectoryArrays.proprio)
+                .join(TrajectoryArrays, TrajectoryArrays.trajectory_id == Trajectory.id)
+                .where(Trajectory.run_id == run.id, Trajectory.phase == "explore").order_by(Trajectory.index)).all()
+            size = block or max(len(trajectories), 1)
+            free = layout.OBJECTS[run.target].kind == "free"
+            deadband = float(((run.config or {}).get("env") or {}).get("gripper_deadband", 0.0))
+            for start in range(0, len(trajectories), size):
+                chunk = trajectories[start:start + size]
+                found = [stages(run.kitchen, run.target, row.info, decode_array(row.object_state),
+                                decode_array(row.actions), decode_array(row.proprio), deadband, hold, pinch, raise_by)
+                         for row in chunk]
+                rows.append({
+                    "kitchen": run.kitchen, "target": run.target, "method": run.method, "seed": run.seed,
+                    "preset": run.preset, "first": int(chunk[0].position), "explored": len(chunk),
+                    "touched": sum(s.touched for s in found), "held": sum(s.held for s in found),
+                    "pinched": sum(s.pinched for s in found), "moved": sum(s.moved for s in found),
+                    "held_moved": sum(s.held and s.moved for s in found),
+                    "pinched_moved": sum(s.pinched and s.moved for s in found),
+                    "raised": sum(bool(s.raised) for s in found) if free else "",
+                    "successes": int(sum(bool(row.success) for row in chunk)),
+                    "hold_max": max((s.hold for s in found), default=0),
+                    "pinch_max": max((s.pinch for s in found), default=0),
+                    "rise_max": max((s.rise for s in found), default=float("nan")) if free else float("nan"),
+                    "run": run.id, "name": run.name or "",
+                })
+    return rows
+
+
+def write_csv(rows: list[dict[str, object]], handle) -> None:
+    writer = csv.writer(handle)
+    writer.writerow(COLUMNS)
+    for row in rows:
+        cells = [row[name] for name in COLUMNS]
+        writer.writerow(["" if isinstance(cell, float) and np.isnan(cell) else f"{cell:.3f}" if isinstance(cell, float)
+                         else cell for cell in cells])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--db", type=Path, nargs="+", required=True, help="one or more lab stores (alan.db, opened read-only)")
+    parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
+    parser.add_argument("--all", action="store_true", help="also runs that are not finished")
+    parser.add_argument("--block", type=int, default=None, metavar="N",
+                        help="one row per N explored trajectories instead of one per run")
+    parser.add_argument("--hold", type=int, default=HOLD, metavar="STEPS",
+                        help=f"consecutive closed-in-contact steps that count as held (default {HOLD})")
+    parser.add_argument("--pinch", type=int, default=PINCH, metavar="STEPS",
+                        help=f"consecutive steps with the fingers stopped on something that count as pinched (default {PINCH})")
+    parser.add_argument("--raise", dest="raise_by", type=float, default=RAISE, metavar="M",
+                        help=f"a free target's rise that counts as raised, in metres (default {RAISE})")
+    args = parser.parse_args(argv)
+    if args.block is not None and args.block < 1:
+        raise SystemExit("--block must be at least 1")
+    if args.hold < 1:
+        raise SystemExit("--hold must be at least 1 step")
+    if args.pinch < 1:
+        raise SystemExit("--pinch must be at least 1 step")
+    if not args.raise_by > 0:
+        raise SystemExit("--raise must be a positive distance in metres")
+    rows = read_stores(args.db, lambda engine: funnel_rows(engine, finished_only=not args.all, block=args.block,
+                                                           hold=args.hold, pinch=args.pinch, raise_by=args.raise_by))
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        with open(args.out, "w", newline="") as handle:
+            write_csv(rows, handle)
+    else:
+        write_csv(rows, sys.stdout)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
