@@ -92,7 +92,9 @@ class PlanningActor(_FilteredActor):
     """``alan``, ``ec``, ``lexa``: model-predictive CEM from s_t on the method's objective.
 
     The initial mean is the AWR policy rolled through the model in imagination (Algorithm 1) for
-    methods with ``awr_init``, otherwise the previous step's solution shifted by one.
+    methods with ``awr_init``, otherwise the previous step's solution shifted by one; the other of the
+    two, where there is one, is scored as a proposal. ``PlannerConfig.initial_mean = "previous"`` gives
+    ``awr_init`` methods the previous solution as the mean after a trajectory's first step.
     """
 
     def __init__(self, agent: ExplorationAgent, generator: torch.Generator, check_stop: Callable[[], None]) -> None:
@@ -114,10 +116,7 @@ class PlanningActor(_FilteredActor):
         # The trajectory ends after episode_length actions: imagined steps past it count for nothing.
         steps_left = self.agent.config.env.episode_length - int(info.get("t", 0))
         objective = self._objective(state, max(1, steps_left))
-        mean = self._initial_mean(state)
-        proposals = None
-        if self.agent.method.awr_init and self.previous_mean is not None:
-            proposals = shift(self.previous_mean)[:, None]  # the last plan stays a candidate
+        mean, proposals = self._initial_mean(state)
         result = plan(objective, self.cem, mean, generator=self.generator, proposals=proposals)
         for name, spread in objective.spreads().items():
             self.spreads.setdefault(name, []).append(spread)
@@ -125,13 +124,19 @@ class PlanningActor(_FilteredActor):
         self.scores.append(result.score)
         return self._executed(result.actions[0], started), result.score
 
-    def _initial_mean(self, state: RSSMState) -> torch.Tensor:
-        shape = (self.cem.horizon, self.world_model.config.action_dim)
-        if self.agent.method.awr_init:
-            return self.agent.networks["policy"].imagine_actions(self.world_model, state, self.cem.horizon)[:, 0]
-        if self.previous_mean is not None:
-            return shift(self.previous_mean)
-        return torch.zeros(shape, device=self.agent.device)
+    def _initial_mean(self, state: RSSMState) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """CEM's initial mean (H, A) and the further proposals (H, P, A) it scores, if any."""
+        previous = None if self.previous_mean is None else shift(self.previous_mean)
+        if not self.agent.method.awr_init:
+            if previous is not None:
+                return previous, None
+            return torch.zeros((self.cem.horizon, self.world_model.config.action_dim), device=self.agent.device), None
+        policy = self.agent.networks["policy"].imagine_actions(self.world_model, state, self.cem.horizon)[:, 0]
+        if previous is None:
+            return policy, None
+        if self.agent.config.planner.initial_mean == "previous":
+            return previous, policy[:, None]  # the policy's plan stays a candidate
+        return policy, previous[:, None]  # the last plan stays a candidate
 
     def _objective(self, state: RSSMState, steps: int) -> objectives.Objective:
         method, networks = self.agent.method, self.agent.networks

@@ -69,10 +69,24 @@ class ScheduleConfig:
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """CEM's budget and how the objective's terms add up (Eq. max_ec, Eq. disag_rew, latent disagreement)."""
+    """CEM's budget, how the objective's terms add up (Eq. max_ec, Eq. disag_rew, latent disagreement), and
+    where a method with ``awr_init`` (alan, ec) starts CEM on each step (``initial_mean``):
+
+    - "policy": every step from the AWR policy's imagined actions (Algorithm 1 read step by step), with the
+      previous plan, shifted by one, scored as a proposal;
+    - "previous": a trajectory's first step from the AWR policy's imagined actions, every later step from the
+      previous plan shifted by one (as lexa, and as TD-MPC2 warm-starts), with the AWR policy's imagined
+      actions scored as a proposal. Under test on development seeds (docs/science.md §31).
+
+    lexa has no policy and always starts from its previous plan."""
 
     cem: CEMConfig = field(default_factory=CEMConfig)
     weights: ObjectiveWeights = field(default_factory=ObjectiveWeights)
+    initial_mean: str = "policy"
+
+    def __post_init__(self) -> None:
+        if self.initial_mean not in ("policy", "previous"):
+            raise ValueError(f"planner.initial_mean must be 'policy' or 'previous', got {self.initial_mean!r}")
 
 
 @dataclass(frozen=True)

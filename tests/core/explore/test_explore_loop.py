@@ -125,3 +125,63 @@ def test_a_change_head_that_reads_s0_explores_end_to_end(lab, kitchen, tmp_path,
     assert np.isfinite(metrics["explore/predicted_change_sum"]) and metrics["loss/change"] > 0
     with pytest.raises(AssertionError, match="whole trajectories"):
         resolve("smoke", world_model={"change_from_start": True})  # smoke windows are 4 of 5 actions
+
+
+@pytest.mark.parametrize("initial_mean", ["policy", "previous"])
+def test_an_awr_initialised_planner_starts_where_planner_initial_mean_says(initial_mean, monkeypatch):
+    """alan's CEM on each step: the trajectory's first step from the AWR policy's imagined actions; later steps
+    from them too ("policy", the previous plan shifted scored as a proposal) or from the previous plan shifted
+    ("previous", the policy's actions scored as a proposal). lexa always starts from its previous plan."""
+    import torch
+
+    from core.explore import actors as actors_module
+    from core.explore.agent import ExplorationAgent
+
+    calls = []
+
+    def spy_plan(score_fn, config, mean, generator=None, proposals=None):
+        calls.append((mean.clone(), None if proposals is None else proposals.clone()))
+        return real_plan(score_fn, config, mean, generator=generator, proposals=proposals)
+
+    real_plan = actors_module.plan
+    monkeypatch.setattr(actors_module, "plan", spy_plan)
+    policy_plan = torch.full((config_horizon := resolve("smoke").planner.cem.horizon, 1, 7), 0.3)
+    for method in ("alan", "lexa"):
+        calls.clear()
+        config = resolve("smoke", method=method, planner={"initial_mean": initial_mean})
+        agent = ExplorationAgent(config, torch.device("cpu"))
+        horizon = config.planner.cem.horizon
+        assert horizon == config_horizon
+        if method == "alan":  # a recognisable policy plan (the real one is drawn through the stochastic prior)
+            monkeypatch.setattr(agent.networks["policy"], "imagine_actions", lambda *args: policy_plan)
+        actor = actors_module.PlanningActor(agent, torch.Generator().manual_seed(0), lambda: None)
+        observation = np.zeros((config.env.image_size,) * 2 + (3,), dtype=np.uint8)
+        actor.begin(observation, {"t": 0})
+        plans = []
+        for step in range(3):
+            actor.act(observation, {"t": step})
+            plans.append(actor.previous_mean.clone())
+        first_mean, first_proposals = calls[0]
+        assert first_proposals is None, "nothing else to score on a trajectory's first step"
+        torch.testing.assert_close(first_mean, policy_plan[:, 0] if method == "alan" else torch.zeros(horizon, 7))
+        for step in (1, 2):
+            mean, proposals = calls[step]
+            previous = torch.cat([plans[step - 1][1:], torch.zeros_like(plans[step - 1][:1])])
+            assert not torch.allclose(previous, policy_plan[:, 0]), "the two starts must be told apart"
+            if method == "lexa":
+                torch.testing.assert_close(mean, previous)
+                assert proposals is None
+            elif initial_mean == "policy":
+                torch.testing.assert_close(mean, policy_plan[:, 0])
+                torch.testing.assert_close(proposals, previous[:, None])
+            else:
+                torch.testing.assert_close(mean, previous)
+                torch.testing.assert_close(proposals, policy_plan)
+        actor.begin(observation, {"t": 0})
+        actor.act(observation, {"t": 0})
+        assert calls[-1][1] is None, "a new trajectory starts afresh"
+
+
+def test_planner_initial_mean_is_checked():
+    with pytest.raises(ValueError, match="planner.initial_mean must be"):
+        resolve("smoke", planner={"initial_mean": "shifted"})
