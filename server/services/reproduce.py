@@ -175,12 +175,11 @@ class _Stages:
                 entry = self._entry_to_explore(key)
                 if entry is None:
                     continue
-                started = time.perf_counter()
+                clock = _WallClock(entry, self.manifest.save)
                 try:
-                    self._explore(store, key, entry.run_id, envs)
+                    self._explore(store, key, entry.run_id, envs, clock.tick)
                 finally:
-                    entry.wall_s += time.perf_counter() - started
-                    self.manifest.save()
+                    clock.tick(force=True)
                 self._explored(key, entry)
         finally:
             for env in envs.values():
@@ -243,7 +242,9 @@ class _Stages:
             return RunEntry(run_id=create_run(session, run_config.to_dict(), f"reproduce {key.name}",
                                               self.operator).id)
 
-    def _explore(self, store: TrajectoryStore, key: RunKey, run_id: int, envs: dict[tuple, AlanKitchenEnv]) -> None:
+    def _explore(self, store: TrajectoryStore, key: RunKey, run_id: int, envs: dict[tuple, AlanKitchenEnv],
+                 tick: Callable[[], None] = lambda: None) -> None:
+        """Explore one run to its total; ``tick`` is called on every progress event (the wall clock)."""
         from core.kitchen import AlanKitchenEnv
 
         config = exploration.stored_config(self.sessions, run_id)
@@ -253,8 +254,12 @@ class _Stages:
             envs[shape] = AlanKitchenEnv(kitchen=config.kitchen, target=config.target,
                                          image_size=config.env.image_size, episode_length=config.env.episode_length,
                                          reset_mode=config.env.reset_mode, controller=config.env.controller)
-        exploration.explore_run(self.sessions, store, self.data_dir, run_id, config,
-                                progress=lambda event: self.inner({**event, "run": key.name, "run_id": run_id}),
+
+        def progress(event: dict[str, Any]) -> None:
+            tick()
+            self.inner({**event, "run": key.name, "run_id": run_id})
+
+        exploration.explore_run(self.sessions, store, self.data_dir, run_id, config, progress=progress,
                                 should_stop=self.should_stop, env=envs[shape])
 
     def reach_all(self) -> None:
@@ -284,6 +289,23 @@ class _Stages:
 
                 merge_goal_results(self.goal_results, [_goal_result(self.sessions, entry, self.manifest.goals[key.target])])
             self.finished("reach", key, skipped=False)
+
+
+class _WallClock:
+    """A run's exploration wall time, added to its manifest entry as it goes and saved at most every
+    ``every`` seconds, so a session that is killed (no ``finally`` runs) loses at most that much of it."""
+
+    def __init__(self, entry: RunEntry, save: Callable[[], None], every: float = 30.0) -> None:
+        self.entry, self.save, self.every = entry, save, every
+        self.mark = self.saved = time.perf_counter()
+
+    def tick(self, force: bool = False) -> None:
+        now = time.perf_counter()
+        self.entry.wall_s += now - self.mark
+        self.mark = now
+        if force or now - self.saved >= self.every:
+            self.save()
+            self.saved = now
 
 
 def _goal_for(sessions: sessionmaker[Session], target: str, image_size: int, operator: str | None = None) -> int:

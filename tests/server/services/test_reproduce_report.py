@@ -57,3 +57,22 @@ def test_labels_in_the_store_reach_the_human_figure_and_agree_with_the_agreement
     assert cabinet["target"] == "cabinet" and cabinet["kind"] == "exploration"
     assert int(cabinet["human_success"]) == sum(s.human_success for s in stats)
     engine.dispose()
+
+
+def test_a_runs_wall_clock_is_saved_as_it_goes_so_a_killed_session_loses_little(monkeypatch):
+    from core.reproduce.plan import RunEntry
+    from server.services import reproduce
+
+    now = [100.0]
+    monkeypatch.setattr(reproduce.time, "perf_counter", lambda: now[0])
+    entry, saved = RunEntry(run_id=1, wall_s=50.0), []
+    clock = reproduce._WallClock(entry, lambda: saved.append(entry.wall_s), every=30.0)
+    now[0] = 110.0
+    clock.tick()
+    assert entry.wall_s == 60.0 and saved == [], "added at once, saved at most every 30 s"
+    now[0] = 131.0
+    clock.tick()
+    assert entry.wall_s == 81.0 and saved == [81.0]
+    now[0] = 135.0
+    clock.tick(force=True)
+    assert entry.wall_s == 85.0 and saved == [81.0, 85.0]
