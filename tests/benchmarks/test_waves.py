@@ -34,22 +34,25 @@ def test_a_run_still_going_is_left_alone_and_a_stopped_one_goes_on(tmp_path):
 DEV = SESSION.parent / "dev.sh"
 
 
-def _dev_args(lab: Path, store_exists: bool) -> list[str]:
-    """The arguments dev.sh gives `python -m server.cli` for the balanced arm (a stand-in python records them)."""
+def _dev_args(lab: Path, store_exists: bool, target: str = "knife", arm: str = "balanced",
+              wave: str | None = None) -> list[str]:
+    """The arguments dev.sh gives `python -m server.cli` for one arm (a stand-in python records them)."""
     python = lab / ".venv" / "bin" / "python"
     python.parent.mkdir(parents=True, exist_ok=True)
     python.write_text('#!/usr/bin/env bash\nprintf "%s\\n" "$@" > "$ALAN_DATA/args"\n')
     python.chmod(0o755)
-    store = lab / "data" / "dev9" / "knife-11-balanced"
+    store = lab / "data" / (wave or "dev9") / f"{target}-11-{arm}"
     if store_exists:
         store.mkdir(parents=True, exist_ok=True)
         (store / "alan.db").write_bytes(b"")
     tree = lab / "tree"
     tree.mkdir(exist_ok=True)
+    env = {**os.environ, "LAB": str(lab), "GRID_TREE": str(tree), "ALAN_CELL_SESSION": "1"}
+    if wave:
+        env["DEV_WAVE"] = wave
     # In a session of its own, as ``_would_start``: session.sh sets its autogroup's nice, not pytest's.
-    done = subprocess.run(["setsid", "bash", str(DEV), "knife", "11", "balanced"], capture_output=True, text=True,
-                          timeout=60,
-                          env={**os.environ, "LAB": str(lab), "GRID_TREE": str(tree), "ALAN_CELL_SESSION": "1"})
+    done = subprocess.run(["setsid", "bash", str(DEV), target, "11", arm], capture_output=True, text=True,
+                          timeout=60, env=env)
     assert done.returncode == 0, done.stderr
     assert (store / "log").read_text().rstrip().endswith(" exit 0")
     return (store / "args").read_text().split()
@@ -68,3 +71,17 @@ def test_dev_run_passes_its_arm_to_a_new_run_and_resumes_a_stored_one_as_started
     resumed = _dev_args(tmp_path / "resumed", store_exists=True)
     # `alan explore` refuses --set on a resumed run: the stored config already holds the arm's weights.
     assert resumed[-2:] == ["--resume", "1"] and "--set" not in resumed
+
+
+def test_dev_run_finds_its_targets_kitchen_and_passes_the_warm_start_arm(tmp_path):
+    args = _dev_args(tmp_path / "fridge", store_exists=False, target="fridge", arm="previous", wave="dev11")
+    assert args[args.index("--kitchen") + 1] == "kitchen2" and args[args.index("--target") + 1] == "fridge"
+    assert args[args.index("--set") + 1] == "planner.initial_mean=previous" and args.count("--set") == 1
+    knife = _dev_args(tmp_path / "knife", store_exists=False, target="knife", arm="current")
+    assert knife[knife.index("--kitchen") + 1] == "kitchen1" and "--set" not in knife
+    resumed = _dev_args(tmp_path / "resumed", store_exists=True, target="fridge", arm="previous", wave="dev11")
+    assert resumed[-2:] == ["--resume", "1"] and "--set" not in resumed
+    for target, arm in (("sink", "current"), ("fridge", "hot")):
+        refused = subprocess.run(["setsid", "bash", str(DEV), target, "11", arm], capture_output=True, text=True,
+                                 timeout=60, env={**os.environ, "LAB": str(tmp_path), "ALAN_CELL_SESSION": "1"})
+        assert refused.returncode == 2 and "unknown" in refused.stderr
