@@ -10,8 +10,9 @@ stage in turn; where a method's trajectories fall out of the funnel says what it
 ``held``: the gripper was commanded closed while in contact for at least ``--hold`` consecutive steps
 (``grasp_hold``), which counts closed fingers pressed onto the part as well as a grasp; ``pinched``: for at least
 ``--pinch`` consecutive steps the fingers were commanded shut on this step and the one before and still stood
-more than ``PINCH_WIDTH`` apart, i.e. something stopped them (a grasp; the proprioception cannot say of which
-object); ``moved``: the target moved past ``layout.MOVED_TOLERANCE``; ``held_moved``: both;
+more than ``core.explore.rollout.PINCH_WIDTH`` apart, i.e. something stopped them (a grasp; read from the stored
+proprioception, which cannot say of which object: trajectories recorded since §31 also carry ``grasp_pinch``,
+the same in contact with the target); ``moved``: the target moved past ``layout.MOVED_TOLERANCE``; ``held_moved``: both;
 ``raised``: a free body's centre rose at least ``--raise`` metres above where the trajectory found it (empty for
 hinged and sliding parts). Read from the stored instrumentation and object states: no method ever sees them.
 """
@@ -28,6 +29,7 @@ import numpy as np
 import sqlalchemy as sa
 
 from benchmarks.what_moved import read_stores
+from core.explore.rollout import PINCH_WIDTH
 from core.kitchen import layout
 
 COLUMNS = ("kitchen", "target", "method", "seed", "preset", "first", "explored", "touched", "held", "pinched",
@@ -35,7 +37,6 @@ COLUMNS = ("kitchen", "target", "method", "seed", "preset", "first", "explored",
            "name")
 HOLD = 3
 PINCH = 2
-PINCH_WIDTH = 0.005  # metres between the finger pads: shut on nothing they close to about 0 (open: 0.08)
 RAISE = 0.02
 
 

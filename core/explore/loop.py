@@ -303,6 +303,7 @@ def trajectory_metrics_of(trajectory: Trajectory, timings: RolloutTimings, actor
         "explore/reset_miss": float(trajectory.info["reset_miss"]),
         "explore/others_moved": float(len(trajectory.info["others_moved"])),
         "explore/grasp_hold": float(trajectory.info["grasp_hold"]),
+        "explore/grasp_pinch": float(trajectory.info["grasp_pinch"]),
         "time/trajectory_s": elapsed,
         **timings.as_metrics(trajectory.length),
         **actor.metrics(),

@@ -27,6 +27,19 @@ class Actor(Protocol):
         ...
 
 
+PINCH_WIDTH = 0.005
+"""Metres between the finger pads above which fingers commanded shut for a step are held apart by something (shut
+on nothing they close to about 0; open, 0.08)."""
+
+
+def pinched(proprio: np.ndarray) -> bool:
+    """Whether the gripper width in ``proprio`` (``core.kitchen.env.PROPRIO_NAMES``) says the fingers stopped on
+    something (call it only for fingers that were commanded shut on this step and the one before)."""
+    from core.kitchen.env import PROPRIO_NAMES
+
+    return bool(proprio[PROPRIO_NAMES.index("gripper_width")] > PINCH_WIDTH)
+
+
 Labeller = Callable[[np.ndarray], np.ndarray]
 """frames (T+1, H, W, 3) uint8 -> change (T+1, C, C) bool with c_t = f_c(x_t, x_0)."""
 
@@ -71,7 +84,8 @@ def collect_trajectory(
     actions, predicted = [], []
     events: dict[str, Any] = {"success": False, "event": None, "step": None}
     act_seconds = env_seconds = 0.0
-    contact_steps = hold = longest_hold = 0
+    contact_steps = hold = longest_hold = pinch = longest_pinch = 0
+    was_closed = False
     actor.begin(observation, info)
     truncated = False
     while not truncated:
@@ -92,6 +106,10 @@ def collect_trajectory(
         contact_steps += int(info["contact"])
         hold = hold + 1 if info["contact"] and info["gripper_closed"] else 0
         longest_hold = max(longest_hold, hold)
+        pinching = info["contact"] and info["gripper_closed"] and was_closed and pinched(info["proprio"])
+        pinch = pinch + 1 if pinching else 0
+        longest_pinch = max(longest_pinch, pinch)
+        was_closed = bool(info["gripper_closed"])
         verdict = info["events"]
         if verdict["success"] and not events["success"]:
             events = {"success": True, "event": verdict["event"], "step": len(actions)}
@@ -123,7 +141,8 @@ def collect_trajectory(
             "reset_miss": float(np.linalg.norm(proprio[0][:3] - np.asarray(info["reset_target"]))),
             # What the simulator says happened to the target (instrumentation, never seen by a method).
             "contact_steps": contact_steps,
-            "grasp_hold": longest_hold,
+            "grasp_hold": longest_hold,  # steps commanded shut in contact: fingers pressed onto the part count too
+            "grasp_pinch": longest_pinch,  # the same with the fingers stopped apart by something: a grasp
             "target_motion": motions[env.target],
             # Every object's, and which of the others moved: an explorer drawn to another object's change
             # (the pan beside the knife, docs/science.md §22-23) shows here, not in the target's figures.

@@ -197,8 +197,9 @@ def test_read_the_training_and_exploration_charts(lab, page):
     # The exploration diagnostics are in the explore/ and plan/ panels.
     traces = page.evaluate("""() => Object.fromEntries([...document.querySelectorAll('#chart-training .panel')].map((p) =>
         [p.dataset.namespace, p.querySelector('.chart').data.map((t) => t.name)]))""")
-    for diagnostic in ("explore/predicted_change_sum", "explore/grasp_hold", "explore/target_motion", "explore/contact_steps",
-                       "explore/reset_miss", "explore/others_moved"):
+    assert {"explore/grasp_hold", "explore/grasp_pinch"} <= names, "every trajectory logs its hold and its pinch"
+    for diagnostic in ("explore/predicted_change_sum", "explore/grasp_hold", "explore/grasp_pinch",
+                       "explore/target_motion", "explore/contact_steps", "explore/reset_miss", "explore/others_moved"):
         if diagnostic in names:
             assert f"{diagnostic.split('/')[1]} · #{run_id} alan" in traces["explore/"], traces["explore/"]
     spreads = sorted(name for name in names if name.startswith("plan/spread_"))

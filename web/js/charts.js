@@ -100,7 +100,7 @@ export const NAMESPACES = [
   { prefix: "loss/", title: "losses", axis: "training step", defaults: ["loss/world_model", "loss/change", "loss/kl", "loss/change_ensemble"] },
   { prefix: "explore/", title: "exploration (per trajectory)", axis: "trajectories stored",
     defaults: ["explore/predicted_change_sum", "explore/change_sum", "explore/change_prediction_corr", "explore/grasp_hold",
-      "explore/target_motion", "explore/contact_steps", "explore/reset_miss", "explore/others_moved"] },
+      "explore/grasp_pinch", "explore/target_motion", "explore/contact_steps", "explore/reset_miss", "explore/others_moved"] },
   { prefix: "plan/", title: "planner", axis: "trajectories stored", defaults: ["plan/spread_change", "plan/spread_change_disagreement", "plan/spread_latent_disagreement"] },
   { prefix: "time/", title: "time", axis: "step", defaults: ["time/trajectory_s", "time/update_s", "time/plan_ms_per_action"] },
 ];
