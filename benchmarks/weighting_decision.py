@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -75,30 +76,33 @@ def store_rows(engine: sa.Engine) -> list[dict[str, Any]]:
     return rows
 
 
-def read_runs(path: Path) -> list[dict[str, Any]]:
-    """The per-run rows of a file ``merge_runs`` wrote (none when it does not exist yet)."""
+def read_runs(path: Path, columns: tuple[str, ...] = RUN_COLUMNS,
+              integers: tuple[str, ...] = ("seed", *COUNTS)) -> list[dict[str, Any]]:
+    """The per-run rows of a file ``merge_runs`` wrote (none when it does not exist yet); ``integers`` are read
+    as ints, the rest kept as strings."""
     if not path.is_file():
         return []
     with open(path, newline="") as handle:
         reader = csv.DictReader(handle)
-        if tuple(reader.fieldnames or ()) != RUN_COLUMNS:
-            raise SystemExit(f"{path}: columns {reader.fieldnames}, not {list(RUN_COLUMNS)}")
-        return [{**row, **{name: int(row[name]) for name in ("seed", *COUNTS)}} for row in reader]
+        if tuple(reader.fieldnames or ()) != columns:
+            raise SystemExit(f"{path}: columns {reader.fieldnames}, not {list(columns)}")
+        return [{**row, **{name: int(row[name]) for name in integers}} for row in reader]
 
 
-def merge_runs(path: Path, rows: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+def merge_runs(path: Path, rows: list[dict[str, Any]], columns: tuple[str, ...] = RUN_COLUMNS,
+               integers: tuple[str, ...] = ("seed", *COUNTS)) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """The finished runs among ``rows`` replace the file's rows of the same (target, arm, seed); the file is
     written back (through a temporary file) and its rows returned, with the unfinished runs left out."""
-    kept = {(row["target"], row["arm"], int(row["seed"])): row for row in read_runs(path)}
+    kept = {(row["target"], row["arm"], int(row["seed"])): row for row in read_runs(path, columns, integers)}
     unfinished = [row for row in rows if row["status"] != "finished"]
     for row in rows:
         if row["status"] == "finished":
-            kept[(row["target"], row["arm"], int(row["seed"]))] = {name: row[name] for name in RUN_COLUMNS}
+            kept[(row["target"], row["arm"], int(row["seed"]))] = {name: row[name] for name in columns}
     merged = [kept[key] for key in sorted(kept)]
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_name(path.name + ".partial")
     with open(partial, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, RUN_COLUMNS)
+        writer = csv.DictWriter(handle, columns)
         writer.writeheader()
         writer.writerows(merged)
     partial.replace(path)
@@ -113,24 +117,33 @@ class Decision:
     criteria: list[tuple[str, str, int, int, bool]]  # (criterion, target, current, balanced, met)
 
 
-def decide(rows: list[dict[str, Any]]) -> Decision:
-    """§24's rule over per-run rows (``store_rows``)."""
-    missing: dict[str, list[str]] = {target: [] for target in TARGETS}
+def tally(rows: list[dict[str, Any]], targets: tuple[str, ...], arms: tuple[str, ...], counts: tuple[str, ...],
+          seeds: tuple[int, ...] = SEEDS, explored: int = EXPLORED
+          ) -> tuple[dict[str, list[str]], dict[tuple[str, str], dict[str, Any]]]:
+    """Per target, what is missing for a verdict (a seed not run, a run unfinished or not alan's), and per (target,
+    arm) the seeds found and the ``counts`` summed over them."""
+    missing: dict[str, list[str]] = {target: [] for target in targets}
     totals: dict[tuple[str, str], dict[str, Any]] = {}
-    for target in TARGETS:
-        for arm in ARMS:
+    for target in targets:
+        for arm in arms:
             runs = [row for row in rows if row["target"] == target and row["arm"] == arm]
-            seeds = sorted(int(row["seed"]) for row in runs)
-            if seeds != sorted(SEEDS):
-                missing[target].append(f"{target}/{arm}: seeds {seeds}, not {list(SEEDS)}")
+            found = sorted(int(row["seed"]) for row in runs)
+            if found != sorted(seeds):
+                missing[target].append(f"{target}/{arm}: seeds {found}, not {list(seeds)}")
             for row in runs:
                 if row["method"] != "alan":
                     missing[target].append(f"{target}/{arm}/seed {row['seed']}: method {row['method']}, not alan")
-                if row["status"] != "finished" or row["explored"] != EXPLORED:
+                if row["status"] != "finished" or int(row["explored"]) != explored:
                     missing[target].append(f"{target}/{arm}/seed {row['seed']}: {row['status']}, "
-                                           f"{row['explored']} of {EXPLORED} explored")
-            totals[(target, arm)] = {"seeds": " ".join(map(str, seeds)),
-                                     **{name: sum(int(row[name]) for row in runs) for name in COUNTS}}
+                                           f"{row['explored']} of {explored} explored")
+            totals[(target, arm)] = {"seeds": " ".join(map(str, found)),
+                                     **{name: sum(int(row[name]) for row in runs) for name in counts}}
+    return missing, totals
+
+
+def decide(rows: list[dict[str, Any]]) -> Decision:
+    """§24's rule over per-run rows (``store_rows``)."""
+    missing, totals = tally(rows, TARGETS, tuple(ARMS), COUNTS)
     criteria = []
     for target in TARGETS:
         current, balanced = totals[(target, "current")], totals[(target, "balanced")]
@@ -142,11 +155,17 @@ def decide(rows: list[dict[str, Any]]) -> Decision:
         current, balanced = totals[(target, "current")], totals[(target, "balanced")]
         criteria.append(("c: fewer move only another object", target, current["other_only"],
                          balanced["other_only"], balanced["other_only"] < current["other_only"]))
-    # The rule is a conjunction: a criterion failed on an object whose runs have all finished decides it (no run
-    # still to come can change that object's sums); anything else waits for all eight runs.
-    failed = [f"{criterion} on the {target}: current {c}, balanced {b}" for criterion, target, c, b, met in criteria
+    return conclude(criteria, missing, totals, "balanced")
+
+
+def conclude(criteria: list[tuple[str, str, int, int, bool]], missing: dict[str, list[str]],
+             totals: dict[tuple[str, str], dict[str, Any]], arm: str) -> Decision:
+    """The verdict of a conjunctive rule between ``current`` and ``arm``. A criterion failed on an object whose
+    runs have all finished decides it (no run still to come can change that object's sums); anything else waits
+    for every run."""
+    failed = [f"{criterion} on the {target}: current {c}, {arm} {b}" for criterion, target, c, b, met in criteria
               if not met and not missing[target]]
-    unfinished = [reason for target in TARGETS for reason in missing[target]]
+    unfinished = [reason for reasons in missing.values() for reason in reasons]
     if failed:
         return Decision("keep", failed + [f"not needed for the verdict: {reason}" for reason in unfinished], totals,
                         criteria)
@@ -155,19 +174,24 @@ def decide(rows: list[dict[str, Any]]) -> Decision:
     return Decision("adopt", [], totals, criteria)
 
 
-def write_csv(decision: Decision, handle) -> None:
-    writer = csv.DictWriter(handle, COLUMNS, restval="")
+def write_decision(decision: Decision, handle, columns: tuple[str, ...], arm: str) -> None:
+    """The decision as CSV: each arm's sums per target, each criterion (``current`` against ``arm``), the verdict."""
+    writer = csv.DictWriter(handle, columns, restval="")
     writer.writeheader()
-    for (target, arm), total in decision.totals.items():
-        writer.writerow({"row": "arm", "target": target, "arm": arm, **total})
-    for criterion, target, current, balanced, met in decision.criteria:
+    for (target, name), total in decision.totals.items():
+        writer.writerow({"row": "arm", "target": target, "arm": name, **total})
+    for criterion, target, current, other, met in decision.criteria:
         writer.writerow({"row": "criterion", "target": target, "criterion": criterion, "current": current,
-                         "balanced": balanced, "met": str(met).lower()})
+                         arm: other, "met": str(met).lower()})
     writer.writerow({"row": "verdict", "criterion": decision.verdict})
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def decision_main(argv: list[str] | None, description: str, read: Callable[[sa.Engine], list[dict[str, Any]]],
+                  decide_rows: Callable[[list[dict[str, Any]]], Decision], columns: tuple[str, ...], arm: str,
+                  run_columns: tuple[str, ...], integers: tuple[str, ...]) -> int:
+    """The command line of a development decision: stores (``--db``) read by ``read``, merged into the committed
+    per-run file (``--runs``), decided by ``decide_rows`` and written (``--out``)."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--db", type=Path, nargs="+", default=[], help="the development stores (opened read-only)")
     parser.add_argument("--runs", type=Path, default=None,
                         help="the committed per-run file: the stores' finished runs are merged into it and the "
@@ -176,21 +200,26 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not args.db and args.runs is None:
         parser.error("give --db, --runs or both")
-    rows = read_stores(args.db, store_rows)
+    rows = read_stores(args.db, read)
     if args.runs is not None:
-        rows, unfinished = merge_runs(args.runs, rows)
+        rows, unfinished = merge_runs(args.runs, rows, run_columns, integers)
         for row in unfinished:
             print(f"not finished, not merged: {row['target']}/{row['arm']}/seed {row['seed']} ({row['explored']} "
                   f"explored)", file=sys.stderr)
-    decision = decide(rows)
+    decision = decide_rows(rows)
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         with open(args.out, "w", newline="") as handle:
-            write_csv(decision, handle)
+            write_decision(decision, handle, columns, arm)
     else:
-        write_csv(decision, sys.stdout)
+        write_decision(decision, sys.stdout, columns, arm)
     print(f"verdict: {decision.verdict}", *(f"  {reason}" for reason in decision.reasons), sep="\n", file=sys.stderr)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    return decision_main(argv, __doc__.split("\n\n")[0], store_rows, decide, COLUMNS, "balanced", RUN_COLUMNS,
+                         ("seed", *COUNTS))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,103 @@
+"""docs/science.md §31's decision, made by a command from the development stores: does warm-starting alan's CEM
+from its previous plan (``planner.initial_mean = "previous"``, the AWR policy's plan a proposal) replace
+restarting it from the AWR policy every step (``"policy"``, the current default)?
+
+    python -m benchmarks.warm_start_decision --db data/dev11/*/alan.db data/dev9/*-current/alan.db \
+        --runs docs/results/dev_warm_start_runs.csv --out docs/results/dev_warm_start_decision.csv
+
+The rule was fixed before the runs (§31) and is written here as it stands there: ``previous`` becomes the default
+for the methods that start from AWR only if, summed over the development seeds 10 and 11, (a) on the fridge it
+has at least ``FRIDGE_MARGIN`` more oracle successes than ``current`` and no fewer on either seed, (b) on the
+knife it has no fewer, and (c) on the cabinet it has no fewer. The rule is a conjunction: a criterion failed on an
+object whose four runs have all finished is ``keep`` at once (as §24's decision, docs/science.md §30); ``adopt``
+needs all twelve runs; anything else is ``incomplete``. Each run's arm comes from the config saved with it: its
+``planner.initial_mean`` (absent in stores older than the option: ``policy``), and its objective weights must be
+the defaults (§24's balanced runs are neither arm). Beside the counts, each run's row carries what §31 reports
+with the verdict, not in it: its executed commands (``benchmarks.action_stats``) and its grasps
+(``benchmarks.grasp_funnel``).
+
+As with §24, the runs take more than one session, so each finished run's row is kept in the committed file given
+to ``--runs`` (the row of the same target, arm and seed replaced), and the decision is taken over its rows.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import sqlalchemy as sa
+
+from benchmarks.action_stats import action_rows
+from benchmarks.grasp_funnel import funnel_rows
+from benchmarks.weighting_decision import Decision, conclude, decision_main, tally
+from benchmarks.weighting_decision import arm_of as weights_arm
+
+ARMS = {"policy": "current", "previous": "previous"}  # planner.initial_mean -> arm
+TARGETS = ("fridge", "knife", "cabinet")
+SEEDS = (10, 11)
+EXPLORED = 125
+FRIDGE_MARGIN = 2
+COUNTS = ("explored", "successes", "touched", "pinched", "moved")
+FIGURES = ("translation_mean", "saturated", "lag1")
+RUN_COLUMNS = ("target", "arm", "seed", "method", "status", *COUNTS, *FIGURES, "run", "name")
+COLUMNS = ("row", "target", "arm", "seeds", *COUNTS, "criterion", "current", "previous", "met")
+
+
+def arm_of(config: dict[str, Any]) -> str | None:
+    """The arm of a run's saved config, or None when its objective weights are not the defaults."""
+    planner = (config or {}).get("planner", {})
+    if weights_arm(planner.get("weights", {})) != "current":
+        return None
+    return ARMS.get(planner.get("initial_mean", "policy"))
+
+
+def store_rows(engine: sa.Engine) -> list[dict[str, Any]]:
+    """One row per run of the store: its arm, status, oracle successes and grasp stages over its explored
+    trajectories, and its executed commands' figures."""
+    from storage.models import Run
+
+    with engine.connect() as connection:
+        runs = {run.id: run for run in connection.execute(sa.select(Run.id, Run.config, Run.status, Run.method))}
+    commands = {row["run"]: row for row in action_rows(engine, finished_only=False)}
+    rows = []
+    for row in funnel_rows(engine, finished_only=False):
+        run = runs[row["run"]]
+        arm = arm_of(run.config)
+        if arm is None:
+            raise ValueError(f"run {row['run']} ({row['name']}) is neither arm: planner {run.config.get('planner')}")
+        figures = commands[row["run"]]
+        rows.append({**{name: row[name] for name in ("target", "seed", *COUNTS, "run", "name")}, "arm": arm,
+                     "method": run.method, "status": run.status.value,
+                     **{name: f"{figures[name]:.3f}" for name in FIGURES}})
+    return rows
+
+
+def decide(rows: list[dict[str, Any]]) -> Decision:
+    """§31's rule over per-run rows (``store_rows``)."""
+    missing, totals = tally(rows, TARGETS, ("current", "previous"), COUNTS, SEEDS, EXPLORED)
+    per_seed = {(row["target"], row["arm"], int(row["seed"])): int(row["successes"]) for row in rows}
+
+    def successes(target: str, arm: str) -> int:
+        return totals[(target, arm)]["successes"]
+
+    criteria = [
+        (f"a: at least {FRIDGE_MARGIN} more successes", "fridge", successes("fridge", "current"),
+         successes("fridge", "previous"), successes("fridge", "previous") - successes("fridge", "current")
+         >= FRIDGE_MARGIN),
+        *[(f"a: no fewer successes on seed {seed}", "fridge", per_seed.get(("fridge", "current", seed), 0),
+           per_seed.get(("fridge", "previous", seed), 0),
+           per_seed.get(("fridge", "previous", seed), 0) >= per_seed.get(("fridge", "current", seed), 0))
+          for seed in SEEDS],
+        *[(f"{letter}: successes not fewer", target, successes(target, "current"), successes(target, "previous"),
+           successes(target, "previous") >= successes(target, "current"))
+          for letter, target in (("b", "knife"), ("c", "cabinet"))],
+    ]
+    return conclude(criteria, missing, totals, "previous")
+
+
+def main(argv: list[str] | None = None) -> int:
+    return decision_main(argv, __doc__.split("\n\n")[0], store_rows, decide, COLUMNS, "previous", RUN_COLUMNS,
+                         ("seed", *COUNTS))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
