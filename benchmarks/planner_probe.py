@@ -42,6 +42,12 @@ VARIANTS: dict[str, dict[str, Any]] = {
 is wave 1's, each candidate with its own latent draws and the best one executed); ``random`` and ``policy``
 (AWR alone) are actors too."""
 
+PLANNER_VARIANTS: dict[str, dict[str, Any]] = {
+    "cem_previous": {"initial_mean": "previous"},
+}
+"""Variants of the run's ``PlannerConfig`` beside its CEM: "cem_previous" warm-starts alan's and ec's CEM from the
+previous plan (docs/science.md §31)."""
+
 ACTION_DIM = 7  # the kitchen's 6-DOF end-effector command plus the gripper
 
 
@@ -56,6 +62,7 @@ class Outcome:
     change_sum: float
     seconds: float
     metrics: dict[str, float]
+    commands: dict[str, float]  # benchmarks.action_stats's figures of the trajectory's executed actions
 
 
 def train_agent(config: Any, store: Any, run_id: int, updates: int, rng: np.random.Generator,
@@ -77,6 +84,7 @@ def train_agent(config: Any, store: Any, run_id: int, updates: int, rng: np.rand
 def evaluate(config: Any, trained: Any, env: Any, labeller: Callable, actors: Sequence[str],
              starts: Sequence[int], device: torch.device, progress: Callable[[str], None]) -> list[Outcome]:
     """Every actor from every start state; planners share ``trained``'s weights."""
+    from benchmarks.action_stats import action_figures
     from core.explore.actors import method_actor
     from core.explore.agent import ExplorationAgent
     from core.explore.rollout import Actor, RandomActor, collect_trajectory
@@ -84,10 +92,10 @@ def evaluate(config: Any, trained: Any, env: Any, labeller: Callable, actors: Se
     outcomes = []
     for name in actors:
         agent = trained
-        if name in VARIANTS:
-            cem = dataclasses.replace(config.planner.cem, **VARIANTS[name])
-            variant = dataclasses.replace(config, planner=dataclasses.replace(config.planner, cem=cem))
-            agent = ExplorationAgent(variant, device)
+        if name in VARIANTS or name in PLANNER_VARIANTS:
+            cem = dataclasses.replace(config.planner.cem, **VARIANTS.get(name, {}))
+            planner = dataclasses.replace(config.planner, cem=cem, **PLANNER_VARIANTS.get(name, {}))
+            agent = ExplorationAgent(dataclasses.replace(config, planner=planner), device)
             agent.load_weights(trained.weights())
         elif name == "policy":
             agent = ExplorationAgent(dataclasses.replace(config, method="awr"), device)
@@ -104,7 +112,8 @@ def evaluate(config: Any, trained: Any, env: Any, labeller: Callable, actors: Se
             trajectory, _ = collect_trajectory(env, actor, labeller, "explore", seed=start)
             outcomes.append(Outcome(name, start, env.objects.max_motion(env.target, trajectory.object_state),
                                     bool(trajectory.success), float(trajectory.change_sum.sum()),
-                                    time.perf_counter() - began, actor.metrics()))
+                                    time.perf_counter() - began, actor.metrics(),
+                                    action_figures(trajectory.actions[None])))
         rows = [outcome for outcome in outcomes if outcome.actor == name]
         progress(f"{name}: motion {np.mean([r.motion for r in rows]):.3f}, successes {sum(r.success for r in rows)}, "
                  f"change {np.mean([r.change_sum for r in rows]):.1f}")
@@ -167,6 +176,46 @@ def probe(kitchen: str, target: str, seed: int, random_trajectories: int, update
             "outcomes": [dataclasses.asdict(outcome) for outcome in outcomes]}
 
 
+def probe_run(run: Path, starts: int, actors: Sequence[str], data_dir: Path,
+              progress: Callable[[str], None] = lambda message: None, segmenter: Any = None) -> dict[str, Any]:
+    """The actors from the networks a stored run trained (``run``: its ``runs/<id>`` directory, whose last
+    checkpoint is loaded; ``data_dir`` the lab whose segmenter labels), from fresh start states of its own seed:
+    the planners compared on the model a whole run trained rather than on one trained on random play."""
+    from core.change import change_images
+    from core.change.checkpoints import load_segmenter
+    from core.explore import ExploreConfig
+    from core.explore.agent import ExplorationAgent
+    from core.explore.checkpoint import load_checkpoint
+    from core.kitchen import AlanKitchenEnv
+    from core.runtime import configure_threads, select_device
+
+    payload = load_checkpoint(run)
+    if payload is None:
+        raise SystemExit(f"{run}: no checkpoint (a run directory is DATA/runs/<id>)")
+    config = ExploreConfig.from_dict(payload["config"])
+    configure_threads()
+    device = select_device(config.device)
+    torch.manual_seed(config.seed)
+    trained = ExplorationAgent(config, device)
+    trained.load_training_state(payload["agent"])
+    segmenter = segmenter or load_segmenter(data_dir, device=device)
+
+    def labeller(frames: np.ndarray) -> np.ndarray:
+        return change_images(frames, segmenter, config.change, reference="first")
+
+    env = AlanKitchenEnv(kitchen=config.kitchen, target=config.target, image_size=config.env.image_size,
+                         episode_length=config.env.episode_length, reset_mode=config.env.reset_mode,
+                         controller=config.env.controller)
+    progress(f"{run}: {config.method} on {config.kitchen}/{config.target}, seed {config.seed}, "
+             f"{payload['updates']} updates, {payload['stored']} stored")
+    start_seeds = [10_000 + 100 * config.seed + number for number in range(starts)]
+    outcomes = evaluate(config, trained, env, labeller, actors, start_seeds, device, progress)
+    env.close()
+    return {"kitchen": config.kitchen, "target": config.target, "seed": config.seed, "preset": config.preset,
+            "method": config.method, "run": str(run), "updates": int(payload["updates"]),
+            "outcomes": [dataclasses.asdict(outcome) for outcome in outcomes]}
+
+
 def summarise(result: dict[str, Any]) -> dict[str, dict[str, float]]:
     """Per actor: mean target motion, successes, mean Σc, seconds per trajectory."""
     table: dict[str, dict[str, float]] = {}
@@ -177,7 +226,9 @@ def summarise(result: dict[str, Any]) -> dict[str, dict[str, float]]:
                        "motion": float(np.mean([row["motion"] for row in rows])),
                        "successes": float(sum(row["success"] for row in rows)),
                        "change_sum": float(np.mean([row["change_sum"] for row in rows])),
-                       "seconds": float(np.mean([row["seconds"] for row in rows])), "trajectories": len(rows)}
+                       "seconds": float(np.mean([row["seconds"] for row in rows])), "trajectories": len(rows),
+                       **{key: float(np.nanmean([row["commands"][key] for row in rows]))
+                          for key in ("translation_mean", "saturated", "lag1")}}
     return table
 
 
@@ -192,14 +243,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--starts", type=int, default=10)
     parser.add_argument("--actors", nargs="+", default=["random", "policy", *VARIANTS])
     parser.add_argument("--override", default="{}", help="JSON overrides of the resolved config")
+    parser.add_argument("--from-run", type=Path, default=None, metavar="DATA/runs/ID",
+                        help="act with the networks this stored run trained (its last checkpoint) instead of "
+                        "collecting and training; --setting, --seed, --preset, --method and the training options "
+                        "then come from the run")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    unknown = [name for name in args.actors if name not in ("random", "policy", *VARIANTS, *PLANNER_VARIANTS)]
+    if unknown:
+        parser.error(f"unknown actors {unknown}: random, policy, {', '.join([*VARIANTS, *PLANNER_VARIANTS])}")
     kitchen, target = args.setting.split("/")
     from server.settings import Settings
 
-    result = probe(kitchen, target, args.seed, args.random_trajectories, args.updates, args.starts, args.actors,
-                   Settings.from_env().data_dir, args.preset, args.method, overrides=json.loads(args.override),
-                   progress=lambda message: print(message, file=sys.stderr, flush=True))
+    def report(message: str) -> None:
+        print(message, file=sys.stderr, flush=True)
+
+    if args.from_run is not None:
+        result = probe_run(args.from_run, args.starts, args.actors, Settings.from_env().data_dir, progress=report)
+        args.setting = f"{result['kitchen']}/{result['target']}"
+    else:
+        result = probe(kitchen, target, args.seed, args.random_trajectories, args.updates, args.starts, args.actors,
+                       Settings.from_env().data_dir, args.preset, args.method, overrides=json.loads(args.override),
+                       progress=report)
     result["summary"] = summarise(result)
     if args.json:
         json.dump(result, sys.stdout, indent=2)
