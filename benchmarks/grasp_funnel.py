@@ -14,7 +14,9 @@ more than ``core.explore.rollout.PINCH_WIDTH`` apart, i.e. something stopped the
 proprioception, which cannot say of which object: trajectories recorded since §31 also carry ``grasp_pinch``,
 the same in contact with the target); ``moved``: the target moved past ``layout.MOVED_TOLERANCE``; ``held_moved``: both;
 ``raised``: a free body's centre rose at least ``--raise`` metres above where the trajectory found it (empty for
-hinged and sliding parts). Read from the stored instrumentation and object states: no method ever sees them.
+hinged and sliding parts). ``tilted``: explored trajectories that found a free target tipped more than
+``TILTED`` from the world's vertical (a knife on its side or upside down after earlier play: objects are not put
+back between trajectories), and ``tilted_successes`` the successes among them (both empty for other parts). Read from the stored instrumentation and object states: no method ever sees them.
 """
 
 from __future__ import annotations
@@ -31,13 +33,15 @@ import sqlalchemy as sa
 from benchmarks.what_moved import read_stores
 from core.explore.rollout import PINCH_WIDTH
 from core.kitchen import layout
+from core.kitchen.oracle import tilt
 
 COLUMNS = ("kitchen", "target", "method", "seed", "preset", "first", "explored", "touched", "held", "pinched",
-           "moved", "held_moved", "pinched_moved", "raised", "successes", "hold_max", "pinch_max", "rise_max", "run",
-           "name")
+           "moved", "held_moved", "pinched_moved", "raised", "successes", "tilted", "tilted_successes", "hold_max",
+           "pinch_max", "rise_max", "run", "name")
 HOLD = 3
 PINCH = 2
 RAISE = 0.02
+TILTED = np.pi / 4
 
 
 def longest_pinch(actions: np.ndarray, proprio: np.ndarray, deadband: float = 0.0) -> int:
@@ -65,6 +69,7 @@ class Stages:
     pinched: bool
     moved: bool
     raised: bool | None  # None: the target is not a free body
+    tilted: bool | None  # the trajectory found the target tipped past TILTED; None likewise
     rise: float  # metres; NaN likewise
     hold: int  # longest hold, steps
     pinch: int  # longest pinch, steps
@@ -81,9 +86,11 @@ def stages(kitchen: str, target: str, info: dict, object_states: np.ndarray, act
     moved = layout.moved(target, max(layout.motion(target, part[0], now) for now in part))
     free = layout.OBJECTS[target].kind == "free"
     rise = float(part[:, 2].max() - part[0, 2]) if free else float("nan")
+    tilted = bool(tilt(part[0, 3:7]) > TILTED) if free else None
     pinched = longest_pinch(actions, proprio, deadband)
     return Stages(touched=info["contact_steps"] > 0, held=info["grasp_hold"] >= hold, pinched=pinched >= pinch,
-                  moved=moved, raised=(rise >= raise_by) if free else None, rise=rise, hold=int(info["grasp_hold"]),
+                  moved=moved, raised=(rise >= raise_by) if free else None, tilted=tilted, rise=rise,
+                  hold=int(info["grasp_hold"]),
                   pinch=pinched)
 
 
@@ -122,6 +129,10 @@ def funnel_rows(engine: sa.Engine, finished_only: bool = True, block: int | None
                     "pinched_moved": sum(s.pinched and s.moved for s in found),
                     "raised": sum(bool(s.raised) for s in found) if free else "",
                     "successes": int(sum(bool(row.success) for row in chunk)),
+                    "tilted": sum(bool(s.tilted) for s in found) if free else "",
+                    "tilted_successes": sum(bool(s.tilted) and bool(row.success) for s, row in zip(found, chunk,
+                                                                                                  strict=True))
+                    if free else "",
                     "hold_max": max((s.hold for s in found), default=0),
                     "pinch_max": max((s.pinch for s in found), default=0),
                     "rise_max": max((s.rise for s in found), default=float("nan")) if free else float("nan"),

@@ -31,8 +31,8 @@ POT_TILT = np.pi / 4
 _PEG_TIP_Y = layout.PAN_PEG_BASE[1] - layout.PAN_PEG_LENGTH
 
 
-def _tilt(quat: np.ndarray) -> float:
-    """Angle between a body's z axis and the world's z axis."""
+def tilt(quat: np.ndarray) -> float:
+    """Angle between a body's z axis and the world's z axis, in radians (quat w, x, y, z)."""
     w, x, y, _ = quat / np.linalg.norm(quat)
     z_axis_z = 1.0 - 2.0 * (x * x + y * y)
     return float(np.arccos(np.clip(z_axis_z, -1.0, 1.0)))
@@ -91,7 +91,7 @@ def judge(target: str, start_state: np.ndarray, state: np.ndarray) -> dict[str, 
     elif target == "pot":
         if now[2] - start[2] >= POT_LIFT:
             event = "lifted"
-        elif _tilt(now[3:7]) - _tilt(start[3:7]) >= POT_TILT:
+        elif tilt(now[3:7]) - tilt(start[3:7]) >= POT_TILT:
             event = "knocked_over"
         elif np.hypot(*(now[:2] - start[:2])) >= POT_PUSH:
             event = "pushed"

@@ -50,8 +50,12 @@ def test_a_trajectorys_stages_come_from_its_instrumentation_and_its_targets_stat
     info = {"contact_steps": 4, "grasp_hold": 3}
     grip = _gripper([1, 1], [0.03, 0.03])
     lifted = stages("kitchen1", "knife", info, _knife_states(dz=0.05), *grip)
-    assert lifted == Stages(touched=True, held=True, pinched=False, moved=True, raised=True,
+    assert lifted == Stages(touched=True, held=True, pinched=False, moved=True, raised=True, tilted=False,
                             rise=pytest.approx(0.05), hold=3, pinch=1)
+    # Found on its side (90 degrees about its long axis): tilted; a hinged target is neither.
+    on_side = _knife_states(dz=0.05)
+    on_side[:, 4:8] = (np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4), 0.0)
+    assert stages("kitchen1", "knife", info, on_side, *grip).tilted is True
     assert stages("kitchen1", "knife", info, _knife_states(dz=0.05), *grip, pinch=1).pinched is True
     # Pushed along the stove: moved, not raised; the rise is the highest point, not the last.
     pushed = stages("kitchen1", "knife", {"contact_steps": 1, "grasp_hold": 0}, _knife_states(dx=0.05, dz=0.01), *grip)
@@ -64,7 +68,7 @@ def test_a_trajectorys_stages_come_from_its_instrumentation_and_its_targets_stat
     assert stages("kitchen1", "knife", info, _knife_states(dz=0.05), *grip, raise_by=0.06).raised is False
     # A hinged target has no rise.
     door = stages("kitchen1", "cabinet", info, _knife_states(dz=0.05), *grip)
-    assert door.raised is None and np.isnan(door.rise) and door.moved is False
+    assert door.raised is None and door.tilted is None and np.isnan(door.rise) and door.moved is False
     with pytest.raises(ValueError, match="contact instrumentation"):
         stages("kitchen1", "knife", {"contact_steps": 1}, _knife_states(), *grip)
 
@@ -79,7 +83,8 @@ def test_a_stored_runs_rows_count_its_explored_trajectories_by_stage(explored, t
     for name in ("touched", "held", "pinched", "moved"):
         assert row[name] == sum(getattr(s, name) for s in expected)
     assert row["held_moved"] == sum(s.held and s.moved for s in expected) <= min(row["held"], row["moved"])
-    assert row["raised"] == "" and np.isnan(row["rise_max"]), "the cabinet's door is not a free body"
+    assert row["raised"] == row["tilted"] == row["tilted_successes"] == "" and np.isnan(row["rise_max"]), \
+        "the cabinet's door is not a free body"
     assert row["pinched_moved"] == sum(s.pinched and s.moved for s in expected)
     assert row["hold_max"] == max(t.info["grasp_hold"] for t in explored_ones)
     assert row["pinch_max"] == max(longest_pinch(t.actions, t.proprio) for t in explored_ones)
