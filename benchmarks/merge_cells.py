@@ -9,10 +9,11 @@ The files are keyed by (kitchen, target, method, seed, preset), the blocks also 
 cell replaces its own rows and every other row is kept. A cell that has not finished (no row yet) is named and
 skipped, so nothing unfinished is counted.
 
-A cell's ``wall_s`` is what ``alan reproduce`` summed over the sessions that ended cleanly (a stop with SIGTERM
-counts its time); a session that was killed (its log has a ``start`` line and no ``exit`` before the next
-``start``) adds nothing there, so its span is added here: from its ``start`` to the last trajectory it stored,
-a lower bound (the work of a trajectory cut short is not counted).
+A cell's ``wall_s`` is what ``alan reproduce`` measured, unless one of its sessions was killed (its log has a
+``start`` line and no ``exit`` before the next ``start``): code before ``3df574b`` then counted nothing of that
+session, code since counts it up to its last 30 s, so the figure is taken from the log and the store instead,
+the same way for both: each clean session from its ``start`` to its ``exit`` line, each killed one from its
+``start`` to the last trajectory it stored (a lower bound: the work of a trajectory cut short is not counted).
 
     python -m benchmarks.merge_cells data/grid9a/*/
 """
@@ -44,29 +45,30 @@ BLOCK = 25
 _LOG_EVENT = re.compile(r"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ) (start|exit)\b")
 
 
-def killed_sessions(log: str) -> list[tuple[datetime, datetime | None]]:
-    """The sessions of a cell's log that were killed: (their start, the next session's start or None if none
-    followed). A start followed by an exit before the next start ended cleanly and is left out."""
+def sessions(log: str) -> list[tuple[datetime, datetime | None, bool]]:
+    """Each session of a cell's log: (its start, where it ended, whether it was killed). A clean session ends at
+    its ``exit`` line; a killed one (no ``exit`` before the next ``start``, or none at all) at the next
+    session's start, or None when none followed."""
     events = [(datetime.strptime(stamp, "%Y-%m-%dT%H:%M:%SZ"), kind) for stamp, kind in _LOG_EVENT.findall(log)]
-    killed = []
+    found = []
     for position, (stamp, kind) in enumerate(events):
         if kind != "start":
             continue
         following = events[position + 1] if position + 1 < len(events) else None
-        if following is None or following[1] == "start":
-            killed.append((stamp, following[0] if following else None))
-    return killed
+        killed = following is None or following[1] == "start"
+        found.append((stamp, following[0] if following else None, killed))
+    return found
 
 
-def lost_wall_s(cell: Path) -> float:
-    """The wall time of the cell's killed sessions (``killed_sessions``), each from its start to the last trajectory
-    its store got before the next session started; 0 without a log."""
+def logged_wall_s(cell: Path) -> float | None:
+    """The cell's wall time from its log and store when a session of it was killed (``sessions``; a killed
+    session counts up to the last trajectory it stored), else None (``alan reproduce``'s own figure stands)."""
     log = cell / "log"
     if not log.is_file():
-        return 0.0
-    killed = killed_sessions(log.read_text(errors="replace"))
-    if not killed:
-        return 0.0
+        return None
+    found = sessions(log.read_text(errors="replace"))
+    if not any(killed for *_, killed in found):
+        return None
     engine = sa.create_engine(f"sqlite:///file:{cell / 'alan.db'}?mode=ro&uri=true")
     try:
         with engine.connect() as connection:
@@ -74,12 +76,16 @@ def lost_wall_s(cell: Path) -> float:
                       connection.execute(sa.text("SELECT created_at FROM trajectories"))]
     finally:
         engine.dispose()
-    lost = 0.0
-    for start, until in killed:
-        inside = [stamp for stamp in stored if stamp >= start and (until is None or stamp < until)]
+    total = 0.0
+    for start, end, killed in found:
+        if not killed:
+            assert end is not None
+            total += (end - start).total_seconds()
+            continue
+        inside = [stamp for stamp in stored if stamp >= start and (end is None or stamp < end)]
         if inside:
-            lost += (max(inside) - start).total_seconds()
-    return lost
+            total += (max(inside) - start).total_seconds()
+    return total
 
 
 def dense_strings(row: dict[str, object]) -> dict[str, str]:
@@ -98,8 +104,11 @@ def merge_cells(cells: list[Path], results: Path = RESULTS, dense: Path = DENSE,
     exists; its store must then hold the finished run (SystemExit otherwise, before anything is written)."""
     finished = [cell for cell in cells if (cell / "exploration.csv").is_file()]
     skipped = [cell for cell in cells if cell not in finished]
-    rows = [dataclasses.replace(result, wall_s=result.wall_s + lost_wall_s(cell))
-            for cell in finished for result in read_results(cell / "exploration.csv")]
+    rows = []
+    for cell in finished:
+        logged = logged_wall_s(cell)
+        rows += [result if logged is None else dataclasses.replace(result, wall_s=logged)
+                 for result in read_results(cell / "exploration.csv")]
     stores = [cell / "alan.db" for cell in finished]
     figures = read_stores(stores, dense_rows)
     keys = {(row.kitchen, row.target, row.method, row.seed, row.preset) for row in rows}

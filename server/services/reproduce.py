@@ -9,6 +9,7 @@ needs them.
 from __future__ import annotations
 
 import re
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -293,19 +294,23 @@ class _Stages:
 
 class _WallClock:
     """A run's exploration wall time, added to its manifest entry as it goes and saved at most every
-    ``every`` seconds, so a session that is killed (no ``finally`` runs) loses at most that much of it."""
+    ``every`` seconds, so a session that is killed (no ``finally`` runs) loses at most that much of it.
+    Progress comes from the sampler's and the trainer's threads, so ticks (and the manifest's writes) are
+    serialised."""
 
     def __init__(self, entry: RunEntry, save: Callable[[], None], every: float = 30.0) -> None:
         self.entry, self.save, self.every = entry, save, every
         self.mark = self.saved = time.perf_counter()
+        self.lock = threading.Lock()
 
     def tick(self, force: bool = False) -> None:
-        now = time.perf_counter()
-        self.entry.wall_s += now - self.mark
-        self.mark = now
-        if force or now - self.saved >= self.every:
-            self.save()
-            self.saved = now
+        with self.lock:
+            now = time.perf_counter()
+            self.entry.wall_s += now - self.mark
+            self.mark = now
+            if force or now - self.saved >= self.every:
+                self.save()
+                self.saved = now
 
 
 def _goal_for(sessions: sessionmaker[Session], target: str, image_size: int, operator: str | None = None) -> int:

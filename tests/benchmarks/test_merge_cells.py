@@ -70,18 +70,18 @@ def test_a_row_without_its_finished_run_in_the_store_writes_nothing(explored_run
     assert not any(path.exists() for path in (results, dense, moved, blocks))
 
 
-def test_a_killed_sessions_time_is_added_to_the_cells_wall_time(explored_run, tmp_path):
+def test_a_cell_with_a_killed_session_takes_its_wall_time_from_its_log_and_store(explored_run, tmp_path):
     from datetime import datetime
 
-    from benchmarks.merge_cells import killed_sessions, lost_wall_s
+    from benchmarks.merge_cells import logged_wall_s, sessions
 
     cell = _cell(explored_run, tmp_path / "wave", "cabinet-alan-0")
     engine = sa.create_engine(f"sqlite:///{cell / 'alan.db'}")
     with engine.begin() as connection:
-        stamps = [row[0] for row in connection.execute(sa.text('SELECT created_at FROM trajectories ORDER BY "index"'))]
+        count = connection.execute(sa.text("SELECT count(*) FROM trajectories")).scalar()
         # Trajectories 0-1 stored by the first session (killed: no exit line), the rest by the second.
         moments = ["2026-12-23 21:40:00", "2026-12-23 22:10:30"] + [f"2026-12-24 00:1{n}:00" for n in
-                                                                     range(len(stamps) - 2)]
+                                                                     range(count - 2)]
         for index, moment in enumerate(moments):
             connection.execute(sa.text('UPDATE trajectories SET created_at = :at WHERE "index" = :index'),
                                {"at": moment, "index": index})
@@ -90,14 +90,19 @@ def test_a_killed_sessions_time_is_added_to_the_cells_wall_time(explored_run, tm
     log = ("2026-12-23T21:38:00Z start 07af3d3 \ntrajectories:  12%|##| 2/4 [00:00<?]"
            "2026-12-24T00:09:00Z start 07af3d3 \n...\n2026-12-24T00:19:00Z exit 0\n")
     (cell / "log").write_text(log)
-    assert killed_sessions(log) == [(datetime(2026, 12, 23, 21, 38), datetime(2026, 12, 24, 0, 9))]
-    assert lost_wall_s(cell) == 32 * 60 + 30, "from the killed session's start to its last stored trajectory"
+    assert sessions(log) == [(datetime(2026, 12, 23, 21, 38), datetime(2026, 12, 24, 0, 9), True),
+                             (datetime(2026, 12, 24, 0, 9), datetime(2026, 12, 24, 0, 19), False)]
+    expected = 32 * 60 + 30 + 10 * 60  # the killed session to its last trajectory, the clean one start to exit
+    assert logged_wall_s(cell) == expected
     results = tmp_path / "exploration.csv"
     merge_cells([cell], results, tmp_path / "dense.csv", tmp_path / "moved.csv", tmp_path / "blocks.csv")
     (row,) = _rows(results)
-    assert row["wall_s"] == str(12 + 32 * 60 + 30), "the clean sessions' 12 s plus the killed one's span"
-    # Sessions that ended (an exit line, SIGTERM's 130 too) lose nothing; a cell without a log neither.
-    assert killed_sessions("2026-12-23T21:38:00Z start x\n2026-12-23T22:00:00Z exit 130\n"
-                           "2026-12-24T00:09:00Z start x\n2026-12-24T00:19:00Z exit 0\n") == []
+    assert row["wall_s"] == str(expected), "the log's figure replaces reproduce's (12 s)"
+    # Sessions that all ended (an exit line, SIGTERM's 130 too) leave reproduce's figure; so does a missing log.
+    (cell / "log").write_text("2026-12-23T21:38:00Z start x\n2026-12-23T22:00:00Z exit 130\n"
+                              "2026-12-24T00:09:00Z start x\n2026-12-24T00:19:00Z exit 0\n")
+    assert logged_wall_s(cell) is None
+    merge_cells([cell], results, tmp_path / "dense.csv", tmp_path / "moved.csv", tmp_path / "blocks.csv")
+    assert _rows(results)[0]["wall_s"] == "12"
     (cell / "log").unlink()
-    assert lost_wall_s(cell) == 0.0
+    assert logged_wall_s(cell) is None

@@ -76,3 +76,37 @@ def test_a_runs_wall_clock_is_saved_as_it_goes_so_a_killed_session_loses_little(
     now[0] = 135.0
     clock.tick(force=True)
     assert entry.wall_s == 85.0 and saved == [81.0, 85.0]
+
+
+def test_the_wall_clock_serialises_ticks_from_several_threads(tmp_path):
+    import threading
+    import time
+
+    from core.reproduce.plan import RunEntry
+    from server.services import reproduce
+
+    entry, writes = RunEntry(run_id=1), []
+    inside = threading.Lock()
+
+    def save():
+        assert inside.acquire(blocking=False), "two manifest writes at once"
+        time.sleep(0.001)  # as long as a write: another thread gets its turn meanwhile
+        writes.append(entry.wall_s)
+        inside.release()
+
+    clock = reproduce._WallClock(entry, save, every=0.0)
+    failures = []
+
+    def ticks():
+        try:
+            for _ in range(100):
+                clock.tick()
+        except AssertionError as error:
+            failures.append(error)
+
+    threads = [threading.Thread(target=ticks) for _ in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert failures == [] and len(writes) == 400 and writes == sorted(writes)
