@@ -111,16 +111,16 @@ export class ExplorePage {
   }
 
   /** Per trajectory, from the simulator (no method sees these): the target's largest displacement,
-   * the steps the arm touched it, the longest run of steps with the fingers shut while touching it, and of
-   * those with the fingers stopped apart by it (a grasp, not fingers pressed onto it), how far the reset fell short of its start
+   * the steps the arm touched it, the longest run of steps with the fingers shut while touching it, the
+   * longest with them also held apart by it (grasped, not pressed onto it), how far the reset fell short of its start
    * (more than a few centimetres: the arm could not get to the object), and how many of the kitchen's other
    * objects moved (an explorer drawn to another object's change). */
   plotInteraction(runs, metrics) {
     const panels = [
       ["explore/target_motion", "target displacement (rad or m)"],
       ["explore/contact_steps", "steps in contact"],
-      ["explore/grasp_hold", "longest closed in contact (steps)"],
-      ["explore/grasp_pinch", "longest grasp: fingers stopped on it (steps)"],
+      ["explore/grasp_hold", "closed in contact (steps)"],
+      ["explore/grasp_pinch", "grasped (steps)"],
       ["explore/reset_miss", "reset miss (m)"],
       ["explore/others_moved", "other objects moved"],
     ];
