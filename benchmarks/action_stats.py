@@ -17,13 +17,11 @@ from __future__ import annotations
 
 import argparse
 import csv
-import sys
-from pathlib import Path
 
 import numpy as np
 import sqlalchemy as sa
 
-from benchmarks.what_moved import read_stores
+from benchmarks.what_moved import checked_block, read_stores, store_arguments, write_rows
 
 COLUMNS = ("kitchen", "target", "method", "seed", "preset", "first", "explored", "translation_mean", "saturated",
            "lag1", "gripper_flips", "run", "name")
@@ -82,21 +80,11 @@ def write_csv(rows: list[dict[str, object]], handle) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--db", type=Path, nargs="+", required=True, help="one or more lab stores (alan.db, opened read-only)")
-    parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
-    parser.add_argument("--all", action="store_true", help="also runs that are not finished")
-    parser.add_argument("--block", type=int, default=None, metavar="N",
-                        help="one row per N explored trajectories instead of one per run")
+    store_arguments(parser, "one row per N explored trajectories instead of one per run")
     args = parser.parse_args(argv)
-    if args.block is not None and args.block < 1:
-        raise SystemExit("--block must be at least 1")
-    rows = read_stores(args.db, lambda engine: action_rows(engine, finished_only=not args.all, block=args.block))
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        with open(args.out, "w", newline="") as handle:
-            write_csv(rows, handle)
-    else:
-        write_csv(rows, sys.stdout)
+    block = checked_block(args)
+    write_rows(read_stores(args.db, lambda engine: action_rows(engine, finished_only=not args.all, block=block)),
+               args.out, write_csv)
     return 0
 
 

@@ -23,14 +23,12 @@ from __future__ import annotations
 
 import argparse
 import csv
-import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import sqlalchemy as sa
 
-from benchmarks.what_moved import read_stores
+from benchmarks.what_moved import checked_block, read_stores, store_arguments, write_rows
 from core.explore.rollout import PINCH_WIDTH
 from core.kitchen import layout
 from core.kitchen.oracle import tilt
@@ -152,11 +150,7 @@ def write_csv(rows: list[dict[str, object]], handle) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--db", type=Path, nargs="+", required=True, help="one or more lab stores (alan.db, opened read-only)")
-    parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
-    parser.add_argument("--all", action="store_true", help="also runs that are not finished")
-    parser.add_argument("--block", type=int, default=None, metavar="N",
-                        help="one row per N explored trajectories instead of one per run")
+    store_arguments(parser, "one row per N explored trajectories instead of one per run")
     parser.add_argument("--hold", type=int, default=HOLD, metavar="STEPS",
                         help=f"consecutive closed-in-contact steps that count as held (default {HOLD})")
     parser.add_argument("--pinch", type=int, default=PINCH, metavar="STEPS",
@@ -164,22 +158,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--raise", dest="raise_by", type=float, default=RAISE, metavar="M",
                         help=f"a free target's rise that counts as raised, in metres (default {RAISE})")
     args = parser.parse_args(argv)
-    if args.block is not None and args.block < 1:
-        raise SystemExit("--block must be at least 1")
+    block = checked_block(args)
     if args.hold < 1:
         raise SystemExit("--hold must be at least 1 step")
     if args.pinch < 1:
         raise SystemExit("--pinch must be at least 1 step")
     if not args.raise_by > 0:
         raise SystemExit("--raise must be a positive distance in metres")
-    rows = read_stores(args.db, lambda engine: funnel_rows(engine, finished_only=not args.all, block=args.block,
+    rows = read_stores(args.db, lambda engine: funnel_rows(engine, finished_only=not args.all, block=block,
                                                            hold=args.hold, pinch=args.pinch, raise_by=args.raise_by))
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        with open(args.out, "w", newline="") as handle:
-            write_csv(rows, handle)
-    else:
-        write_csv(rows, sys.stdout)
+    write_rows(rows, args.out, write_csv)
     return 0
 
 

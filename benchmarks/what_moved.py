@@ -16,7 +16,9 @@ import argparse
 import csv
 import sys
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import sqlalchemy as sa
@@ -104,23 +106,37 @@ def write_csv(rows: list[dict[str, object]], handle) -> None:
         writer.writerow([f"{row[name]:.1f}" if isinstance(row[name], float) else row[name] for name in COLUMNS])
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def store_arguments(parser: argparse.ArgumentParser, block_help: str) -> None:
+    """The options every per-run store figure takes: --db, --out, --all, --block."""
     parser.add_argument("--db", type=Path, nargs="+", required=True, help="one or more lab stores (alan.db, opened read-only)")
     parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
     parser.add_argument("--all", action="store_true", help="also runs that are not finished")
-    parser.add_argument("--block", type=int, default=None, metavar="N",
-                        help="one row per N explored trajectories instead of one per run (how a run's choice drifts)")
-    args = parser.parse_args(argv)
+    parser.add_argument("--block", type=int, default=None, metavar="N", help=block_help)
+
+
+def checked_block(args: argparse.Namespace) -> int | None:
     if args.block is not None and args.block < 1:
         raise SystemExit("--block must be at least 1")
-    rows = read_stores(args.db, lambda engine: moved_rows(engine, finished_only=not args.all, block=args.block))
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        with open(args.out, "w", newline="") as handle:
-            write_csv(rows, handle)
+    return args.block
+
+
+def write_rows(rows: list[dict[str, object]], out: Path | None, write: Callable[[list, Any], None]) -> None:
+    """``write(rows, handle)`` into ``out`` (its folder made), or to standard output without one."""
+    if out:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with open(out, "w", newline="") as handle:
+            write(rows, handle)
     else:
-        write_csv(rows, sys.stdout)
+        write(rows, sys.stdout)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    store_arguments(parser, "one row per N explored trajectories instead of one per run (how a run's choice drifts)")
+    args = parser.parse_args(argv)
+    block = checked_block(args)
+    write_rows(read_stores(args.db, lambda engine: moved_rows(engine, finished_only=not args.all, block=block)),
+               args.out, write_csv)
     return 0
 
 
