@@ -85,3 +85,55 @@ def test_dev_run_finds_its_targets_kitchen_and_passes_the_warm_start_arm(tmp_pat
         refused = subprocess.run(["setsid", "bash", str(DEV), target, "11", arm], capture_output=True, text=True,
                                  timeout=60, env={**os.environ, "LAB": str(tmp_path), "ALAN_CELL_SESSION": "1"})
         assert refused.returncode == 2 and "unknown" in refused.stderr
+
+
+QUEUE = SESSION.parent / "queue.sh"
+
+
+def _intervals(events: Path) -> dict[str, tuple[float, float]]:
+    """``name -> (start, end)`` from the lines ``start NAME T`` / ``end NAME T`` the stand-in runs wrote."""
+    spans: dict[str, list[float]] = {}
+    for line in events.read_text().splitlines():
+        kind, name, at = line.split()
+        spans.setdefault(name, [0.0, 0.0])[kind == "end"] = float(at)
+    return {name: (start, end) for name, (start, end) in spans.items()}
+
+
+def test_queue_keeps_at_most_its_slots_going_counting_other_runs_but_not_niced_ones(tmp_path):
+    lab, events = tmp_path, tmp_path / "events"
+    # A stand-in run: the process that carries ALAN_DATA writes its own start and end, so each interval lies
+    # inside the time the queue counts it.
+    run = tmp_path / "run.sh"
+    run.write_text('ALAN_DATA="$LAB/data/w/$1" bash -c \'echo "start $1 $(date +%s.%N)" >> "$LAB/events"; '
+                   'sleep "$2"; echo "end $1 $(date +%s.%N)" >> "$LAB/events"\' bash "$1" "$2"\n')
+    env = {**os.environ, "LAB": str(lab)}
+    # Another run on the machine, not the queue's, for 2.5 s; and one niced to 19 for the whole test, not counted.
+    outside = subprocess.Popen(["bash", str(run), "outside", "2.5"], env=env)
+    niced = subprocess.Popen(["setsid", "bash", "-c", 'echo 19 > /proc/self/autogroup; exec env '
+                              f'ALAN_DATA="{lab}/data/w/niced" sleep 60'], env=env)
+    (tmp_path / "queue").write_text(f"# four runs\n{run} a 1.5\n\n{run} b 1.5\nX=1 {run} c 1.5\n{run} d 1.5\n")
+    try:
+        done = subprocess.run(["bash", str(QUEUE), "2", str(tmp_path / "queue")], capture_output=True, text=True,
+                              timeout=120, env={**env, "QUEUE_POLL_S": "0.2", "QUEUE_SETTLE_S": "0.3"})
+    finally:
+        niced.kill()
+        niced.wait()
+        outside.wait()
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.count(" start: ") == 4 and "queue done" in done.stdout
+    spans = _intervals(events)
+    assert sorted(spans) == ["a", "b", "c", "d", "outside"]
+    assert [name for name, _ in sorted(spans.items(), key=lambda kv: kv[1][0]) if name != "outside"] == list("abcd")
+    assert spans["a"][0] < spans["outside"][1], "the niced run took a slot"
+    edges = sorted((t, +1 if i == 0 else -1) for span in spans.values() for i, t in enumerate(span))
+    going = peak = 0
+    for _, step in edges:
+        going += step
+        peak = max(peak, going)
+    assert peak == 2, f"{peak} runs at once with 2 slots"
+
+
+def test_queue_refuses_a_bad_slot_count_or_a_missing_file(tmp_path):
+    for args in (["0", str(tmp_path)], ["two", str(tmp_path)], ["2", str(tmp_path / "none")]):
+        done = subprocess.run(["bash", str(QUEUE), *args], capture_output=True, text=True, timeout=30)
+        assert done.returncode == 2 and "usage" in done.stderr

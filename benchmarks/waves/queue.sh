@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Keep a machine's slots filled from a list of runs (docs/reproduction.md): each line of FILE is one run's command
+# line, relative to this folder (`cell.sh grid10 fridge alan 2`, or with its environment first: `DEV_WAVE=dev11
+# GRID_TREE=/work/wt/grid7p dev.sh fridge 11 current`); blank lines and lines starting with # are skipped. A line
+# starts once fewer than SLOTS lab runs are going on the machine, counting every process whose environment has
+# ALAN_DATA under $LAB/data/, this queue's or not, except those of an autogroup niced above 10 (runs that take only
+# what the others leave, ALAN_NICE=19). Lines go in order, one at a time; a run that is finished already or still
+# going exits at once (cell.sh and dev.sh check), so the same queue can be started again after a session's end.
+#
+#   nohup bash benchmarks/waves/queue.sh SLOTS FILE >> data/queue.log 2>&1 &
+#
+# LAB as in cell.sh; QUEUE_POLL_S: seconds between counts (default 30); QUEUE_SETTLE_S: seconds a started line is
+# given to show up in the count before the next is considered (default 20).
+set -euo pipefail
+if [ $# -ne 2 ] || ! [[ $1 =~ ^[1-9][0-9]*$ ]] || [ ! -r "$2" ]; then
+  echo "usage: $0 SLOTS FILE  (SLOTS a positive integer, FILE readable)" >&2
+  exit 2
+fi
+slots=$1 file=$2
+here=$(cd "$(dirname "$0")" && pwd)
+LAB=${LAB:-$(cd "$here/../.." && pwd)}
+poll=${QUEUE_POLL_S:-30} settle=${QUEUE_SETTLE_S:-20}
+
+# Lab runs going now: distinct ALAN_DATA stores under $LAB/data/ (a run's threads and helpers share one), their
+# processes' autogroups at nice 10 or below.
+running() {
+  local environ pid nice store
+  local -A stores=()
+  for environ in /proc/[0-9]*/environ; do
+    pid=$(basename "$(dirname "$environ")")
+    store=$({ tr '\0' '\n' < "$environ" | grep -m1 "^ALAN_DATA=$LAB/data/"; } 2>/dev/null) || continue
+    nice=$(awk '{print $NF}' "/proc/$pid/autogroup" 2>/dev/null) || continue
+    [ "${nice:-0}" -le 10 ] && stores[${store#ALAN_DATA=}]=1
+  done
+  echo "${#stores[@]}"
+}
+
+while IFS= read -r line || [ -n "$line" ]; do
+  [[ -z ${line//[[:space:]]/} || $line =~ ^[[:space:]]*# ]] && continue
+  while [ "$(running)" -ge "$slots" ]; do sleep "$poll"; done
+  echo "$(date -u +%FT%TZ) start: $line"
+  # Words of the line: leading NAME=VALUE words are its environment, the next its script (in this folder unless
+  # it names a path), the rest the script's arguments.
+  read -r -a words <<< "$line"
+  assignments=()
+  while [ ${#words[@]} -gt 0 ] && [[ ${words[0]} =~ ^[A-Za-z_][A-Za-z0-9_]*= ]]; do
+    assignments+=("${words[0]}") words=("${words[@]:1}")
+  done
+  if [ ${#words[@]} -eq 0 ]; then
+    echo "$(date -u +%FT%TZ) skipped, no script: $line" >&2
+    continue
+  fi
+  script=${words[0]}
+  [[ $script == */* ]] || script=$here/$script
+  env "${assignments[@]}" LAB="$LAB" bash "$script" "${words[@]:1}" < /dev/null &
+  sleep "$settle"
+done < "$file"
+echo "$(date -u +%FT%TZ) queue done: every line started"
+wait
