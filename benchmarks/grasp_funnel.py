@@ -16,13 +16,16 @@ the same in contact with the target); ``moved``: the target moved past ``layout.
 ``raised``: a free body's centre rose at least ``--raise`` metres above where the trajectory found it (empty for
 hinged and sliding parts). ``tilted``: explored trajectories that found a free target tipped more than
 ``TILTED`` from the world's vertical (a knife on its side or upside down after earlier play: objects are not put
-back between trajectories), and ``tilted_successes`` the successes among them (both empty for other parts). Read from the stored instrumentation and object states: no method ever sees them.
+back between trajectories), and ``tilted_successes`` the successes among them (both empty for other parts).
+``events``: the successes by the oracle's event (``closed:3 opened:4``). Read from the stored instrumentation and
+object states: no method ever sees them.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +38,7 @@ from core.kitchen.oracle import tilt
 
 COLUMNS = ("kitchen", "target", "method", "seed", "preset", "first", "explored", "touched", "held", "pinched",
            "moved", "held_moved", "pinched_moved", "raised", "successes", "tilted", "tilted_successes", "hold_max",
-           "pinch_max", "rise_max", "run", "name")
+           "pinch_max", "rise_max", "events", "run", "name")
 HOLD = 3
 PINCH = 2
 RAISE = 0.02
@@ -92,6 +95,14 @@ def stages(kitchen: str, target: str, info: dict, object_states: np.ndarray, act
                   pinch=pinched)
 
 
+def success_events(trajectories) -> str:
+    """The oracle's events of the successes among ``trajectories`` (rows with ``success`` and ``event``), counted:
+    ``"closed:3 opened:4"``. A door one trajectory left open is often closed by the next one's reset and approach,
+    so a hinged part's successes come in pairs (docs/science.md §31)."""
+    counts = Counter(row.event or "success" for row in trajectories if row.success)
+    return " ".join(f"{event}:{count}" for event, count in sorted(counts.items()))
+
+
 def funnel_rows(engine: sa.Engine, finished_only: bool = True, block: int | None = None, hold: int = HOLD,
                 pinch: int = PINCH, raise_by: float = RAISE) -> list[dict[str, object]]:
     """One row per run (or per ``block`` of its explored trajectories, in order): how many reached each stage."""
@@ -106,7 +117,7 @@ def funnel_rows(engine: sa.Engine, finished_only: bool = True, block: int | None
             if finished_only and run.status.value != "finished":
                 continue
             trajectories = connection.execute(
-                sa.select(Trajectory.index.label("position"), Trajectory.success, Trajectory.info,
+                sa.select(Trajectory.index.label("position"), Trajectory.success, Trajectory.event, Trajectory.info,
                           TrajectoryArrays.object_state, TrajectoryArrays.actions, TrajectoryArrays.proprio)
                 .join(TrajectoryArrays, TrajectoryArrays.trajectory_id == Trajectory.id)
                 .where(Trajectory.run_id == run.id, Trajectory.phase == "explore").order_by(Trajectory.index)).all()
@@ -134,6 +145,7 @@ def funnel_rows(engine: sa.Engine, finished_only: bool = True, block: int | None
                     "hold_max": max((s.hold for s in found), default=0),
                     "pinch_max": max((s.pinch for s in found), default=0),
                     "rise_max": max((s.rise for s in found), default=float("nan")) if free else float("nan"),
+                    "events": success_events(chunk),
                     "run": run.id, "name": run.name or "",
                 })
     return rows

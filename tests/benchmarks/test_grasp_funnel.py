@@ -127,3 +127,26 @@ def test_bad_arguments_and_stores_without_instrumentation_are_refused_with_a_mes
     engine.dispose()
     with pytest.raises(SystemExit, match="old.db: trajectories without contact instrumentation"):
         main(["--db", str(old), "--all"])
+
+
+def test_successes_are_counted_by_the_oracles_event(explored, tmp_path):
+    """A hinged door's successes come in pairs (one trajectory opens it, the next closes it): ``events`` says
+    which, from the stored events of the successes only."""
+    import shutil
+
+    _, _, _, _, data_dir = explored
+    copy = tmp_path / "events.db"
+    shutil.copy(data_dir / "alan.db", copy)
+    engine = sa.create_engine(f"sqlite:///{copy}")
+    with engine.begin() as connection:
+        ids = connection.execute(sa.text("select id from trajectories where phase = 'explore' order by \"index\"")).scalars().all()
+        connection.execute(sa.text("update trajectories set success = 0, event = null"))
+        assert len(ids) >= 2
+        for trajectory_id, event in zip(ids, ("opened", "closed"), strict=False):
+            connection.execute(sa.text("update trajectories set success = 1, event = :event where id = :id"),
+                               {"event": event, "id": trajectory_id})
+        # A random-phase success is not an explored one's.
+        connection.execute(sa.text("update trajectories set success = 1, event = 'opened' where phase = 'random'"))
+    (row,) = funnel_rows(engine, finished_only=False)
+    engine.dispose()
+    assert row["successes"] == 2 and row["events"] == "closed:1 opened:1"
