@@ -8,9 +8,10 @@ restarting it from the AWR policy every step (``"policy"``, the current default)
 The rule was fixed before the runs (§31) and is written here as it stands there: ``previous`` becomes the default
 for the methods that start from AWR only if, summed over the development seeds 10 and 11, (a) on the fridge it
 has at least ``FRIDGE_MARGIN`` more oracle successes than ``current`` and no fewer on either seed, (b) on the
-knife it has no fewer, and (c) on the cabinet it has no fewer. The rule is a conjunction: a criterion failed on an
-object whose four runs have all finished is ``keep`` at once (as §24's decision, docs/science.md §30); ``adopt``
-needs all twelve runs; anything else is ``incomplete``. Each run's arm comes from the config saved with it: its
+knife it has no fewer, and (c) on the cabinet it has no fewer. The rule is a conjunction: a failed criterion whose runs have all
+finished is ``keep`` at once, since no run still to come can change it (as §24's decision, docs/science.md §30):
+an object's four runs for a sum, the seed's two for (a)'s "no fewer on either seed" (§31, amended in timing only);
+``adopt`` needs all twelve runs; anything else is ``incomplete``. Each run's arm comes from the config saved with it: its
 ``planner.initial_mean`` (absent in stores older than the option: ``policy``), and its objective weights must be
 the defaults (§24's balanced runs are neither arm). Beside the counts, each run's row carries what §31 reports
 with the verdict, not in it: its executed commands (``benchmarks.action_stats``) and its grasps
@@ -79,19 +80,32 @@ def decide(rows: list[dict[str, Any]]) -> Decision:
     def successes(target: str, arm: str) -> int:
         return totals[(target, arm)]["successes"]
 
-    criteria = [
-        (f"a: at least {FRIDGE_MARGIN} more successes", "fridge", successes("fridge", "current"),
-         successes("fridge", "previous"), successes("fridge", "previous") - successes("fridge", "current")
-         >= FRIDGE_MARGIN),
-        *[(f"a: no fewer successes on seed {seed}", "fridge", per_seed.get(("fridge", "current", seed), 0),
-           per_seed.get(("fridge", "previous", seed), 0),
-           per_seed.get(("fridge", "previous", seed), 0) >= per_seed.get(("fridge", "current", seed), 0))
-          for seed in SEEDS],
-        *[(f"{letter}: successes not fewer", target, successes(target, "current"), successes(target, "previous"),
-           successes(target, "previous") >= successes(target, "current"))
+    # Each criterion with whether the runs it reads have all finished: its object's four for a sum, the seed's
+    # two for a per-seed comparison.
+    def seed_final(seed: int) -> bool:
+        return all(_finished(rows, "fridge", arm, seed) for arm in ("current", "previous"))
+
+    judged = [
+        ((f"a: at least {FRIDGE_MARGIN} more successes", "fridge", successes("fridge", "current"),
+          successes("fridge", "previous"), successes("fridge", "previous") - successes("fridge", "current")
+          >= FRIDGE_MARGIN), not missing["fridge"]),
+        *[((f"a: no fewer successes on seed {seed}", "fridge", per_seed.get(("fridge", "current", seed), 0),
+            per_seed.get(("fridge", "previous", seed), 0),
+            per_seed.get(("fridge", "previous", seed), 0) >= per_seed.get(("fridge", "current", seed), 0)),
+           seed_final(seed)) for seed in SEEDS],
+        *[((f"{letter}: successes not fewer", target, successes(target, "current"), successes(target, "previous"),
+            successes(target, "previous") >= successes(target, "current")), not missing[target])
           for letter, target in (("b", "knife"), ("c", "cabinet"))],
     ]
-    return conclude(criteria, missing, totals, "previous")
+    criteria = [criterion for criterion, _ in judged]
+    final = [done for _, done in judged]
+    return conclude(criteria, missing, totals, "previous", final)
+
+
+def _finished(rows: list[dict[str, Any]], target: str, arm: str, seed: int) -> bool:
+    """True when the rows hold (target, arm, seed)'s run, alan's, finished with all its explored trajectories."""
+    return any(row["target"] == target and row["arm"] == arm and int(row["seed"]) == seed and row["method"] == "alan"
+               and row["status"] == "finished" and int(row["explored"]) == EXPLORED for row in rows)
 
 
 def main(argv: list[str] | None = None) -> int:

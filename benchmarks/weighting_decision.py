@@ -159,12 +159,14 @@ def decide(rows: list[dict[str, Any]]) -> Decision:
 
 
 def conclude(criteria: list[tuple[str, str, int, int, bool]], missing: dict[str, list[str]],
-             totals: dict[tuple[str, str], dict[str, Any]], arm: str) -> Decision:
-    """The verdict of a conjunctive rule between ``current`` and ``arm``. A criterion failed on an object whose
-    runs have all finished decides it (no run still to come can change that object's sums); anything else waits
-    for every run."""
-    failed = [f"{criterion} on the {target}: current {c}, {arm} {b}" for criterion, target, c, b, met in criteria
-              if not met and not missing[target]]
+             totals: dict[tuple[str, str], dict[str, Any]], arm: str, final: list[bool] | None = None) -> Decision:
+    """The verdict of a conjunctive rule between ``current`` and ``arm``. A failed criterion whose runs have all
+    finished decides it (no run still to come can change its counts); anything else waits for every run. A
+    criterion's runs are its object's (``missing[target]`` empty) unless ``final`` says, per criterion, that the
+    runs it reads have finished (a criterion on one seed reads that seed's runs only)."""
+    final = final if final is not None else [not missing[target] for _, target, *_ in criteria]
+    failed = [f"{criterion} on the {target}: current {c}, {arm} {b}"
+              for (criterion, target, c, b, met), done in zip(criteria, final, strict=True) if not met and done]
     unfinished = [reason for reasons in missing.values() for reason in reasons]
     if failed:
         return Decision("keep", failed + [f"not needed for the verdict: {reason}" for reason in unfinished], totals,

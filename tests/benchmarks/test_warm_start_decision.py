@@ -96,3 +96,19 @@ def test_a_stores_runs_are_read_with_their_arm_and_the_command_keeps_finished_on
     assert tuple(written[0]) == COLUMNS and written[-1]["criterion"] == "incomplete"
     with pytest.raises(SystemExit):
         main([])
+
+
+def test_a_seed_lost_on_the_fridge_keeps_once_that_seeds_two_runs_have_finished():
+    """(a)'s "no fewer on either seed" reads one seed's pair, so the other seed's runs cannot change it."""
+    lost_10 = {"fridge_previous_10": {"successes": 8}, "fridge_current_10": {"successes": 9}}
+    unfinished_11 = {"status": "running", "explored": 30}
+    rows = _grid(**lost_10, fridge_previous_11=unfinished_11, fridge_current_11=unfinished_11)
+    decision = decide(rows)
+    assert decision.verdict == "keep"
+    assert decision.reasons[0] == "a: no fewer successes on seed 10 on the fridge: current 9, previous 8"
+    assert any(reason.startswith("not needed for the verdict: fridge/") for reason in decision.reasons)
+    # Seed 10 held and seed 11 unfinished: the sums and seed 11 are still to come.
+    assert decide(_grid(fridge_previous_11=unfinished_11, fridge_current_11=unfinished_11)).verdict == "incomplete"
+    # Seed 10 lost but one of its two runs unfinished: not decided yet.
+    rows = _grid(fridge_previous_10={"successes": 8, **unfinished_11}, fridge_current_10={"successes": 9})
+    assert decide(rows).verdict == "incomplete"
