@@ -76,7 +76,7 @@ class PlannerConfig:
       previous plan, shifted by one, scored as a proposal;
     - "previous": a trajectory's first step from the AWR policy's imagined actions, every later step from the
       previous plan shifted by one (as lexa, and as TD-MPC2 warm-starts), with the AWR policy's imagined
-      actions scored as a proposal. Under test on development seeds (docs/science.md §31).
+      actions scored as a proposal. Tested on development seeds and not adopted (docs/science.md §31).
 
     lexa has no policy and always starts from its previous plan."""
 
