@@ -22,15 +22,20 @@ LAB=${LAB:-$(cd "$here/../.." && pwd)}
 poll=${QUEUE_POLL_S:-30} settle=${QUEUE_SETTLE_S:-20}
 
 # Lab runs going now: distinct ALAN_DATA stores under $LAB/data/ (a run's threads and helpers share one), their
-# processes' autogroups at nice 10 or below.
+# processes' autogroups at nice 10 or below. Read with bash's builtins only (no process per /proc entry).
 running() {
-  local environ pid nice store
+  local environ entry line nice
+  local -a vars
   local -A stores=()
   for environ in /proc/[0-9]*/environ; do
-    pid=$(basename "$(dirname "$environ")")
-    store=$({ tr '\0' '\n' < "$environ" | grep -m1 "^ALAN_DATA=$LAB/data/"; } 2>/dev/null) || continue
-    nice=$(awk '{print $NF}' "/proc/$pid/autogroup" 2>/dev/null) || continue
-    [ "${nice:-0}" -le 10 ] && stores[${store#ALAN_DATA=}]=1
+    mapfile -d '' vars 2>/dev/null < "$environ" || continue
+    for entry in "${vars[@]}"; do
+      [[ $entry == "ALAN_DATA=$LAB/data/"* ]] || continue
+      read -r line 2>/dev/null < "${environ%/environ}/autogroup" || break
+      nice=${line##* }
+      [[ $nice =~ ^-?[0-9]+$ ]] && [ "$nice" -le 10 ] && stores[${entry#ALAN_DATA=}]=1
+      break
+    done
   done
   echo "${#stores[@]}"
 }
