@@ -6,16 +6,16 @@ restarting it from the AWR policy every step (``"policy"``, the current default)
         --runs docs/results/dev_warm_start_runs.csv --out docs/results/dev_warm_start_decision.csv
 
 The rule was fixed before the runs (§31) and is written here as it stands there: ``previous`` becomes the default
-for the methods that start from AWR only if, summed over the development seeds 10 and 11, (a) on the fridge it
-has at least ``FRIDGE_MARGIN`` more oracle successes than ``current`` and no fewer on either seed, (b) on the
-knife it has no fewer, and (c) on the cabinet it has no fewer. The rule is a conjunction: a failed criterion whose runs have all
-finished is ``keep`` at once, since no run still to come can change it (as §24's decision, docs/science.md §30):
-an object's four runs for a sum, the seed's two for (a)'s "no fewer on either seed" (§31, amended in timing only);
-``adopt`` needs all twelve runs; anything else is ``incomplete``. Each run's arm comes from the config saved with it: its
-``planner.initial_mean`` (absent in stores older than the option: ``policy``), and its objective weights must be
-the defaults (§24's balanced runs are neither arm). Beside the counts, each run's row carries what §31 reports
-with the verdict, not in it: its executed commands (``benchmarks.action_stats``) and its grasps
-(``benchmarks.grasp_funnel``).
+for the methods that start from AWR only if, summed over the development seeds 10 and 11, (a) on the fridge it has
+at least ``FRIDGE_MARGIN`` more oracle successes than ``current`` and no fewer on either seed, (b) on the knife it
+has no fewer, and (c) on the cabinet it has no fewer. The rule is a conjunction: a failed criterion whose runs
+have all finished is ``keep`` at once, since no run still to come can change it (as §24's decision,
+docs/science.md §30): an object's four runs for a sum, the seed's two for (a)'s "no fewer on either seed" (§31,
+amended in timing only); ``adopt`` needs all twelve runs; anything else is ``incomplete``. Each run's arm comes
+from the config saved with it: its ``planner.initial_mean`` (absent in stores older than the option: ``policy``),
+and its objective weights must be the defaults (§24's balanced runs are neither arm). Beside the counts, each
+run's row carries what §31 reports with the verdict, not in it: its executed commands
+(``benchmarks.action_stats``) and its grasps (``benchmarks.grasp_funnel``).
 
 As with §24, the runs take more than one session, so each finished run's row is kept in the committed file given
 to ``--runs`` (the row of the same target, arm and seed replaced), and the decision is taken over its rows.
