@@ -51,6 +51,11 @@ def dense_rows(engine: sa.Engine, finished_only: bool = True, explored: int | No
             def values(name: str, info: list[dict] = info) -> np.ndarray:
                 return np.array([item.get(name, np.nan) for item in info], dtype=float)
 
+            def reduce(function, array: np.ndarray, *args) -> float:
+                """``function`` over the figures recorded; NaN, without numpy's warning, when none was (a store
+                older than the instrumentation)."""
+                return float(function(array, *args)) if np.isfinite(array).any() else float("nan")
+
             motion, hold = values("target_motion"), values("grasp_hold")
             schedule = run.config["schedule"]
             count = len(trajectories)
@@ -59,10 +64,10 @@ def dense_rows(engine: sa.Engine, finished_only: bool = True, explored: int | No
                 "kitchen": run.kitchen, "target": run.target, "method": run.method, "seed": run.seed,
                 "preset": run.preset, "explored": count,
                 "successes": int(sum(bool(row.success) for row in trajectories)),
-                "target_motion_mean": np.nanmean(motion), "target_motion_median": np.nanmedian(motion),
-                "target_motion_p90": np.nanpercentile(motion, 90), "target_motion_max": np.nanmax(motion),
-                "contact_steps_mean": np.nanmean(values("contact_steps")), "grasp_hold_mean": np.nanmean(hold),
-                "grasp_hold_max": np.nanmax(hold),
+                "target_motion_mean": reduce(np.nanmean, motion), "target_motion_median": reduce(np.nanmedian, motion),
+                "target_motion_p90": reduce(np.nanpercentile, motion, 90), "target_motion_max": reduce(np.nanmax, motion),
+                "contact_steps_mean": reduce(np.nanmean, values("contact_steps")),
+                "grasp_hold_mean": reduce(np.nanmean, hold), "grasp_hold_max": reduce(np.nanmax, hold),
                 "change_sum_mean": float(np.mean([row.change_total for row in trajectories])),
                 "acting_updates": "" if last_version is None else int(last_version) * int(schedule["publish_every"]),
                 "allowance": int(schedule["pretrain_updates"]) + int(schedule["updates_per_trajectory"]) * (count - 1),
