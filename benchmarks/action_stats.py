@@ -16,12 +16,20 @@ share of steps whose gripper command changed sign from the step before.
 from __future__ import annotations
 
 import argparse
-import csv
 
 import numpy as np
 import sqlalchemy as sa
 
-from benchmarks.what_moved import checked_block, read_stores, store_arguments, write_rows
+from benchmarks.what_moved import (
+    block_row,
+    checked_block,
+    explored_blocks,
+    read_stores,
+    store_arguments,
+    store_runs,
+    write_rows,
+    write_table,
+)
 
 COLUMNS = ("kitchen", "target", "method", "seed", "preset", "first", "explored", "translation_mean", "saturated",
            "lag1", "gripper_flips", "run", "name")
@@ -46,36 +54,19 @@ def action_figures(actions: np.ndarray) -> dict[str, float]:
 def action_rows(engine: sa.Engine, finished_only: bool = True, block: int | None = None) -> list[dict[str, object]]:
     """One row per run (or per ``block`` of its explored trajectories, in order)."""
     from storage.codecs import decode_array
-    from storage.models import Run, Trajectory, TrajectoryArrays
+    from storage.models import TrajectoryArrays
 
     rows: list[dict[str, object]] = []
     with engine.connect() as connection:
-        runs = connection.execute(sa.select(Run.id, Run.name, Run.kitchen, Run.target, Run.method, Run.seed, Run.preset,
-                                            Run.status).order_by(Run.id)).all()
-        for run in runs:
-            if finished_only and run.status.value != "finished":
-                continue
-            trajectories = connection.execute(
-                sa.select(Trajectory.index.label("position"), TrajectoryArrays.actions)
-                .join(TrajectoryArrays, TrajectoryArrays.trajectory_id == Trajectory.id)
-                .where(Trajectory.run_id == run.id, Trajectory.phase == "explore").order_by(Trajectory.index)).all()
-            size = block or max(len(trajectories), 1)
-            for start in range(0, len(trajectories), size):
-                chunk = trajectories[start:start + size]
-                rows.append({
-                    "kitchen": run.kitchen, "target": run.target, "method": run.method, "seed": run.seed,
-                    "preset": run.preset, "first": int(chunk[0].position), "explored": len(chunk),
-                    **action_figures(np.stack([decode_array(row.actions) for row in chunk])),
-                    "run": run.id, "name": run.name or "",
-                })
+        for run in store_runs(connection, finished_only):
+            for chunk in explored_blocks(connection, run, block, TrajectoryArrays.actions):
+                rows.append(block_row(run, chunk[0].position, len(chunk),
+                                      action_figures(np.stack([decode_array(row.actions) for row in chunk]))))
     return rows
 
 
 def write_csv(rows: list[dict[str, object]], handle) -> None:
-    writer = csv.writer(handle)
-    writer.writerow(COLUMNS)
-    for row in rows:
-        writer.writerow([f"{row[name]:.3f}" if isinstance(row[name], float) else row[name] for name in COLUMNS])
+    write_table(rows, handle, COLUMNS, 3)
 
 
 def main(argv: list[str] | None = None) -> int:

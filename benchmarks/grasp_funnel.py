@@ -24,14 +24,22 @@ object states: no method ever sees them.
 from __future__ import annotations
 
 import argparse
-import csv
 from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
 import sqlalchemy as sa
 
-from benchmarks.what_moved import checked_block, read_stores, store_arguments, write_rows
+from benchmarks.what_moved import (
+    block_row,
+    checked_block,
+    explored_blocks,
+    read_stores,
+    store_arguments,
+    store_runs,
+    write_rows,
+    write_table,
+)
 from core.explore.rollout import PINCH_WIDTH
 from core.kitchen import layout
 from core.kitchen.oracle import tilt
@@ -111,27 +119,16 @@ def funnel_rows(engine: sa.Engine, finished_only: bool = True, block: int | None
 
     rows: list[dict[str, object]] = []
     with engine.connect() as connection:
-        runs = connection.execute(sa.select(Run.id, Run.name, Run.kitchen, Run.target, Run.method, Run.seed, Run.preset,
-                                            Run.status, Run.config).order_by(Run.id)).all()
-        for run in runs:
-            if finished_only and run.status.value != "finished":
-                continue
-            trajectories = connection.execute(
-                sa.select(Trajectory.index.label("position"), Trajectory.success, Trajectory.event, Trajectory.info,
-                          TrajectoryArrays.object_state, TrajectoryArrays.actions, TrajectoryArrays.proprio)
-                .join(TrajectoryArrays, TrajectoryArrays.trajectory_id == Trajectory.id)
-                .where(Trajectory.run_id == run.id, Trajectory.phase == "explore").order_by(Trajectory.index)).all()
-            size = block or max(len(trajectories), 1)
+        for run in store_runs(connection, finished_only, Run.config):
             free = layout.OBJECTS[run.target].kind == "free"
             deadband = float(((run.config or {}).get("env") or {}).get("gripper_deadband", 0.0))
-            for start in range(0, len(trajectories), size):
-                chunk = trajectories[start:start + size]
+            for chunk in explored_blocks(connection, run, block, Trajectory.success, Trajectory.event, Trajectory.info,
+                                         TrajectoryArrays.object_state, TrajectoryArrays.actions,
+                                         TrajectoryArrays.proprio):
                 found = [stages(run.kitchen, run.target, row.info, decode_array(row.object_state),
                                 decode_array(row.actions), decode_array(row.proprio), deadband, hold, pinch, raise_by)
                          for row in chunk]
-                rows.append({
-                    "kitchen": run.kitchen, "target": run.target, "method": run.method, "seed": run.seed,
-                    "preset": run.preset, "first": int(chunk[0].position), "explored": len(chunk),
+                rows.append(block_row(run, chunk[0].position, len(chunk), {
                     "touched": sum(s.touched for s in found), "held": sum(s.held for s in found),
                     "pinched": sum(s.pinched for s in found), "moved": sum(s.moved for s in found),
                     "held_moved": sum(s.held and s.moved for s in found),
@@ -146,18 +143,12 @@ def funnel_rows(engine: sa.Engine, finished_only: bool = True, block: int | None
                     "pinch_max": max((s.pinch for s in found), default=0),
                     "rise_max": max((s.rise for s in found), default=float("nan")) if free else float("nan"),
                     "events": success_events(chunk),
-                    "run": run.id, "name": run.name or "",
-                })
+                }))
     return rows
 
 
 def write_csv(rows: list[dict[str, object]], handle) -> None:
-    writer = csv.writer(handle)
-    writer.writerow(COLUMNS)
-    for row in rows:
-        cells = [row[name] for name in COLUMNS]
-        writer.writerow(["" if isinstance(cell, float) and np.isnan(cell) else f"{cell:.3f}" if isinstance(cell, float)
-                         else cell for cell in cells])
+    write_table(rows, handle, COLUMNS, 3, nan="")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,12 +18,20 @@ actor has no model (random) record no prediction and are left out.
 from __future__ import annotations
 
 import argparse
-import csv
 
 import numpy as np
 import sqlalchemy as sa
 
-from benchmarks.what_moved import checked_block, read_stores, store_arguments, write_rows
+from benchmarks.what_moved import (
+    block_row,
+    checked_block,
+    explored_blocks,
+    read_stores,
+    store_arguments,
+    store_runs,
+    write_rows,
+    write_table,
+)
 
 COLUMNS = ("kitchen", "target", "method", "seed", "preset", "first", "explored", "predicted_mean", "realised_mean",
            "ratio", "pearson", "spearman", "run", "name")
@@ -63,43 +71,28 @@ def prediction_figures(predicted, realised) -> dict[str, float]:
 
 def prediction_rows(engine: sa.Engine, finished_only: bool = True, block: int | None = None) -> list[dict[str, object]]:
     """One row per run with predictions (or per ``block`` of its explored trajectories, in order)."""
-    from storage.models import Metric, Run, Trajectory
+    from storage.models import Metric
 
     rows: list[dict[str, object]] = []
     with engine.connect() as connection:
-        runs = connection.execute(sa.select(Run.id, Run.name, Run.kitchen, Run.target, Run.method, Run.seed, Run.preset,
-                                            Run.status).order_by(Run.id)).all()
-        for run in runs:
-            if finished_only and run.status.value != "finished":
-                continue
-            explored = connection.execute(sa.select(Trajectory.index).where(
-                Trajectory.run_id == run.id, Trajectory.phase == "explore").order_by(Trajectory.index)).scalars().all()
+        for run in store_runs(connection, finished_only):
             values: dict[str, dict[int, float]] = {PREDICTED: {}, REALISED: {}}
             for name, step, value in connection.execute(sa.select(Metric.name, Metric.step, Metric.value).where(
                     Metric.run_id == run.id, Metric.name.in_((PREDICTED, REALISED)))):
                 values[name][step] = value
+            explored = [row.position for chunk in explored_blocks(connection, run, None) for row in chunk]
             # The loop writes a trajectory's figures at step index + 1.
             positions = [index for index in explored if index + 1 in values[PREDICTED] and index + 1 in values[REALISED]]
-            if not positions:
-                continue
-            size = block or len(positions)
+            size = block or max(len(positions), 1)
             for start in range(0, len(positions), size):
                 chunk = positions[start:start + size]
-                figures = prediction_figures([values[PREDICTED][index + 1] for index in chunk],
-                                             [values[REALISED][index + 1] for index in chunk])
-                rows.append({"kitchen": run.kitchen, "target": run.target, "method": run.method, "seed": run.seed,
-                             "preset": run.preset, "first": int(chunk[0]), "explored": len(chunk), **figures,
-                             "run": run.id, "name": run.name or ""})
+                rows.append(block_row(run, chunk[0], len(chunk), prediction_figures(
+                    [values[PREDICTED][index + 1] for index in chunk], [values[REALISED][index + 1] for index in chunk])))
     return rows
 
 
 def write_csv(rows: list[dict[str, object]], handle) -> None:
-    writer = csv.writer(handle)
-    writer.writerow(COLUMNS)
-    for row in rows:
-        cells = [row[name] for name in COLUMNS]
-        writer.writerow(["" if isinstance(cell, float) and np.isnan(cell) else f"{cell:.3f}" if isinstance(cell, float)
-                         else cell for cell in cells])
+    write_table(rows, handle, COLUMNS, 3, nan="")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -16,7 +16,7 @@ import argparse
 import csv
 import sys
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -44,23 +44,13 @@ def moved_rows(engine: sa.Engine, finished_only: bool = True, block: int | None 
     """One row per run (or per ``block`` of its explored trajectories, in order): the counts of each group, the
     mean Σc of each (NaN where a group is empty) and, for ``other_only``, which objects moved how often."""
     from storage.codecs import decode_array
-    from storage.models import Run, Trajectory, TrajectoryArrays
+    from storage.models import Trajectory, TrajectoryArrays
 
     rows: list[dict[str, object]] = []
     with engine.connect() as connection:
-        runs = connection.execute(sa.select(Run.id, Run.name, Run.kitchen, Run.target, Run.method, Run.seed, Run.preset,
-                                            Run.status).order_by(Run.id)).all()
-        for run in runs:
-            if finished_only and run.status.value != "finished":
-                continue
-            trajectories = connection.execute(
-                sa.select(Trajectory.index.label("position"), Trajectory.success, Trajectory.change_total,
-                          TrajectoryArrays.object_state)
-                .join(TrajectoryArrays, TrajectoryArrays.trajectory_id == Trajectory.id)
-                .where(Trajectory.run_id == run.id, Trajectory.phase == "explore").order_by(Trajectory.index)).all()
-            size = block or max(len(trajectories), 1)
-            for start in range(0, len(trajectories), size):
-                chunk = trajectories[start:start + size]
+        for run in store_runs(connection, finished_only):
+            for chunk in explored_blocks(connection, run, block, Trajectory.success, Trajectory.change_total,
+                                         TrajectoryArrays.object_state):
                 groups: dict[str, list[float]] = {name: [] for name in GROUPS}
                 objects: Counter[str] = Counter()
                 for row in chunk:
@@ -68,17 +58,54 @@ def moved_rows(engine: sa.Engine, finished_only: bool = True, block: int | None 
                     groups[group].append(float(row.change_total))
                     if group == "other_only":
                         objects.update(others)
-                rows.append({
-                    "kitchen": run.kitchen, "target": run.target, "method": run.method, "seed": run.seed,
-                    "preset": run.preset, "first": int(chunk[0].position), "explored": len(chunk),
+                rows.append(block_row(run, chunk[0].position, len(chunk), {
                     "successes": int(sum(bool(row.success) for row in chunk)),
                     **{name: len(values) for name, values in groups.items()},
                     **{f"change_{name}_mean": float(np.mean(values)) if values else float("nan")
                        for name, values in groups.items()},
                     "other_objects": " ".join(f"{label}:{count}" for label, count in sorted(objects.items())),
-                    "run": run.id, "name": run.name or "",
-                })
+                }))
     return rows
+
+
+def store_runs(connection: sa.Connection, finished_only: bool, *columns) -> list:
+    """The store's runs in id order (id, name, kitchen, target, method, seed, preset, status and ``columns``),
+    only the finished ones with ``finished_only``."""
+    from storage.models import Run
+
+    runs = connection.execute(sa.select(Run.id, Run.name, Run.kitchen, Run.target, Run.method, Run.seed, Run.preset,
+                                        Run.status, *columns).order_by(Run.id)).all()
+    return [run for run in runs if not finished_only or run.status.value == "finished"]
+
+
+def explored_blocks(connection: sa.Connection, run, block: int | None, *columns) -> list[Sequence]:
+    """``run``'s explored trajectories in order (``position`` and ``columns``, from the trajectory and its arrays),
+    in blocks of ``block`` (one block without)."""
+    from storage.models import Trajectory, TrajectoryArrays
+
+    trajectories = connection.execute(
+        sa.select(Trajectory.index.label("position"), *columns)
+        .join(TrajectoryArrays, TrajectoryArrays.trajectory_id == Trajectory.id)
+        .where(Trajectory.run_id == run.id, Trajectory.phase == "explore").order_by(Trajectory.index)).all()
+    size = block or max(len(trajectories), 1)
+    return [trajectories[start:start + size] for start in range(0, len(trajectories), size)]
+
+
+def block_row(run, first: int, explored: int, figures: Mapping[str, object]) -> dict[str, object]:
+    """One CSV row of a per-run store figure: the run's identity, the block's first index and size, ``figures``."""
+    return {"kitchen": run.kitchen, "target": run.target, "method": run.method, "seed": run.seed,
+            "preset": run.preset, "first": int(first), "explored": explored, **figures, "run": run.id,
+            "name": run.name or ""}
+
+
+def write_table(rows: list[dict[str, object]], handle, columns: tuple[str, ...], digits: int,
+                nan: str = "nan") -> None:
+    """``rows`` as CSV under ``columns``, floats to ``digits`` places and NaN written as ``nan``."""
+    writer = csv.writer(handle)
+    writer.writerow(columns)
+    for row in rows:
+        writer.writerow([nan if isinstance(cell, float) and np.isnan(cell) else f"{cell:.{digits}f}"
+                         if isinstance(cell, float) else cell for cell in (row[name] for name in columns)])
 
 
 def read_stores(paths: list[Path], read) -> list:
@@ -100,10 +127,7 @@ def read_stores(paths: list[Path], read) -> list:
 
 
 def write_csv(rows: list[dict[str, object]], handle) -> None:
-    writer = csv.writer(handle)
-    writer.writerow(COLUMNS)
-    for row in rows:
-        writer.writerow([f"{row[name]:.1f}" if isinstance(row[name], float) else row[name] for name in COLUMNS])
+    write_table(rows, handle, COLUMNS, 1)
 
 
 def store_arguments(parser: argparse.ArgumentParser, block_help: str) -> None:
