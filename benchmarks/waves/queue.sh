@@ -3,8 +3,8 @@
 # line, relative to this folder (`cell.sh grid10 fridge alan 2`, or with its environment first: `DEV_WAVE=dev11
 # GRID_TREE=/work/wt/grid7p dev.sh fridge 11 current`); blank lines and lines starting with # are skipped. A line
 # starts once fewer than SLOTS lab runs are going on the machine, counting every process whose environment has
-# ALAN_DATA under $LAB/data/, this queue's or not, except those of an autogroup niced above 10 (runs that take only
-# what the others leave, ALAN_NICE=19). Lines go in order, one at a time; a run that is finished already or still
+# ALAN_DATA under $LAB/data/, this queue's or not, except those niced above 10 (runs that take only what the others
+# leave, ALAN_NICE=19: session.sh nices their autogroup, or the process where the kernel has no autogroups). Lines go in order, one at a time; a run that is finished already or still
 # going exits at once (cell.sh and dev.sh check), so the same queue can be started again after a session's end.
 #
 #   nohup bash benchmarks/waves/queue.sh SLOTS FILE >> data/queue.log 2>&1 &
@@ -21,19 +21,28 @@ here=$(cd "$(dirname "$0")" && pwd)
 LAB=${LAB:-$(cd "$here/../.." && pwd)}
 poll=${QUEUE_POLL_S:-30} settle=${QUEUE_SETTLE_S:-20}
 
-# Lab runs going now: distinct ALAN_DATA stores under $LAB/data/ (a run's threads and helpers share one), their
-# processes' autogroups at nice 10 or below. Read with bash's builtins only (no process per /proc entry).
+# Lab runs going now: distinct ALAN_DATA stores under $LAB/data/ (a run's threads and helpers share one) of
+# processes niced 10 or below. A process's niceness is the larger of its autogroup's (where the kernel has
+# autogroups: this machine schedules by them) and its own (field 19 of /proc/PID/stat, the only one where there
+# are none, as on CI). Read with bash's builtins only (no process per /proc entry).
 running() {
-  local environ entry line nice
-  local -a vars
+  local environ entry line nice stat
+  local -a vars fields
   local -A stores=()
   for environ in /proc/[0-9]*/environ; do
     mapfile -d '' vars 2>/dev/null < "$environ" || continue
     for entry in "${vars[@]}"; do
       [[ $entry == "ALAN_DATA=$LAB/data/"* ]] || continue
-      read -r line 2>/dev/null < "${environ%/environ}/autogroup" || break
-      nice=${line##* }
-      [[ $nice =~ ^-?[0-9]+$ ]] && [ "$nice" -le 10 ] && stores[${entry#ALAN_DATA=}]=1
+      read -r stat 2>/dev/null < "${environ%/environ}/stat" || break
+      # After "PID (COMM) ", whose COMM may hold spaces and parentheses: field 3 is index 0, so nice is index 16.
+      read -r -a fields <<< "${stat##*) }"
+      nice=${fields[16]:-}
+      [[ $nice =~ ^-?[0-9]+$ ]] || break
+      if read -r line 2>/dev/null < "${environ%/environ}/autogroup"; then
+        line=${line##* }
+        [[ $line =~ ^-?[0-9]+$ ]] && [ "$line" -gt "$nice" ] && nice=$line
+      fi
+      [ "$nice" -le 10 ] && stores[${entry#ALAN_DATA=}]=1
       break
     done
   done

@@ -107,19 +107,24 @@ def test_queue_keeps_at_most_its_slots_going_counting_other_runs_but_not_niced_o
     run.write_text('ALAN_DATA="$LAB/data/w/$1" bash -c \'echo "start $1 $(date +%s.%N)" >> "$LAB/events"; '
                    'sleep "$2"; echo "end $1 $(date +%s.%N)" >> "$LAB/events"\' bash "$1" "$2"\n')
     env = {**os.environ, "LAB": str(lab)}
-    # Another run on the machine, not the queue's, for 4 s; and one niced to 19 for the whole test, not counted.
-    # With two slots, the outside run and one of the queue's fill them; the queue's own go one at a time until
-    # the outside run ends. A count that took in the niced run would start nothing for those 4 s.
+    # Another run on the machine, not the queue's, for 4 s; and two niced to 19 for the whole test, not counted:
+    # one as session.sh nices a run (its autogroup, or the process where the kernel has no autogroups, as on CI),
+    # one with only its own nice (its autogroup at 0 where there are autogroups). With two slots, the outside run
+    # and one of the queue's fill them; the queue's own go one at a time until the outside run ends. A count that
+    # took in either niced run would start nothing for those 4 s.
     outside = subprocess.Popen(["bash", str(run), "outside", "4"], env=env)
-    niced = subprocess.Popen(["setsid", "bash", "-c", 'echo 19 > /proc/self/autogroup; exec env '
-                              f'ALAN_DATA="{lab}/data/w/niced" sleep 60'], env=env)
+    niced = [subprocess.Popen(["setsid", "bash", "-c", f"{how}; exec env ALAN_DATA={lab}/data/w/niced-{i} sleep 60"],
+                              env=env)
+             for i, how in enumerate(["echo 19 > /proc/self/autogroup 2>/dev/null || renice -n 19 $$ >/dev/null",
+                                      "renice -n 19 $$ >/dev/null"])]
     (tmp_path / "queue").write_text(f"# four runs\n{run} a 1.5\n\n{run} b 1.5\nX=1 {run} c 1.5\n{run} d 1.5\n")
     try:
         done = subprocess.run(["bash", str(QUEUE), "2", str(tmp_path / "queue")], capture_output=True, text=True,
                               timeout=120, env={**env, "QUEUE_POLL_S": "0.2", "QUEUE_SETTLE_S": "1"})
     finally:
-        niced.kill()
-        niced.wait()
+        for process in niced:
+            process.kill()
+            process.wait()
         outside.wait()
     assert done.returncode == 0, done.stderr
     assert done.stdout.count(" start: ") == 4 and "queue done" in done.stdout
