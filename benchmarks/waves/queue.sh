@@ -51,8 +51,8 @@ running() {
 
 while IFS= read -r line || [ -n "$line" ]; do
   [[ -z ${line//[[:space:]]/} || $line =~ ^[[:space:]]*# ]] && continue
-  while [ "$(running)" -ge "$slots" ]; do sleep "$poll"; done
-  echo "$(date -u +%FT%TZ) start: $line"
+  while going=$(running) && [ "$going" -ge "$slots" ]; do sleep "$poll"; done
+  echo "$(date -u +%FT%TZ) start: $line  ($going of $slots slots taken before it)"
   # Words of the line: leading NAME=VALUE words are its environment, the next its script (in this folder unless
   # it names a path), the rest the script's arguments.
   read -r -a words <<< "$line"

@@ -137,7 +137,7 @@ def test_queue_keeps_at_most_its_slots_going_counting_other_runs_but_not_niced_o
     for _, step in edges:
         going += step
         peak = max(peak, going)
-    assert peak == 2, f"{peak} runs at once with 2 slots"
+    assert peak == 2, f"{peak} runs at once with 2 slots; the queue printed:\n{done.stdout}"
 
 
 def test_queue_refuses_a_bad_slot_count_or_a_missing_file(tmp_path):
