@@ -76,10 +76,12 @@ class ReplaySource(Protocol):
         """Number of stored trajectories of the run."""
         ...
 
-    def sample(self, run_id: int, batch: int, length: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    def sample(
+        self, run_id: int, batch: int, length: int, rng: np.random.Generator, newest: int | None = None
+    ) -> dict[str, np.ndarray]:
         """A training batch of ``batch`` sequences of ``length`` actions, time-major:
         frames (length+1, B, H, W, 3) uint8, actions (length, B, A), change (length+1, B, C, C) float32,
-        proprio (length+1, B, P)."""
+        proprio (length+1, B, P); drawn from the run's ``newest`` trajectories only, when given."""
         ...
 
     def top_by_change(self, run_id: int, n: int) -> Sequence[Trajectory]:

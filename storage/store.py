@@ -192,14 +192,18 @@ class TrajectoryStore:
                 sa.select(sa.func.count()).select_from(TrajectoryRow).where(TrajectoryRow.run_id == run_id)
             ).one()
 
-    def sample(self, run_id: int, batch: int, length: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    def sample(
+        self, run_id: int, batch: int, length: int, rng: np.random.Generator, newest: int | None = None
+    ) -> dict[str, np.ndarray]:
         """``batch`` windows of ``length`` actions from the run's trajectories, time-major.
 
         Trajectories are drawn uniformly (with replacement) among those with at least ``length``
-        actions, and a window start uniformly within each. Keys: frames (length+1, B, H, W, 3) uint8,
-        actions (length, B, A), change (length+1, B, C, C) float32, proprio (length+1, B, P).
+        actions, and a window start uniformly within each; with ``newest``, among the run's ``newest``
+        trajectories of the highest index only. Keys: frames (length+1, B, H, W, 3) uint8, actions
+        (length, B, A), change (length+1, B, C, C) float32, proprio (length+1, B, P).
         """
         assert batch > 0 and length > 0, (batch, length)
+        assert newest is None or newest > 0, newest
         with self._read_sessions() as session:
             candidates = session.execute(
                 sa.select(TrajectoryRow.id, TrajectoryRow.length)
@@ -208,8 +212,19 @@ class TrajectoryStore:
                 # SQLite runs sample as they did; PostgreSQL's unordered result followed its plan.
                 .order_by(TrajectoryRow.change_total, TrajectoryRow.id)
             ).all()
+            if newest is not None:
+                recent = set(
+                    session.scalars(
+                        sa.select(TrajectoryRow.id)
+                        .where(TrajectoryRow.run_id == run_id)
+                        .order_by(TrajectoryRow.index.desc())
+                        .limit(newest)
+                    )
+                )
+                candidates = [candidate for candidate in candidates if candidate[0] in recent]
         if not candidates:
-            raise ValueError(f"run {run_id} has no trajectory with at least {length} actions to sample from")
+            among = f" among its {newest} newest" if newest is not None else ""
+            raise ValueError(f"run {run_id} has no trajectory with at least {length} actions{among} to sample from")
         picks = rng.integers(len(candidates), size=batch)
         ids = [candidates[pick][0] for pick in picks]
         starts = rng.integers(0, np.array([candidates[pick][1] for pick in picks]) - length + 1)

@@ -38,6 +38,9 @@ class ScheduleConfig:
     first explored trajectory, then keeps to ``updates_per_trajectory`` updates per stored trajectory.
     ``synchronous`` makes the sampler wait until the trainer has caught up with that ratio before each
     explored trajectory, so a seeded run is reproducible; otherwise the two threads run freely.
+    ``recent_fraction`` of each batch's windows (rounded) are drawn from the run's ``recent_trajectories``
+    newest trajectories, the rest uniformly over all of them (0, the default: uniform replay, where the paper
+    is silent; docs/science.md §33 tests more on development seeds).
     """
 
     random_trajectories: int = 25
@@ -54,10 +57,16 @@ class ScheduleConfig:
     # schedule owes, whatever its sampling cost and the machine's load (asynchronous runs on a loaded
     # machine gave ALAN, LEXA and EC 920, 795 and 755 of 1 440 updates).
     synchronous: bool = True
+    recent_fraction: float = 0.0
+    recent_trajectories: int = 10
 
     def __post_init__(self) -> None:
         counts = (self.random_trajectories, self.explore_trajectories, self.pretrain_updates, self.updates_per_trajectory)
         assert min(counts) >= 0, counts
+        if not 0.0 <= self.recent_fraction <= 1.0:
+            raise ValueError(f"schedule.recent_fraction must lie in [0, 1], got {self.recent_fraction!r}")
+        if self.recent_trajectories < 1:
+            raise ValueError(f"schedule.recent_trajectories must be at least 1, got {self.recent_trajectories!r}")
         periods = (self.batch_size, self.batch_length, self.awr_top_n, self.awr_every, self.publish_every,
                    self.checkpoint_every)
         assert min(periods) >= 1, periods
@@ -65,6 +74,11 @@ class ScheduleConfig:
     @property
     def total_trajectories(self) -> int:
         return self.random_trajectories + self.explore_trajectories
+
+    @property
+    def recent_windows(self) -> int:
+        """How many of a batch's windows come from the newest trajectories."""
+        return round(self.recent_fraction * self.batch_size)
 
 
 @dataclass(frozen=True)

@@ -117,7 +117,7 @@ class Trainer(threading.Thread):
     def _update(self, update: int) -> None:
         config = self.schedule.config
         started = time.perf_counter()
-        batch = self.source.sample(self.run_id, config.batch_size, config.batch_length, self.rng)
+        batch = replay_batch(self.source, self.run_id, config, self.rng)
         sampled, sampled_cpu = time.perf_counter(), time.thread_time()
         with self.lock:
             metrics = self.learner.train_step(batch)
@@ -138,6 +138,21 @@ class Trainer(threading.Thread):
             self.record(update + 1, {name: self._sums[name] / self._counts[name] for name in self._sums})
             self._sums.clear()
             self._counts.clear()
+
+
+def replay_batch(source: ReplaySource, run_id: int, config: ScheduleConfig, rng: np.random.Generator) -> dict[str, Any]:
+    """One training batch: the windows drawn uniformly over the run, then ``config.recent_windows`` from its
+    ``recent_trajectories`` newest (DreamerV3's replay likewise puts its newest chunks into training batches
+    beside uniform ones: ``replay.online``). With none recent, exactly the uniform draw of before (the same
+    calls on ``rng``), so a run without the option samples as it always has."""
+    recent = config.recent_windows
+    if recent == 0:
+        return source.sample(run_id, config.batch_size, config.batch_length, rng)
+    parts = []
+    if recent < config.batch_size:
+        parts.append(source.sample(run_id, config.batch_size - recent, config.batch_length, rng))
+    parts.append(source.sample(run_id, recent, config.batch_length, rng, newest=config.recent_trajectories))
+    return {key: np.concatenate([part[key] for part in parts], axis=1) for key in parts[0]}
 
 
 def rng_state() -> dict[str, Any]:

@@ -119,8 +119,8 @@ class _ForwardingStore:
     def count(self, run_id: int) -> int:
         return self.local.count(run_id)
 
-    def sample(self, run_id: int, batch: int, length: int, rng: Any) -> dict[str, Any]:
-        return self.local.sample(run_id, batch, length, rng)
+    def sample(self, run_id: int, batch: int, length: int, rng: Any, newest: int | None = None) -> dict[str, Any]:
+        return self.local.sample(run_id, batch, length, rng, newest)
 
     def load(self, run_id: int, index: int) -> Trajectory:
         return self.local.load(run_id, index)

@@ -127,6 +127,30 @@ def test_sample_draws_in_an_order_every_database_gives(store, run, rng):
         np.testing.assert_array_equal(batch["actions"][:, column], loaded[order[pick]].actions)
 
 
+def test_sample_from_the_newest_draws_only_the_runs_highest_indices(store, run, session, rng):
+    """``newest`` keeps the run's trajectories of the highest indices (whatever order they were appended in and
+    whatever another run holds), then the usual length filter and uniform draw among them."""
+    other = crud.create_run(session, kitchen="kitchen2", target="pot", method="random", preset="smoke")
+    for index in (3, 0, 5, 1, 4, 2):  # appended out of order: indices, not ids, say which are newest
+        store.append(run.id, index, make_trajectory(rng, steps=2 if index == 5 else 5))
+    store.append(other.id, 9, make_trajectory(rng, steps=5))
+    loaded = {index: store.load(run.id, index) for index in range(6)}
+    batch = store.sample(run.id, 64, 5, np.random.default_rng(5), newest=3)
+    drawn = {
+        next(index for index, item in loaded.items() if np.array_equal(item.actions, batch["actions"][:, column]))
+        for column in range(64)
+    }
+    assert drawn == {3, 4}, drawn  # the newest three are 5, 4 and 3; 5 is too short for a window of 5
+    assert {
+        next(index for index, item in loaded.items() if np.array_equal(item.actions, column))
+        for column in store.sample(run.id, 64, 5, np.random.default_rng(5))["actions"].transpose(1, 0, 2)
+    } == {0, 1, 2, 3, 4}
+    with pytest.raises(ValueError, match="among its 1 newest"):
+        store.sample(run.id, 1, 5, rng, newest=1)
+    with pytest.raises(AssertionError):
+        store.sample(run.id, 1, 5, rng, newest=0)
+
+
 def test_sample_uses_the_cache(store, run, rng):
     for index in range(2):
         store.append(run.id, index, make_trajectory(rng))
