@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# One development run (docs/science.md §24, wave 9; §31, wave 11): `alan explore --preset paper`, method alan, on
+# One development run (docs/science.md §24, wave 9; §31, wave 11; §33, wave 13): `alan explore --preset paper`, method alan, on
 # TARGET (its kitchen), development SEED, arm ARM, from the frozen checkout, into a store of its own; resumable
 # (run it again: it resumes the store's run from its checkpoint, and does nothing once the run has finished).
 # Arms: current (the defaults); balanced (§24: both objective terms standardised per plan, weighted equally);
 # previous (§31: CEM warm-started from the previous plan, planner.initial_mean=previous; needs a tree with the
-# option, GRID_TREE=/work/wt/grid7p from `bash benchmarks/waves/frozen_tree.sh /work/wt/grid7p 163debd`).
+# option, GRID_TREE=/work/wt/grid7p from `bash benchmarks/waves/frozen_tree.sh /work/wt/grid7p 163debd`);
+# recent (§33: a quarter of each training batch from the run's 10 newest trajectories,
+# schedule.recent_fraction=0.25; needs GRID_TREE=/work/wt/grid7r from `frozen_tree.sh /work/wt/grid7r 163debd 591d895`).
 #
 #   nohup bash benchmarks/waves/dev.sh TARGET SEED ARM &
 #   DEV_WAVE=dev11 GRID_TREE=/work/wt/grid7p nohup bash benchmarks/waves/dev.sh fridge 10 previous &
@@ -13,7 +15,7 @@
 # as in cell.sh.
 set -euo pipefail
 if [ $# -ne 3 ]; then
-  echo "usage: $0 TARGET SEED current|balanced|previous" >&2
+  echo "usage: $0 TARGET SEED current|balanced|previous|recent" >&2
   exit 2
 fi
 source "$(dirname "$0")/session.sh"
@@ -27,6 +29,7 @@ case $arm in
   current) settings=() ;;
   balanced) settings=(--set planner.weights.normalize=true --set planner.weights.change_disagreement=1) ;;
   previous) settings=(--set planner.initial_mean=previous) ;;
+  recent) settings=(--set schedule.recent_fraction=0.25 --set schedule.recent_trajectories=10) ;;
   *) echo "unknown arm $arm" >&2; exit 2 ;;
 esac
 dir=$LAB/data/${DEV_WAVE:-dev9}/$target-$seed-$arm

@@ -6,6 +6,8 @@ import os
 import subprocess
 from pathlib import Path
 
+from core.explore.presets import explore_config, parse_settings
+
 SESSION = Path(__file__).resolve().parents[2] / "benchmarks" / "waves" / "session.sh"
 
 
@@ -81,6 +83,11 @@ def test_dev_run_finds_its_targets_kitchen_and_passes_the_warm_start_arm(tmp_pat
     assert knife[knife.index("--kitchen") + 1] == "kitchen1" and "--set" not in knife
     resumed = _dev_args(tmp_path / "resumed", store_exists=True, target="fridge", arm="previous", wave="dev11")
     assert resumed[-2:] == ["--resume", "1"] and "--set" not in resumed
+    recent = _dev_args(tmp_path / "recent", store_exists=False, target="knife", arm="recent", wave="dev13")
+    settings = [recent[i + 1] for i, word in enumerate(recent) if word == "--set"]
+    assert settings == ["schedule.recent_fraction=0.25", "schedule.recent_trajectories=10"]
+    schedule = explore_config("paper", "kitchen1", "knife", "alan", settings=parse_settings(settings)).schedule
+    assert (schedule.recent_windows, schedule.recent_trajectories) == (4, 10)  # a quarter of 16 windows
     for target, arm in (("sink", "current"), ("fridge", "hot")):
         refused = subprocess.run(["setsid", "bash", str(DEV), target, "11", arm], capture_output=True, text=True,
                                  timeout=60, env={**os.environ, "LAB": str(tmp_path), "ALAN_CELL_SESSION": "1"})
