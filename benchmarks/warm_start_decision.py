@@ -23,7 +23,8 @@ to ``--runs`` (the row of the same target, arm and seed replaced), and the decis
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from typing import Any, cast
 
 import sqlalchemy as sa
 
@@ -54,21 +55,29 @@ def arm_of(config: dict[str, Any]) -> str | None:
 def store_rows(engine: sa.Engine) -> list[dict[str, Any]]:
     """One row per run of the store: its arm, status, oracle successes and grasp stages over its explored
     trajectories, and its executed commands' figures."""
+    return development_rows(engine, arm_of)
+
+
+def development_rows(engine: sa.Engine, arm: Callable[[dict[str, Any]], str | None],
+                     extra: Callable[[sa.Engine], dict[int, dict[str, str]]] | None = None) -> list[dict[str, Any]]:
+    """The rows of ``store_rows`` with each run's arm read from its saved config by ``arm`` (a run of neither
+    arm is refused), and ``extra``'s columns per run id beside them (a development decision's own figures)."""
     from storage.models import Run
 
     with engine.connect() as connection:
         runs = {run.id: run for run in connection.execute(sa.select(Run.id, Run.config, Run.status, Run.method))}
     commands = {row["run"]: row for row in action_rows(engine, finished_only=False)}
+    more = extra(engine) if extra is not None else {}
     rows = []
     for row in funnel_rows(engine, finished_only=False):
         run = runs[row["run"]]
-        arm = arm_of(run.config)
-        if arm is None:
-            raise ValueError(f"run {row['run']} ({row['name']}) is neither arm: planner {run.config.get('planner')}")
+        name = arm(run.config)
+        if name is None:
+            raise ValueError(f"run {row['run']} ({row['name']}) is neither arm: its config {run.config}")
         figures = commands[row["run"]]
-        rows.append({**{name: row[name] for name in ("target", "seed", *COUNTS, "run", "name")}, "arm": arm,
+        rows.append({**{key: row[key] for key in ("target", "seed", *COUNTS, "run", "name")}, "arm": name,
                      "method": run.method, "status": run.status.value,
-                     **{name: f"{figures[name]:.3f}" for name in FIGURES}})
+                     **{key: f"{figures[key]:.3f}" for key in FIGURES}, **more.get(cast(int, row["run"]), {})})
     return rows
 
 
@@ -83,7 +92,7 @@ def decide(rows: list[dict[str, Any]]) -> Decision:
     # Each criterion with whether the runs it reads have all finished: its object's four for a sum, the seed's
     # two for a per-seed comparison.
     def seed_final(seed: int) -> bool:
-        return all(_finished(rows, "fridge", arm, seed) for arm in ("current", "previous"))
+        return all(run_finished(rows, "fridge", arm, seed) for arm in ("current", "previous"))
 
     judged = [
         ((f"a: at least {FRIDGE_MARGIN} more successes", "fridge", successes("fridge", "current"),
@@ -102,7 +111,7 @@ def decide(rows: list[dict[str, Any]]) -> Decision:
     return conclude(criteria, missing, totals, "previous", final)
 
 
-def _finished(rows: list[dict[str, Any]], target: str, arm: str, seed: int) -> bool:
+def run_finished(rows: list[dict[str, Any]], target: str, arm: str, seed: int) -> bool:
     """True when the rows hold (target, arm, seed)'s run, alan's, finished with all its explored trajectories."""
     return any(row["target"] == target and row["arm"] == arm and int(row["seed"]) == seed and row["method"] == "alan"
                and row["status"] == "finished" and int(row["explored"]) == EXPLORED for row in rows)
