@@ -87,7 +87,8 @@ def measure_storage(
 
     store_append_ms: median append of one trajectory (20 steps of 128^2 kitchen frames unless
     ``frames`` is given), store_append_cpu_ms: its CPU time; frame_read_ms: median ``frame_png``; sample_ms: median batch of 16 x 10
-    steps (fewer for shorter frames) from the warm cache; list_10k_ms: median listing of
+    steps (fewer for shorter frames) from the warm cache, sample_recent_ms: the same with a quarter of it from the
+    10 newest trajectories (``core.explore.trainer.replay_batch``); list_10k_ms: median listing of
     ``list_count`` trajectories' metadata as summary rows (list_10k_objects_ms: as ORM objects);
     bytes_per_trajectory: growth of the database (SQLite: its file; PostgreSQL: ``pg_database_size``) per
     appended trajectory; label_write_ms, label_writes_per_s, label_group_writes_per_s: see ``measure_labels``.
@@ -142,6 +143,12 @@ def _measure_storage(url: str, frames: np.ndarray | None, list_count: int, appen
     window = min(10, len(frames) - 1)
     store.sample(run.id, 16, window, rng)
     sample_ms = _median_ms(lambda: store.sample(run.id, 16, window, rng), 10)
+    # A quarter of the batch from the 10 newest (schedule.recent_fraction, docs/science.md §33): one more query.
+    from core.explore.presets import ScheduleConfig
+    from core.explore.trainer import replay_batch
+
+    mixed = ScheduleConfig(batch_size=16, batch_length=window, recent_fraction=0.25, recent_trajectories=10)
+    sample_recent_ms = _median_ms(lambda: replay_batch(store, run.id, mixed, rng), 10)
 
     with sessions() as session:
         rows = [
@@ -179,6 +186,7 @@ def _measure_storage(url: str, frames: np.ndarray | None, list_count: int, appen
         "store_append_cpu_ms": append_cpu_ms,
         "frame_read_ms": frame_ms,
         "sample_ms": sample_ms,
+        "sample_recent_ms": sample_recent_ms,
         "list_10k_ms": list_ms,
         "list_10k_objects_ms": list_objects_ms,
         "bytes_per_trajectory": bytes_per_trajectory,

@@ -4,7 +4,17 @@ import csv
 
 import pytest
 
-from benchmarks.replay_decision import COLUMNS, EXPLORED, RUN_COLUMNS, SEEDS, TARGETS, arm_of, decide, main, store_rows
+from benchmarks.replay_decision import (
+    COLUMNS,
+    EXPLORED,
+    RUN_COLUMNS,
+    SEEDS,
+    TARGETS,
+    arm_of,
+    decide,
+    main,
+    store_rows,
+)
 from core.explore import ExploreConfig
 
 

@@ -17,6 +17,7 @@ def test_measure_storage_reports_every_figure(tmp_path, rng, db_url):
         "store_append_cpu_ms",
         "frame_read_ms",
         "sample_ms",
+        "sample_recent_ms",
         "list_10k_ms",
         "list_10k_objects_ms",
         "bytes_per_trajectory",
