@@ -42,14 +42,14 @@ MOVED_BLOCKS = Path("docs/results/exploration_moved_blocks.csv")
 BLOCK = 25
 
 
-_LOG_EVENT = re.compile(r"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ) (start|exit)\b")
+LOG_EVENT = re.compile(r"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ) (start|exit)\b")
 
 
 def sessions(log: str) -> list[tuple[datetime, datetime | None, bool]]:
     """Each session of a cell's log: (its start, where it ended, whether it was killed). A clean session ends at
     its ``exit`` line; a killed one (no ``exit`` before the next ``start``, or none at all) at the next
     session's start, or None when none followed."""
-    events = [(datetime.strptime(stamp, "%Y-%m-%dT%H:%M:%SZ"), kind) for stamp, kind in _LOG_EVENT.findall(log)]
+    events = [(datetime.strptime(stamp, "%Y-%m-%dT%H:%M:%SZ"), kind) for stamp, kind in LOG_EVENT.findall(log)]
     found = []
     for position, (stamp, kind) in enumerate(events):
         if kind != "start":
