@@ -16,24 +16,13 @@ from benchmarks.replay_decision import (
     store_rows,
 )
 from core.explore import ExploreConfig
-
-
-def _row(target, arm, seed, successes=0, status="finished", explored=EXPLORED):
-    return {"target": target, "arm": arm, "seed": seed, "method": "alan", "status": status, "explored": explored,
-            "successes": successes, "touched": 50, "pinched": 10, "moved": 40, "translation_mean": "0.5",
-            "saturated": "0.3", "lag1": "0.2", "ratio": "1.5", "pearson": "0.3", "run": 1, "name": ""}
+from tests.benchmarks.decision_rows import grid
 
 
 def _grid(**changes):
     """Both arms, three targets, both seeds; recent succeeds once more per seed unless ``changes`` say otherwise
     (``changes["fridge_recent_10"] = {...}``)."""
-    rows = []
-    for target in TARGETS:
-        for arm in ("current", "recent"):
-            for seed in SEEDS:
-                base = {"successes": 2 if arm == "recent" else 1}
-                rows.append(_row(target, arm, seed, **{**base, **changes.get(f"{target}_{arm}_{seed}", {})}))
-    return rows
+    return grid("recent", TARGETS, SEEDS, EXPLORED, **changes)
 
 
 def test_the_arms_come_from_the_saved_schedule_and_planner():
