@@ -55,11 +55,15 @@ def arm_of(config: dict[str, Any]) -> str | None:
     return None
 
 
+def _cell(value: object) -> str:
+    number = cast(float, value)
+    return "" if math.isnan(number) else f"{number:.3f}"
+
+
 def _bias(engine: sa.Engine) -> dict[int, dict[str, str]]:
-    rows = prediction_rows(engine, finished_only=False)
-    return {cast(int, row["run"]): {name: "" if math.isnan(value) else f"{value:.3f}"
-                                    for name, value in ((name, cast(float, row[name])) for name in BIAS)}
-            for row in rows}
+    """Run id -> its predicted ÷ realised change and their Pearson correlation, as CSV cells."""
+    return {cast(int, row["run"]): {name: _cell(row[name]) for name in BIAS}
+            for row in prediction_rows(engine, finished_only=False)}
 
 
 def store_rows(engine: sa.Engine) -> list[dict[str, Any]]:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -98,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = [folder_row(folder, live) for folder in args.folders]
     widths = {name: max(len(name), *(len(str(row[name])) for row in rows)) for name in COLUMNS}
     for values in [dict(zip(COLUMNS, COLUMNS, strict=True)), *rows]:
-        print("  ".join(str(values[name]).ljust(widths[name]) for name in COLUMNS).rstrip(), file=sys.stdout)
+        print("  ".join(str(values[name]).ljust(widths[name]) for name in COLUMNS).rstrip())
     return 0
 
 
