@@ -2,12 +2,14 @@
 ``alan reproduce --results`` into the cell's ``exploration.csv``, into ``docs/results/exploration.csv``; the
 dense figures of its store's finished runs (``benchmarks.dense_figures``) into ``docs/results/exploration_dense.csv``;
 and what moved in them (``benchmarks.what_moved``), per run into ``docs/results/exploration_moved.csv`` and per
-25 explored trajectories into ``docs/results/exploration_moved_blocks.csv``. A session keeps only what is
-committed, so these files, not the stores, are what later analyses read.
+25 explored trajectories into ``docs/results/exploration_moved_blocks.csv``; and a cell's goal trials (its
+``goals.csv``, written by ``alan reproduce --goal-results`` once its run has reached its object's goal:
+``benchmarks/waves/goal_cell.sh``) into ``docs/results/goals.csv``. A session keeps only what is committed, so these
+files, not the stores, are what later analyses read.
 
 The files are keyed by (kitchen, target, method, seed, preset), the blocks also by their first trajectory: a
 cell replaces its own rows and every other row is kept. A cell that has not finished (no row yet) is named and
-skipped, so nothing unfinished is counted.
+skipped, so nothing unfinished is counted; likewise a goal row whose trials the cell's store does not hold.
 
 A cell's ``wall_s`` is what ``alan reproduce`` measured, unless one of its sessions was killed (its log has a
 ``start`` line and no ``exit`` before the next ``start``): code before ``3df574b`` then counted nothing of that
@@ -16,6 +18,7 @@ the same way for both: each clean session from its ``start`` to its ``exit`` lin
 ``start`` to the last trajectory it stored (a lower bound: the work of a trajectory cut short is not counted).
 
     python -m benchmarks.merge_cells data/grid9a/*/
+    python -m benchmarks.merge_cells data/goals14/*/      # goal cells: their goals.csv only
 """
 
 from __future__ import annotations
@@ -32,13 +35,14 @@ from benchmarks.dense_figures import COLUMNS as DENSE_COLUMNS
 from benchmarks.dense_figures import dense_rows
 from benchmarks.what_moved import COLUMNS as MOVED_COLUMNS
 from benchmarks.what_moved import moved_rows, read_stores
-from core.reproduce.report import ROW_KEY, merge_results, merge_rows
-from core.reproduce.summary import read_results
+from core.reproduce.report import ROW_KEY, GoalResult, merge_goal_results, merge_results, merge_rows
+from core.reproduce.summary import read_goal_results, read_results
 
 RESULTS = Path("docs/results/exploration.csv")
 DENSE = Path("docs/results/exploration_dense.csv")
 MOVED = Path("docs/results/exploration_moved.csv")
 MOVED_BLOCKS = Path("docs/results/exploration_moved_blocks.csv")
+GOALS = Path("docs/results/goals.csv")
 BLOCK = 25
 
 
@@ -126,6 +130,35 @@ def merge_cells(cells: list[Path], results: Path = RESULTS, dense: Path = DENSE,
     return finished, skipped
 
 
+def stored_trials(cell: Path) -> int:
+    """Goal trials in the cell's store that have a verdict (the oracle's or an operator's)."""
+    engine = sa.create_engine(f"sqlite:///file:{cell / 'alan.db'}?mode=ro&uri=true")
+    try:
+        with engine.connect() as connection:
+            return int(connection.execute(sa.text(
+                "SELECT count(*) FROM goal_trials WHERE oracle_success IS NOT NULL OR human_success IS NOT NULL"
+            )).scalar_one())
+    finally:
+        engine.dispose()
+
+
+def merge_goal_cells(cells: list[Path], goals: Path = GOALS) -> list[Path]:
+    """Merge each cell's ``goals.csv`` into ``goals``; returns the cells merged. A row must be backed by the cell's
+    store (at least its trials judged there; SystemExit otherwise, before anything is written)."""
+    found = [cell for cell in cells if (cell / "goals.csv").is_file()]
+    rows: list[GoalResult] = []
+    for cell in found:
+        cell_rows = read_goal_results(cell / "goals.csv")
+        trials = stored_trials(cell)
+        if sum(row.trials for row in cell_rows) > trials:
+            raise SystemExit(f"{cell}: goals.csv counts {sum(row.trials for row in cell_rows)} trials, "
+                             f"its store holds {trials} judged")
+        rows += cell_rows
+    if rows:
+        merge_goal_results(goals, rows)
+    return found
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("cells", type=Path, nargs="+", help="cell folders (data/WAVE/TARGET-METHOD-SEED)")
@@ -134,12 +167,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--moved", type=Path, default=MOVED, help=f"what moved, per run (default {MOVED})")
     parser.add_argument("--moved-blocks", type=Path, default=MOVED_BLOCKS,
                         help=f"what moved, per {BLOCK} explored trajectories (default {MOVED_BLOCKS})")
+    parser.add_argument("--goals", type=Path, default=GOALS, help=f"the goal results file (default {GOALS})")
     args = parser.parse_args(argv)
     merged, skipped = merge_cells(args.cells, args.results, args.dense, args.moved, args.moved_blocks)
+    reached = merge_goal_cells(args.cells, args.goals)
     for cell in merged:
         print(f"merged {cell}")
+    for cell in reached:
+        print(f"merged the goal trials of {cell}")
     for cell in skipped:
-        print(f"not finished, skipped: {cell}")
+        if cell not in reached:
+            print(f"not finished, skipped: {cell}")
     return 0
 
 

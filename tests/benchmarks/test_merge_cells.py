@@ -106,3 +106,34 @@ def test_a_cell_with_a_killed_session_takes_its_wall_time_from_its_log_and_store
     assert _rows(results)[0]["wall_s"] == "12"
     (cell / "log").unlink()
     assert logged_wall_s(cell) is None
+
+
+def test_a_goal_cells_trials_join_the_goal_results_only_when_its_store_holds_them(explored_run, tmp_path, capsys):
+    from core.reproduce.report import GoalResult, merge_goal_results
+    from storage import crud
+    from storage.db import make_engine, session_factory
+
+    _, run_id, _ = explored_run
+    goals = tmp_path / "goals.csv"
+    merge_goal_results(goals, [GoalResult("kitchen2", "fridge", "lexa", 1, "paper", 10, 4)])
+    cell = _cell(explored_run, tmp_path / "goals14", "cabinet-alan-0", row=False)  # a copy: no exploration row
+    merge_goal_results(cell / "goals.csv", [GoalResult("kitchen1", "cabinet", "alan", 0, "smoke", 3, 1)])
+    engine = make_engine(f"sqlite:///{cell / 'alan.db'}")
+    sessions = session_factory(engine)
+    with sessions() as session:
+        goal = crud.create_goal(session, kitchen="kitchen1", target="cabinet", source="captured", image_png=b"png")
+        for trial, success in enumerate((True, False)):  # two of the row's three trials
+            crud.add_goal_trial(session, goal_id=goal.id, run_id=run_id, trial=trial, oracle_success=success)
+    with pytest.raises(SystemExit, match="counts 3 trials, its store holds 2 judged"):
+        main([str(cell), "--goals", str(goals), "--results", str(tmp_path / "exploration.csv")])
+    assert [row["method"] for row in _rows(goals)] == ["lexa"], "nothing written"
+    with sessions() as session:
+        crud.add_goal_trial(session, goal_id=goal.id, run_id=run_id, trial=2, oracle_success=False)
+    engine.dispose()
+    assert main([str(cell), "--goals", str(goals), "--results", str(tmp_path / "exploration.csv")]) == 0
+    out = capsys.readouterr().out
+    assert f"merged the goal trials of {cell}" in out and "not finished" not in out
+    rows = {(row["target"], row["method"]): row for row in _rows(goals)}
+    assert (rows["cabinet", "alan"]["trials"], rows["cabinet", "alan"]["successes"]) == ("3", "1")
+    assert rows["fridge", "lexa"]["successes"] == "4", "the other rows are kept"
+    assert not (tmp_path / "exploration.csv").exists(), "a goal cell adds no exploration row"
