@@ -25,23 +25,30 @@ def capture_goal(kitchen: str, target: str, image_size: int = 128, seed: int = 0
                  settle_steps: int = 5, reset_mode: str = "prior", name: str = "") -> Capture:
     """Run ``core.kitchen.experts.expert_policy`` from a reset until the oracle reports success for
     ``target``, keep going ``settle_steps`` more (a door opens further, a knife rises higher) while the
-    success holds, and return the policy camera's last frame and the object state there.
+    success holds, and return the policy camera's frame and the object state at the last step where it held.
+
+    "Holds" is the oracle's verdict on the state of that step against the reset's (``core.kitchen.oracle.judge``),
+    not the episode's event, which stays set once reached: the fridge's expert swings the door past 0.35 rad and
+    back to 0.21 within a few steps, and a goal captured after the swing back showed a door the oracle calls
+    closed (docs/science.md §34). The returned goal always shows the event against the reset's state.
 
     Raises RuntimeError when the expert does not reach the goal within ``max_steps``.
     """
     from core.kitchen import AlanKitchenEnv
     from core.kitchen.experts import expert_policy
+    from core.kitchen.oracle import judge
 
     env = AlanKitchenEnv(kitchen=kitchen, target=target, image_size=image_size, episode_length=max_steps,
                          reset_mode=reset_mode)
     try:
         observation, info = env.reset(seed=seed)
+        start = np.asarray(info["object_state"]).copy()
         policy = expert_policy(env)
         best: tuple[np.ndarray, dict, np.ndarray, int] | None = None
         settled = 0
         for step in range(1, max_steps + 1):
             observation, _, _, truncated, info = env.step(policy(observation, info))
-            if info["events"]["success"]:
+            if judge(target, start, info["object_state"])["success"]:
                 best = (observation.copy(), info, env.get_state(), step)
                 settled += 1
                 if settled > settle_steps:
@@ -53,10 +60,11 @@ def capture_goal(kitchen: str, target: str, image_size: int = 128, seed: int = 0
         if best is None:
             raise RuntimeError(f"the {target} expert did not reach the goal in {max_steps} steps (seed {seed})")
         image, info, sim_state, steps = best
-        goal = GoalSpec(image=image, kitchen=kitchen, target=target, source="captured",
-                        object_state=np.asarray(info["object_state"], dtype=np.float32).copy(),
+        object_state = np.asarray(info["object_state"], dtype=np.float32).copy()
+        verdict = judge(target, start, object_state)  # as stored: reaching judges trials against this
+        assert verdict["success"], (target, seed, steps, verdict)
+        goal = GoalSpec(image=image, kitchen=kitchen, target=target, source="captured", object_state=object_state,
                         name=name or f"{target} (captured)")
-        return Capture(goal=goal, sim_state=np.asarray(sim_state).copy(), steps=steps,
-                       event=info["events"]["event"])
+        return Capture(goal=goal, sim_state=np.asarray(sim_state).copy(), steps=steps, event=verdict["event"])
     finally:
         env.close()
