@@ -12,13 +12,15 @@
 # The copy is $LAB/data/$GOAL_WAVE/TARGET-METHOD-SEED (GOAL_WAVE default goals14). phi (the `tcn` goal features,
 # trained once per kitchen on random play that no run made) is cached per store: a copy without one takes the cache
 # of another copy of the same wave, which the lab loads only if its provenance (data, settings) is the one it would
-# train, and retrains otherwise. GRID_TREE (the checkout the source cell ran, default /work/wt/grid7s), LAB and
-# ALAN_NICE as in cell.sh.
+# train, and retrains otherwise. GRID_TREE: the source cell's checkout with the goal-capture fix of `b88fc80`
+# (default /work/wt/grid7g, from `bash benchmarks/waves/frozen_tree.sh /work/wt/grid7g b88fc80`: grid7s's code
+# but for core/goals/capture.py, which exploration never runs); LAB and ALAN_NICE as in cell.sh.
 set -euo pipefail
 if [ $# -ne 1 ]; then
   echo "usage: $0 CELL_FOLDER (data/WAVE/TARGET-METHOD-SEED, finished)" >&2
   exit 2
 fi
+GRID_TREE=${GRID_TREE:-/work/wt/grid7g}
 source "$(dirname "$0")/session.sh"
 src=$(cd "$1" && pwd)
 name=$(basename "$src")
