@@ -65,6 +65,6 @@ def capture_goal(kitchen: str, target: str, image_size: int = 128, seed: int = 0
         assert verdict["success"], (target, seed, steps, verdict)
         goal = GoalSpec(image=image, kitchen=kitchen, target=target, source="captured", object_state=object_state,
                         name=name or f"{target} (captured)")
-        return Capture(goal=goal, sim_state=np.asarray(sim_state).copy(), steps=steps, event=verdict["event"])
+        return Capture(goal=goal, sim_state=np.asarray(sim_state).copy(), steps=steps, event=str(verdict["event"]))
     finally:
         env.close()

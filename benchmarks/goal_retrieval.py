@@ -1,0 +1,117 @@
+"""Does goal reaching's kNN retrieve what the run found? For a store whose run has reached a captured goal (a goal
+cell of ``benchmarks/waves/goal_cell.sh``, or any lab store), rank the run's trajectories for the goal as
+``core.goals.reach.retrieve_for_goal`` does (each trajectory's nearest frame to the goal in the feature space phi,
+Eq. gc-policy), once per feature space asked for, and say where the trajectories the oracle judged successes rank,
+and how far the object moved in the top two (the ones reaching executes).
+
+    python -m benchmarks.goal_retrieval --data data/goals14/fridge-lexa-0 --features tcn pixels [--json]
+
+The store is opened read-only and nothing is trained except what ``fit`` does for a feature space (``tcn`` loads
+the kitchen's cache from the store's folder, or trains it there; ``pixels`` needs nothing). One row per (run, goal,
+features): trajectories searched, successes among them, the best rank of a success (1 = retrieved first) and every
+success's rank, the top two's stored index, oracle success, matched step and the target's largest displacement
+(door angle or slide in its own unit, the knife's rise in metres, from the stored object states).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+COLUMNS = ("run", "goal", "target", "method", "seed", "features", "searched", "successes", "best_success_rank",
+           "success_ranks", "top1", "top2")
+
+
+def displacement(target: str, object_state: np.ndarray) -> float:
+    """The target's largest move from the trajectory's first state: a door's angle or the shelf's slide, the knife's,
+    pan's or pot's rise (their own first coordinate for doors, the height for the rest)."""
+    from core.kitchen.oracle import _target_slice
+
+    states = np.stack([_target_slice(target, np.asarray(state)) for state in object_state])
+    column = 0 if target in ("cabinet", "fridge", "shelf") else 2
+    return float(np.max(np.abs(states[:, column] - states[0, column])))
+
+
+def describe(target: str, entry: tuple[int, Any], step: int) -> str:
+    """A retrieved trajectory as the rows show it: its stored index, oracle verdict, matched step and how far the
+    target moved in it."""
+    index, trajectory = entry
+    return (f"{index} ({'success' if trajectory.success else 'no success'}, step {step}, moved "
+            f"{displacement(target, trajectory.object_state):.3f})")
+
+
+def retrieval_rows(data_dir: Path, features: list[str], device: str = "cpu") -> list[dict[str, Any]]:
+    """One row per (run with goal trials, its goal, feature space) of the store in ``data_dir``."""
+    import sqlalchemy as sa
+
+    from core.goals import load_run_context
+    from core.goals.extractor import ExtractorContext
+    from core.goals.features import make_extractor
+    from core.goals.knn import rank_trajectories
+    from server.services.reach import goal_spec_from_row
+    from storage import crud
+    from storage.db import make_engine, session_factory
+    from storage.store import TrajectoryStore
+
+    engine = make_engine(f"sqlite:///file:{data_dir / 'alan.db'}?mode=ro&uri=true", autocheckpoint=False)
+    rows: list[dict[str, Any]] = []
+    try:
+        with engine.connect() as connection:
+            pairs = connection.execute(sa.text("SELECT DISTINCT run_id, goal_id FROM goal_trials ORDER BY run_id, goal_id")
+                                       ).all()
+        store = TrajectoryStore(engine)
+        sessions = session_factory(engine, read_only=True)
+        for run_id, goal_id in pairs:
+            run = load_run_context(run_id, store, data_dir=data_dir, device=device)
+            with sessions() as session:
+                goal_row = crud.get_goal(session, goal_id)
+                assert goal_row is not None, goal_id
+                goal = goal_spec_from_row(goal_row, run.trajectories[0][1].frames.shape[1])
+            frames = [trajectory.frames for _, trajectory in run.trajectories]
+            successes = [bool(trajectory.success) for _, trajectory in run.trajectories]
+            for name in features:
+                context = ExtractorContext(kitchen=run.kitchen, data_dir=data_dir, device=run.world_model.device,
+                                           world_model=run.world_model)
+                extractor = make_extractor(name, context)
+                extractor.fit(frames)
+                ranked = rank_trajectories(extractor.embed(goal.image[None])[0], [extractor.embed(f) for f in frames])
+                ranks = [rank + 1 for rank, match in enumerate(ranked) if successes[match.trajectory]]
+                tops = [describe(run.target, run.trajectories[match.trajectory], match.step) for match in ranked[:2]]
+                rows.append({"run": run_id, "goal": goal_id, "target": run.target, "method": run.method,
+                             "seed": run.seed, "features": name, "searched": len(ranked), "successes": len(ranks),
+                             "best_success_rank": ranks[0] if ranks else "",
+                             "success_ranks": " ".join(map(str, ranks)), "top1": tops[0],
+                             "top2": tops[1] if len(tops) > 1 else ""})
+    finally:
+        engine.dispose()
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--data", type=Path, required=True, help="a store folder (alan.db, runs/, features/)")
+    parser.add_argument("--features", nargs="+", default=["tcn"], help="feature spaces phi (default tcn)")
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--json", action="store_true", help="one JSON object per row instead of a CSV")
+    args = parser.parse_args(argv)
+    if not (args.data / "alan.db").is_file():
+        raise SystemExit(f"no store at {args.data / 'alan.db'}")
+    rows = retrieval_rows(args.data, args.features, args.device)
+    if args.json:
+        for row in rows:
+            print(json.dumps(row))
+        return 0
+    writer = csv.DictWriter(sys.stdout, fieldnames=COLUMNS)
+    writer.writeheader()
+    writer.writerows(rows)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
