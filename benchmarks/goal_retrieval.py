@@ -5,6 +5,11 @@ Eq. gc-policy), once per feature space asked for, and say where the trajectories
 and how far the object moved in the top two (the ones reaching executes).
 
     python -m benchmarks.goal_retrieval --data data/goals14/fridge-lexa-0 --features tcn pixels [--json]
+    python -m benchmarks.goal_retrieval --data data/dev11/fridge-10-current --capture --features tcn pixels
+
+With ``--capture`` the goal is captured now, in memory, as ``alan reproduce`` captures it (the scripted expert, the
+first reset seed of 0-2 that reaches it, at the run's image size), and every run of the store is ranked for it: so a
+store that never reached a goal (a development run) can be probed without writing to it.
 
 The store is opened read-only and nothing is trained except what ``fit`` does for a feature space (``tcn`` loads
 the kitchen's cache from the store's folder, or trains it there; ``pixels`` needs nothing). One row per (run, goal,
@@ -46,8 +51,24 @@ def describe(target: str, entry: tuple[int, Any], step: int) -> str:
             f"{displacement(target, trajectory.object_state):.3f})")
 
 
-def retrieval_rows(data_dir: Path, features: list[str], device: str = "cpu") -> list[dict[str, Any]]:
-    """One row per (run with goal trials, its goal, feature space) of the store in ``data_dir``."""
+def captured_goal(kitchen: str, target: str, image_size: int) -> Any:
+    """The goal ``alan reproduce`` would capture for ``target`` (the first reset seed of 0-2 whose expert reaches
+    it), as a GoalSpec, stored nowhere."""
+    from core.goals import capture_goal
+
+    failures = []
+    for seed in range(3):
+        try:
+            return capture_goal(kitchen, target, image_size=image_size, seed=seed).goal
+        except RuntimeError as error:
+            failures.append(str(error))
+    raise SystemExit(f"no goal for {target}: {'; '.join(failures)}")
+
+
+def retrieval_rows(data_dir: Path, features: list[str], device: str = "cpu", capture: bool = False
+                   ) -> list[dict[str, Any]]:
+    """One row per (run with goal trials, its goal, feature space) of the store in ``data_dir``; with ``capture``,
+    per (run, feature space) for a goal captured now (goal column "captured")."""
     import sqlalchemy as sa
 
     from core.goals import load_run_context
@@ -63,16 +84,21 @@ def retrieval_rows(data_dir: Path, features: list[str], device: str = "cpu") -> 
     rows: list[dict[str, Any]] = []
     try:
         with engine.connect() as connection:
-            pairs = connection.execute(sa.text("SELECT DISTINCT run_id, goal_id FROM goal_trials ORDER BY run_id, goal_id")
-                                       ).all()
+            pairs = (connection.execute(sa.text("SELECT id, NULL FROM runs ORDER BY id")).all() if capture else
+                     connection.execute(sa.text("SELECT DISTINCT run_id, goal_id FROM goal_trials ORDER BY run_id, "
+                                                "goal_id")).all())
         store = TrajectoryStore(engine)
         sessions = session_factory(engine, read_only=True)
         for run_id, goal_id in pairs:
             run = load_run_context(run_id, store, data_dir=data_dir, device=device)
-            with sessions() as session:
-                goal_row = crud.get_goal(session, goal_id)
-                assert goal_row is not None, goal_id
-                goal = goal_spec_from_row(goal_row, run.trajectories[0][1].frames.shape[1])
+            size = run.trajectories[0][1].frames.shape[1]
+            if capture:
+                goal = captured_goal(run.kitchen, run.target, size)
+            else:
+                with sessions() as session:
+                    goal_row = crud.get_goal(session, goal_id)
+                    assert goal_row is not None, goal_id
+                    goal = goal_spec_from_row(goal_row, size)
             frames = [trajectory.frames for _, trajectory in run.trajectories]
             successes = [bool(trajectory.success) for _, trajectory in run.trajectories]
             for name in features:
@@ -83,7 +109,7 @@ def retrieval_rows(data_dir: Path, features: list[str], device: str = "cpu") -> 
                 ranked = rank_trajectories(extractor.embed(goal.image[None])[0], [extractor.embed(f) for f in frames])
                 ranks = [rank + 1 for rank, match in enumerate(ranked) if successes[match.trajectory]]
                 tops = [describe(run.target, run.trajectories[match.trajectory], match.step) for match in ranked[:2]]
-                rows.append({"run": run_id, "goal": goal_id, "target": run.target, "method": run.method,
+                rows.append({"run": run_id, "goal": "captured" if capture else goal_id, "target": run.target, "method": run.method,
                              "seed": run.seed, "features": name, "searched": len(ranked), "successes": len(ranks),
                              "best_success_rank": ranks[0] if ranks else "",
                              "success_ranks": " ".join(map(str, ranks)), "top1": tops[0],
@@ -97,12 +123,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--data", type=Path, required=True, help="a store folder (alan.db, runs/, features/)")
     parser.add_argument("--features", nargs="+", default=["tcn"], help="feature spaces phi (default tcn)")
+    parser.add_argument("--capture", action="store_true",
+                        help="capture the run's goal now (in memory) and rank every run of the store for it")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--json", action="store_true", help="one JSON object per row instead of a CSV")
     args = parser.parse_args(argv)
     if not (args.data / "alan.db").is_file():
         raise SystemExit(f"no store at {args.data / 'alan.db'}")
-    rows = retrieval_rows(args.data, args.features, args.device)
+    rows = retrieval_rows(args.data, args.features, args.device, capture=args.capture)
     if args.json:
         for row in rows:
             print(json.dumps(row))

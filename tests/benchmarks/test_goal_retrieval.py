@@ -44,3 +44,18 @@ def test_a_goal_taken_from_a_stored_frame_retrieves_that_trajectory_first(explor
     assert main(["--data", str(data_dir), "--features", "pixels"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("run,goal,target") and len(lines) == 2
+
+
+def test_capture_probes_a_store_that_never_reached_a_goal_without_writing_to_it(explored_run, tmp_path):
+    source, run_id, _ = explored_run
+    data_dir = tmp_path / "dev"
+    shutil.copytree(source, data_dir)
+    before = (data_dir / "alan.db").read_bytes()
+    (row,) = retrieval_rows(data_dir, ["pixels"], capture=True)
+    assert (row["run"], row["goal"], row["target"], row["features"]) == (run_id, "captured", "cabinet", "pixels")
+    assert row["searched"] >= 1 and row["top1"]
+    engine = sa.create_engine(f"sqlite:///file:{data_dir / 'alan.db'}?mode=ro&uri=true")
+    with engine.connect() as connection:
+        assert connection.execute(sa.text("SELECT count(*) FROM goals")).scalar() == 0
+    engine.dispose()
+    assert (data_dir / "alan.db").read_bytes() == before, "the store is only read"
