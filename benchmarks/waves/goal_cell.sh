@@ -9,6 +9,10 @@
 #
 #   nohup bash benchmarks/waves/goal_cell.sh data/grid10/fridge-alan-0 &
 #
+# GOAL_FEATURES (default tcn, the cells' own): another goal feature space phi (pixels, world_model; docs/science.md
+# §35). A reproduction's manifest is keyed by its preset, trajectory count and phi, and phi concerns reaching only,
+# so the copy's manifest takes the new phi before its reproduce runs with --features; its exploration stays finished.
+#
 # The copy is $LAB/data/$GOAL_WAVE/TARGET-METHOD-SEED (GOAL_WAVE default goals14). phi (the `tcn` goal features,
 # trained once per kitchen on random play that no run made) is cached per store: a copy without one takes the cache
 # of another copy of the same wave, which the lab loads only if its provenance (data, settings) is the one it would
@@ -51,10 +55,16 @@ EOF
   rm -rf "$dir/runs" "$dir/out"
   cp -r "$src/runs" "$dir/runs"
   mkdir -p "$dir/out"
-  cp "$src/out/manifest.json" "$dir/out/manifest.json"
+  "$LAB/.venv/bin/python" - "$src/out/manifest.json" "$dir/out/manifest.json" "${GOAL_FEATURES:-tcn}" <<'EOF'
+import json, sys
+manifest = json.load(open(sys.argv[1]))
+assert manifest["identity"]["features"] == "tcn", manifest["identity"]
+manifest["identity"]["features"] = sys.argv[3]
+json.dump(manifest, open(sys.argv[2], "w"), indent=2, sort_keys=True)
+EOF
   mv "$dir/alan.db.part" "$dir/alan.db"
 fi
-if [ ! -f "$dir/features/$kitchen.pt" ]; then
+if [ "${GOAL_FEATURES:-tcn}" = tcn ] && [ ! -f "$dir/features/$kitchen.pt" ]; then
   for cache in "$LAB"/data/"${GOAL_WAVE:-goals14}"/*/features/"$kitchen".pt; do
     if [ -f "$cache" ]; then
       mkdir -p "$dir/features"
@@ -68,6 +78,6 @@ cd "$GRID_TREE"
 echo "$(date -u +%FT%TZ) start $(git describe --always --dirty) goals of $src" >> "$dir/log"
 ALAN_DATA=$dir MUJOCO_GL=egl PYOPENGL_PLATFORM=egl ALAN_TORCH_THREADS=1 \
   "$LAB/.venv/bin/python" -m server.cli reproduce --preset paper --out "$dir/out" --targets "$target" \
-  --methods "$method" --first-seed "$seed" --seeds 1 --goal-results "$dir/goals.csv" \
+  --methods "$method" --first-seed "$seed" --seeds 1 --goal-results "$dir/goals.csv" --features "${GOAL_FEATURES:-tcn}" \
   >> "$dir/log" 2>&1 || rc=$?
 echo "$(date -u +%FT%TZ) exit ${rc:-0}" >> "$dir/log"

@@ -151,3 +151,80 @@ def test_queue_refuses_a_bad_slot_count_or_a_missing_file(tmp_path):
     for args in (["0", str(tmp_path)], ["two", str(tmp_path)], ["2", str(tmp_path / "none")]):
         done = subprocess.run(["bash", str(QUEUE), *args], capture_output=True, text=True, timeout=30)
         assert done.returncode == 2 and "usage" in done.stderr
+
+
+GOAL_CELL = SESSION.parent / "goal_cell.sh"
+
+
+def _goal_lab(tmp_path: Path) -> tuple[Path, Path, dict[str, str]]:
+    """A lab with a stand-in python (scripts on stdin go to the real one, `-m server.cli ...` records its
+    arguments) and one finished cell, data/grid10/fridge-lexa-0."""
+    import json
+    import sqlite3
+    import sys
+
+    lab = tmp_path / "lab"
+    python = lab / ".venv" / "bin" / "python"
+    python.parent.mkdir(parents=True)
+    python.write_text(f'#!/usr/bin/env bash\nif [ "$1" = - ]; then exec "{sys.executable}" "$@"; fi\n'
+                      'printf "%s\\n" "$@" > "$ALAN_DATA/args"\n')
+    python.chmod(0o755)
+    cell = lab / "data" / "grid10" / "fridge-lexa-0"
+    (cell / "runs" / "1").mkdir(parents=True)
+    (cell / "runs" / "1" / "checkpoint.pt").write_bytes(b"weights")
+    with sqlite3.connect(cell / "alan.db") as db:
+        db.execute("CREATE TABLE runs (id INTEGER PRIMARY KEY, name TEXT)")
+        db.execute("INSERT INTO runs VALUES (1, 'reproduce fridge/lexa/seed0')")
+    (cell / "exploration.csv").write_text("kitchen,target\n")
+    (cell / "out").mkdir()
+    (cell / "out" / "manifest.json").write_text(json.dumps(
+        {"goals": {}, "identity": {"features": "tcn", "preset": "paper", "trajectories": None},
+         "runs": {"fridge/lexa/seed0": {"explored": True, "reached": False, "run_id": 1, "wall_s": 1.0}}}))
+    tree = lab / "tree"
+    tree.mkdir()
+    env = {**os.environ, "LAB": str(lab), "GRID_TREE": str(tree), "ALAN_CELL_SESSION": "1"}
+    return lab, cell, env
+
+
+def test_a_goal_cell_copies_a_finished_cell_and_reaches_with_the_phi_it_is_given(tmp_path):
+    import json
+    import sqlite3
+
+    lab, cell, env = _goal_lab(tmp_path)
+    other = lab / "data" / "goals14" / "fridge-alan-0" / "features"
+    other.mkdir(parents=True)
+    (other / "kitchen2.pt").write_bytes(b"phi")
+    done = subprocess.run(["setsid", "bash", str(GOAL_CELL), str(cell)], capture_output=True, text=True,
+                          timeout=60, env=env)
+    assert done.returncode == 0, done.stderr
+    copy = lab / "data" / "goals14" / "fridge-lexa-0"
+    with sqlite3.connect(copy / "alan.db") as db:
+        assert db.execute("SELECT name FROM runs").fetchall() == [("reproduce fridge/lexa/seed0",)]
+    assert (copy / "runs" / "1" / "checkpoint.pt").read_bytes() == b"weights"
+    assert (copy / "features" / "kitchen2.pt").read_bytes() == b"phi", "tcn's cache from another copy"
+    args = (copy / "args").read_text().split()
+    assert args[:3] == ["-m", "server.cli", "reproduce"] and "--no-reach" not in args
+    assert args[args.index("--goal-results") + 1] == str(copy / "goals.csv")
+    assert args[args.index("--features") + 1] == "tcn" and args[args.index("--first-seed") + 1] == "0"
+    assert (copy / "log").read_text().rstrip().endswith(" exit 0")
+    assert json.loads((cell / "out" / "manifest.json").read_text())["identity"]["features"] == "tcn", "source kept"
+
+    # Another phi: a wave of its own, its manifest keyed by that phi, no tcn cache copied.
+    env = {**env, "GOAL_FEATURES": "pixels", "GOAL_WAVE": "goals15"}
+    done = subprocess.run(["setsid", "bash", str(GOAL_CELL), str(cell)], capture_output=True, text=True,
+                          timeout=60, env=env)
+    assert done.returncode == 0, done.stderr
+    copy = lab / "data" / "goals15" / "fridge-lexa-0"
+    manifest = json.loads((copy / "out" / "manifest.json").read_text())
+    assert manifest["identity"]["features"] == "pixels" and manifest["runs"]["fridge/lexa/seed0"]["explored"]
+    args = (copy / "args").read_text().split()
+    assert args[args.index("--features") + 1] == "pixels" and not (copy / "features").exists()
+
+
+def test_a_goal_cell_refuses_a_cell_that_has_not_finished(tmp_path):
+    lab, cell, env = _goal_lab(tmp_path)
+    (cell / "exploration.csv").unlink()
+    done = subprocess.run(["setsid", "bash", str(GOAL_CELL), str(cell)], capture_output=True, text=True,
+                          timeout=60, env=env)
+    assert done.returncode == 2 and "has not finished" in done.stderr
+    assert not (lab / "data" / "goals14" / "fridge-lexa-0").exists()
