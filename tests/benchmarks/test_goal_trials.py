@@ -1,0 +1,56 @@
+"""benchmarks/goal_trials.py: each goal trial beside the trajectory its retrieval started from."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+
+import numpy as np
+import pytest
+
+from benchmarks.goal_trials import COLUMNS, main, trial_rows
+
+
+def test_a_trial_is_read_with_the_exploration_run_its_retrieval_came_from(explored_run, tmp_path, capsys):
+    from storage import crud
+    from storage.db import make_engine, session_factory
+    from storage.store import TrajectoryStore
+
+    source_dir, run_id, _ = explored_run
+    folder = tmp_path / "cell"
+    shutil.copytree(source_dir, folder)
+    engine = make_engine(f"sqlite:///{folder / 'alan.db'}")
+    store = TrajectoryStore(engine)
+    source = store.load(run_id, 1)
+    with session_factory(engine)() as session:
+        goal = crud.create_goal(session, kitchen="kitchen1", target="cabinet", source="captured", image_png=b"png",
+                                object_state=[float(x) for x in source.object_state[-1]])
+        # Reaching stores its trials under a run of its own; the GoalTrial row names the exploration run.
+        reach_run = crud.create_run(session, kitchen="kitchen1", target="cabinet", method="alan", preset="smoke",
+                                    config={}).id
+    from core.kitchen.oracle import _target_slice
+
+    states = np.repeat(np.asarray(source.object_state)[:1], len(source.object_state), axis=0)
+    door = int(_target_slice("cabinet", np.arange(states.shape[1]))[0])
+    states[5:, door] += 0.4  # the cabinet's door opened 0.4 rad in the trial, nothing else moved
+    trial = dataclasses.replace(source, phase="goal", object_state=states, info={"goal": {
+        "goal_id": goal.id, "trial": 0, "rank": 0, "source_index": 1, "matched_step": 7, "knn_distance": 0.125,
+        "features": "pixels", "oracle_success": True}})
+    trajectory_id = store.append(reach_run, 0, trial)
+    with session_factory(engine)() as session:
+        crud.add_goal_trial(session, goal_id=goal.id, run_id=run_id, trial=0, trajectory_id=trajectory_id,
+                            oracle_success=True)
+    engine.dispose()
+
+    (row,) = trial_rows(folder)
+    assert tuple(row) == COLUMNS
+    assert (row["target"], row["method"], row["features"], row["trial"], row["source_index"]) == (
+        "cabinet", "alan", "pixels", 0, 1)
+    assert row["source_success"] is bool(source.success) and row["matched_step"] == 7
+    assert row["moved"] == "0.400" and row["knn_distance"] == "0.1250" and row["success"] is True
+    door_angles = np.asarray(source.object_state)[:, door]
+    assert float(row["source_moved"]) == pytest.approx(float(np.max(np.abs(door_angles - door_angles[0]))), abs=1e-3)
+    assert main([str(folder)]) == 0
+    assert capsys.readouterr().out.splitlines()[0] == ",".join(COLUMNS)
+    with pytest.raises(SystemExit, match="no store"):
+        main([str(tmp_path / "none")])
