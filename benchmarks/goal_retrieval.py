@@ -5,7 +5,8 @@ Eq. gc-policy), once per feature space asked for, and say where the trajectories
 and how far the object moved in the top two (the ones reaching executes).
 
     python -m benchmarks.goal_retrieval --data data/goals14/fridge-lexa-0 --features tcn pixels [--json]
-    python -m benchmarks.goal_retrieval --data data/dev11/fridge-10-current --capture --features tcn pixels
+    python -m benchmarks.goal_retrieval --data data/dev11/fridge-10-current data/dev9/knife-11-current --capture \
+        --features tcn pixels world_model --out docs/results/goal_retrieval_dev.csv
 
 With ``--capture`` the goal is captured now, in memory, as ``alan reproduce`` captures it (the scripted expert, the
 first reset seed of 0-2 that reaches it, at the run's image size), and every run of the store is ranked for it: so a
@@ -15,49 +16,48 @@ The store is opened read-only and nothing is trained except what ``fit`` does fo
 the kitchen's cache from the store's folder, or trains it there; ``pixels`` needs nothing). One row per (run, goal,
 features): trajectories searched, successes among them, the best rank of a success (1 = retrieved first) and every
 success's rank, the top two's stored index, oracle success, matched step and the target's largest displacement
-(door angle or slide in its own unit, the knife's rise in metres, from the stored object states).
+(``core.kitchen.layout.object_motions``, the lab's own ``target_motion``: a door's angle or a panel's travel, a free
+body's displacement in metres).
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-COLUMNS = ("run", "goal", "target", "method", "seed", "features", "searched", "successes", "best_success_rank",
+from benchmarks.what_moved import write_rows, write_table
+
+COLUMNS = ("store", "run", "goal", "target", "method", "seed", "features", "searched", "successes", "best_success_rank",
            "success_ranks", "top1", "top2")
 
 
-def displacement(target: str, object_state: np.ndarray) -> float:
-    """The target's largest move from the trajectory's first state: a door's angle or the shelf's slide, the knife's,
-    pan's or pot's rise (their own first coordinate for doors, the height for the rest)."""
-    from core.kitchen.oracle import _target_slice
+def target_motion(kitchen: str, target: str, object_state: np.ndarray) -> float:
+    """How far the target moved over a trajectory: the lab's ``target_motion`` (``core.kitchen.layout``)."""
+    from core.kitchen.layout import object_motions
 
-    states = np.stack([_target_slice(target, np.asarray(state)) for state in object_state])
-    column = 0 if target in ("cabinet", "fridge", "shelf") else 2
-    return float(np.max(np.abs(states[:, column] - states[0, column])))
+    return object_motions(kitchen, object_state)[target]
 
 
-def describe(target: str, entry: tuple[int, Any], step: int) -> str:
+def describe(kitchen: str, target: str, entry: tuple[int, Any], step: int) -> str:
     """A retrieved trajectory as the rows show it: its stored index, oracle verdict, matched step and how far the
     target moved in it."""
     index, trajectory = entry
     return (f"{index} ({'success' if trajectory.success else 'no success'}, step {step}, moved "
-            f"{displacement(target, trajectory.object_state):.3f})")
+            f"{target_motion(kitchen, target, trajectory.object_state):.3f})")
 
 
 def captured_goal(kitchen: str, target: str, image_size: int) -> Any:
-    """The goal ``alan reproduce`` would capture for ``target`` (the first reset seed of 0-2 whose expert reaches
+    """The goal ``alan reproduce`` would capture for ``target`` (the first of its reset seeds whose expert reaches
     it), as a GoalSpec, stored nowhere."""
     from core.goals import capture_goal
+    from server.services.reproduce import GOAL_SEEDS
 
     failures = []
-    for seed in range(3):
+    for seed in GOAL_SEEDS:
         try:
             return capture_goal(kitchen, target, image_size=image_size, seed=seed).goal
         except RuntimeError as error:
@@ -108,8 +108,9 @@ def retrieval_rows(data_dir: Path, features: list[str], device: str = "cpu", cap
                 extractor.fit(frames)
                 ranked = rank_trajectories(extractor.embed(goal.image[None])[0], [extractor.embed(f) for f in frames])
                 ranks = [rank + 1 for rank, match in enumerate(ranked) if successes[match.trajectory]]
-                tops = [describe(run.target, run.trajectories[match.trajectory], match.step) for match in ranked[:2]]
-                rows.append({"run": run_id, "goal": "captured" if capture else goal_id, "target": run.target, "method": run.method,
+                tops = [describe(run.kitchen, run.target, run.trajectories[match.trajectory], match.step)
+                        for match in ranked[:2]]
+                rows.append({"store": str(data_dir), "run": run_id, "goal": "captured" if capture else goal_id, "target": run.target, "method": run.method,
                              "seed": run.seed, "features": name, "searched": len(ranked), "successes": len(ranks),
                              "best_success_rank": ranks[0] if ranks else "",
                              "success_ranks": " ".join(map(str, ranks)), "top1": tops[0],
@@ -121,24 +122,26 @@ def retrieval_rows(data_dir: Path, features: list[str], device: str = "cpu", cap
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--data", type=Path, required=True, help="a store folder (alan.db, runs/, features/)")
+    parser.add_argument("--data", type=Path, nargs="+", required=True,
+                        help="store folders (each with alan.db, runs/, features/)")
     parser.add_argument("--features", nargs="+", default=["tcn"], help="feature spaces phi (default tcn)")
     parser.add_argument("--capture", action="store_true",
                         help="capture the run's goal now (in memory) and rank every run of the store for it")
     parser.add_argument("--device", default="cpu")
-    parser.add_argument("--json", action="store_true", help="one JSON object per row instead of a CSV")
+    parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object per row instead of a CSV")
     args = parser.parse_args(argv)
-    if not (args.data / "alan.db").is_file():
-        raise SystemExit(f"no store at {args.data / 'alan.db'}")
-    rows = retrieval_rows(args.data, args.features, args.device, capture=args.capture)
+    missing = [str(folder) for folder in args.data if not (folder / "alan.db").is_file()]
+    if missing:
+        raise SystemExit(f"no store in: {', '.join(missing)}")
+    rows = [row for folder in args.data for row in retrieval_rows(folder, args.features, args.device, args.capture)]
     if args.json:
         for row in rows:
             print(json.dumps(row))
         return 0
-    writer = csv.DictWriter(sys.stdout, fieldnames=COLUMNS)
-    writer.writeheader()
-    writer.writerows(rows)
+    write_rows(rows, args.out, lambda rows, handle: write_table(rows, handle, COLUMNS, 3))
     return 0
+
 
 
 if __name__ == "__main__":

@@ -8,18 +8,18 @@ separates a retrieval that found nothing near the goal from a refinement that lo
     python -m benchmarks.goal_trials data/goals14/*/ [--out FILE.csv]
 
 Stores are opened read-only. ``moved`` and ``source_moved`` are the target's largest move from the trajectory's
-first state (``benchmarks.goal_retrieval.displacement``: a door's angle or the shelf's slide, the others' rise).
+first state (the lab's ``target_motion``, ``core.kitchen.layout.object_motions``: a door's angle or a panel's travel,
+a free body's displacement in metres).
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
-import sys
 from pathlib import Path
 from typing import Any
 
-from benchmarks.goal_retrieval import displacement
+from benchmarks.goal_retrieval import target_motion
+from benchmarks.what_moved import write_rows, write_table
 
 COLUMNS = ("store", "target", "method", "seed", "features", "goal", "trial", "rank", "source_index", "source_success",
            "source_moved", "matched_step", "knn_distance", "moved", "success")
@@ -37,20 +37,21 @@ def trial_rows(folder: Path) -> list[dict[str, Any]]:
         with engine.connect() as connection:
             # A trial's trajectory is stored under a run of its own; goal_trials names the exploration run it used.
             trials = connection.execute(sa.text(
-                "SELECT g.trajectory_id, g.run_id, r.target, r.method, r.seed FROM goal_trials g "
+                "SELECT g.trajectory_id, g.run_id, r.kitchen, r.target, r.method, r.seed FROM goal_trials g "
                 "JOIN runs r ON r.id = g.run_id WHERE g.trajectory_id IS NOT NULL ORDER BY g.id")).all()
         store = TrajectoryStore(engine)
         rows = []
-        for trajectory_id, run_id, target, method, seed in trials:
+        for trajectory_id, run_id, kitchen, target, method, seed in trials:
             trajectory = store.get(trajectory_id)
             goal = trajectory.info["goal"]
             source = store.load(run_id, goal["source_index"])
             rows.append({"store": str(folder), "target": target, "method": method, "seed": seed,
                          "features": goal["features"], "goal": goal["goal_id"], "trial": goal["trial"],
                          "rank": goal["rank"], "source_index": goal["source_index"],
-                         "source_success": bool(source.success), "source_moved": f"{displacement(target, source.object_state):.3f}",
+                         "source_success": bool(source.success),
+                         "source_moved": f"{target_motion(kitchen, target, source.object_state):.3f}",
                          "matched_step": goal["matched_step"], "knn_distance": f"{goal['knn_distance']:.4f}",
-                         "moved": f"{displacement(target, trajectory.object_state):.3f}",
+                         "moved": f"{target_motion(kitchen, target, trajectory.object_state):.3f}",
                          "success": goal["oracle_success"]})
         return rows
     finally:
@@ -65,16 +66,10 @@ def main(argv: list[str] | None = None) -> int:
     missing = [str(folder) for folder in args.folders if not (folder / "alan.db").is_file()]
     if missing:
         raise SystemExit(f"no store in: {', '.join(missing)}")
-    rows = [row for folder in args.folders for row in trial_rows(folder)]
-    handle = open(args.out, "w", newline="") if args.out else sys.stdout
-    try:
-        writer = csv.DictWriter(handle, fieldnames=COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
-    finally:
-        if args.out:
-            handle.close()
+    write_rows([row for folder in args.folders for row in trial_rows(folder)], args.out,
+               lambda rows, handle: write_table(rows, handle, COLUMNS, 3))
     return 0
+
 
 
 if __name__ == "__main__":

@@ -313,12 +313,16 @@ class _WallClock:
                 self.saved = now
 
 
+GOAL_SEEDS = range(3)
+"""The reset seeds tried, in order, when a reproduction captures an object's goal: the first whose expert reaches it."""
+
+
 def _goal_for(sessions: sessionmaker[Session], target: str, image_size: int, operator: str | None = None) -> int:
-    """Capture ``target``'s goal with the scripted expert (first seed that reaches it) and store it."""
+    """Capture ``target``'s goal with the scripted expert (the first of ``GOAL_SEEDS`` that reaches it) and store it."""
     from core.reproduce import kitchen_of
 
     failures = []
-    for seed in range(3):
+    for seed in GOAL_SEEDS:
         try:
             with sessions() as session:
                 return capture(session, kitchen_of(target), target, image_size, seed,

@@ -41,9 +41,13 @@ def test_a_goal_taken_from_a_stored_frame_retrieves_that_trajectory_first(explor
     assert row["best_success_rank"] == 1 and row["success_ranks"] == "1"
     assert row["top1"].startswith(f"{chosen} (success, step "), "a distance of 0 at the goal's own frame"
     assert row["top2"] and "no success" in row["top2"]
+    assert row["store"] == str(data_dir)
     assert main(["--data", str(data_dir), "--features", "pixels"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith("run,goal,target") and len(lines) == 2
+    assert lines[0].startswith("store,run,goal,target") and len(lines) == 2
+    out = tmp_path / "rows.csv"  # several stores into one file, a row each
+    assert main(["--data", str(data_dir), str(data_dir), "--features", "pixels", "--out", str(out)]) == 0
+    assert len(out.read_text().splitlines()) == 3
 
 
 def test_capture_probes_a_store_that_never_reached_a_goal_without_writing_to_it(explored_run, tmp_path):
