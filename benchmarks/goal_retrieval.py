@@ -72,9 +72,7 @@ def retrieval_rows(data_dir: Path, features: list[str], device: str = "cpu", cap
     import sqlalchemy as sa
 
     from core.goals import load_run_context
-    from core.goals.extractor import ExtractorContext
-    from core.goals.features import make_extractor
-    from core.goals.knn import rank_trajectories
+    from core.goals.reach import ReachConfig, retrieve_for_goal
     from server.services.reach import goal_spec_from_row
     from storage import crud
     from storage.db import make_engine, session_factory
@@ -99,14 +97,9 @@ def retrieval_rows(data_dir: Path, features: list[str], device: str = "cpu", cap
                     goal_row = crud.get_goal(session, goal_id)
                     assert goal_row is not None, goal_id
                     goal = goal_spec_from_row(goal_row, size)
-            frames = [trajectory.frames for _, trajectory in run.trajectories]
             successes = [bool(trajectory.success) for _, trajectory in run.trajectories]
             for name in features:
-                context = ExtractorContext(kitchen=run.kitchen, data_dir=data_dir, device=run.world_model.device,
-                                           world_model=run.world_model)
-                extractor = make_extractor(name, context)
-                extractor.fit(frames)
-                ranked = rank_trajectories(extractor.embed(goal.image[None])[0], [extractor.embed(f) for f in frames])
+                ranked, _ = retrieve_for_goal(goal, run, ReachConfig(features=name, seed=run.seed))
                 ranks = [rank + 1 for rank, match in enumerate(ranked) if successes[match.trajectory]]
                 tops = [describe(run.kitchen, run.target, run.trajectories[match.trajectory], match.step)
                         for match in ranked[:2]]

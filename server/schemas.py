@@ -22,7 +22,7 @@ else:
     Method = Literal[catalog().method_names]
     Preset = Literal[catalog().preset_names]
 Phase = Literal["random", "explore", "goal"]
-Features = Literal["tcn", "world_model", "pixels"]
+Features = Literal["tcn", "change", "world_model", "pixels"]
 StatusName = Literal["queued", "running", "stopped", "interrupted", "finished", "failed"]
 
 
@@ -295,7 +295,8 @@ class ReachCreate(_Strict):
     top_trajectories: int = Field(default=2, ge=1, le=10)
     executions: int = Field(default=5, ge=1, le=20)
     features: Features = Field(
-        default="tcn", description="goal features phi: time-contrastive encoder, the world model's embedding, pixels"
+        default="tcn", description="goal features phi: time-contrastive encoder, environment change (f_c from the "
+        "start frame), the world model's embedding, pixels"
     )
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
 

@@ -28,11 +28,31 @@ class FeatureExtractor(Protocol):
         ...
 
 
+@runtime_checkable
+class RelativeExtractor(FeatureExtractor, Protocol):
+    """A phi that measures a frame against a start frame rather than on its own (``change``): ``embed`` takes one
+    trajectory's frames and measures each against the first; the goal is measured against the trial's start."""
+
+    def embed_goal(self, goal: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """(H, W, 3) uint8 goal image and the (H, W, 3) uint8 frame a trial starts from -> (D,) float32."""
+        ...
+
+
+def embed_goal(extractor: FeatureExtractor, goal: np.ndarray, start: Callable[[], np.ndarray]) -> np.ndarray:
+    """phi(x_g): frame-wise extractors embed the goal alone; a ``RelativeExtractor`` measures it against
+    ``start()`` (called only then: rendering a start frame costs a reset)."""
+    if isinstance(extractor, RelativeExtractor):
+        return extractor.embed_goal(goal, start())
+    return extractor.embed(goal[None])[0]
+
+
 @dataclass(frozen=True)
 class ExtractorContext:
     """What a factory may use to build an extractor: the kitchen (for per-kitchen caches), the data
-    directory, the device, the run's world model (None when the run has none), a progress callback
-    and a ``should_stop`` poll for long fits (raise ``core.types.Cancelled`` when it turns true)."""
+    directory, the device, the run's world model (None when the run has none), a progress callback,
+    a ``should_stop`` poll for long fits (raise ``core.types.Cancelled`` when it turns true) and the
+    run's f_c (``labeller``: one trajectory's frames -> its change images against the first; None when
+    the caller has none)."""
 
     kitchen: str
     data_dir: Path
@@ -40,6 +60,7 @@ class ExtractorContext:
     world_model: Any = None
     progress: Callable[[dict[str, Any]], None] | None = None
     should_stop: Callable[[], bool] | None = None
+    labeller: Callable[[np.ndarray], np.ndarray] | None = None
 
 
 def frames_to_tensor(frames: np.ndarray, size: int, device: torch.device) -> torch.Tensor:

@@ -1,4 +1,4 @@
-"""Goal features phi: the extractor registry and the built-in extractors (tcn, world_model, pixels).
+"""Goal features phi: the extractor registry and the built-in extractors (tcn, change, world_model, pixels).
 
 phi maps frames to vectors in which Eq. (gc-policy)'s nearest neighbour is taken (``knn.py``).
 Three extractors ship with the lab:
@@ -8,6 +8,11 @@ Three extractors ship with the lab:
   dataset of the kitchen (``playdata.py``: the same for every method, so no method's data shapes
   phi), cached per kitchen under ``$ALAN_DATA/features/<kitchen>.pt`` with that dataset's provenance
   (retrained when it differs). A run's own frames are only searched by kNN, never trained on.
+- ``"change"``: ``ChangeFeatures``, the lab's environment-change image c = f_c(x, x_start) (the robot masked out
+  by the segmenter, 32x32 binary), so a frame is compared with the goal by what has moved since a trajectory's
+  start, not by where the arm is. A trajectory's frames are measured against its first (the stored c_t), the goal
+  against the frame a trial starts from (``extractor.RelativeExtractor``). Nothing in it is learned from a
+  method's data (docs/science.md §36).
 - ``"world_model"``: ``WorldModelEmbedding``, the run's world model's encoder embedding of a frame.
 - ``"pixels"``: ``PixelFeatures``, downsampled raw pixels (the weakest baseline, needs no training).
 
@@ -85,6 +90,39 @@ class PixelFeatures:
         return (flat - flat.mean(dim=1, keepdim=True)).cpu().numpy().astype(np.float32)
 
 
+class ChangeFeatures:
+    """phi from the environment-change metric: each frame's change image against a start frame, flattened and
+    scaled to unit length (a frame with no change stays 0), so the L2 distance between two is sqrt(2 - 2 cos):
+    what matters is how much of the change is the same, not how much there is. Unscaled, a frame that changed
+    nothing (distance sqrt(|c_g|)) beats one that made the goal's change and more, such as a door opened wider or
+    seen past another arm pose (docs/science.md §36).
+
+    ``labeller`` is the run's f_c (``RunContext.labeller``: (T+1, H, W, 3) uint8 -> (T+1, C, C) bool against
+    the first frame). ``embed`` measures a trajectory's frames against its first, as the lab stores c_t;
+    ``embed_goal`` measures the goal against the frame a trial starts from.
+    """
+
+    name = "change"
+
+    def __init__(self, labeller: Callable[[np.ndarray], np.ndarray]) -> None:
+        self.labeller = labeller
+
+    def fit(self, trajectories: Sequence[np.ndarray]) -> None:
+        """f_c has nothing to learn from the run (its segmenter is the lab's)."""
+
+    def embed(self, frames: np.ndarray) -> np.ndarray:
+        assert frames.ndim == 4 and frames.dtype == np.uint8, (frames.shape, frames.dtype)
+        change = np.asarray(self.labeller(frames))
+        assert change.ndim == 3 and len(change) == len(frames), (change.shape, frames.shape)
+        flat = change.reshape(len(frames), -1).astype(np.float32)
+        norms = np.linalg.norm(flat, axis=1, keepdims=True)
+        return np.divide(flat, norms, out=np.zeros_like(flat), where=norms > 0)
+
+    def embed_goal(self, goal: np.ndarray, start: np.ndarray) -> np.ndarray:
+        assert goal.shape == start.shape and goal.ndim == 3, (goal.shape, start.shape)
+        return self.embed(np.stack([start, goal]))[1]
+
+
 class WorldModelEmbedding:
     """phi from the run's world model: its image encoder's embedding h = enc(x) of each frame (the
     space in which ``reach.py`` also measures the distance of imagined states to the goal)."""
@@ -114,6 +152,12 @@ def _tcn_factory(context: ExtractorContext) -> FeatureExtractor:
     return CachedTimeContrastive(context)
 
 
+def _change_factory(context: ExtractorContext) -> FeatureExtractor:
+    if context.labeller is None:
+        raise ValueError("the 'change' extractor needs the run's f_c (ExtractorContext.labeller)")
+    return ChangeFeatures(context.labeller)
+
+
 def _world_model_factory(context: ExtractorContext) -> FeatureExtractor:
     if context.world_model is None:
         raise ValueError("the 'world_model' extractor needs the run's world model")
@@ -121,5 +165,6 @@ def _world_model_factory(context: ExtractorContext) -> FeatureExtractor:
 
 
 register_extractor("tcn", _tcn_factory)
+register_extractor("change", _change_factory)
 register_extractor("world_model", _world_model_factory)
 register_extractor("pixels", lambda context: PixelFeatures(device=context.device))

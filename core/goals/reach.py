@@ -11,7 +11,7 @@ from typing import Any, Protocol
 import numpy as np
 import torch
 
-from core.goals.extractor import ExtractorContext
+from core.goals.extractor import ExtractorContext, embed_goal
 from core.goals.features import make_extractor
 from core.goals.goal import GoalSpec
 from core.goals.knn import Match, rank_trajectories
@@ -193,12 +193,24 @@ def retrieve_for_goal(goal: GoalSpec, run: RunContext, config: ReachConfig,
     and the extractor's name."""
     assert run.trajectories, f"run {run.run_id} has no exploration trajectories to search"
     context = ExtractorContext(kitchen=run.kitchen, data_dir=run.data_dir, device=run.world_model.device,
-                               world_model=run.world_model, progress=progress, should_stop=should_stop)
+                               world_model=run.world_model, progress=progress, should_stop=should_stop,
+                               labeller=run.labeller)
     extractor = make_extractor(config.features, context)
     frames = [trajectory.frames for _, trajectory in run.trajectories]
     extractor.fit(frames)
-    goal_embedding = extractor.embed(goal.image[None])[0]
+    goal_embedding = embed_goal(extractor, goal.image, lambda: start_frame(goal, run, config))
     return rank_trajectories(goal_embedding, [extractor.embed(f) for f in frames]), extractor.name
+
+
+def start_frame(goal: GoalSpec, run: RunContext, config: ReachConfig) -> np.ndarray:
+    """The frame the first trial starts from (its seeded reset of the run's kitchen): what a relative phi
+    measures the goal against. Every trial's reset puts the objects at rest; only the arm's pose differs."""
+    env = run.make_env()
+    try:
+        observation, _ = env.reset(seed=trial_seed(config.seed, goal.goal_id, 0))
+    finally:
+        env.close()
+    return np.asarray(observation).copy()
 
 
 def trial_seed(seed: int, goal_id: int | None, trial: int) -> int:

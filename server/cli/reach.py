@@ -15,7 +15,8 @@ if TYPE_CHECKING:
 
     from server.settings import Settings
 
-FEATURE_CHOICES_HELP = "goal features phi: tcn (default, trained per kitchen), world_model, pixels, or a plugged-in one"
+FEATURE_CHOICES_HELP = ("goal features phi: tcn (default, trained per kitchen), change (f_c from the start frame), world_model, "
+                        "pixels, or a plugged-in one")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -55,9 +55,10 @@ def test_capture_probes_a_store_that_never_reached_a_goal_without_writing_to_it(
     data_dir = tmp_path / "dev"
     shutil.copytree(source, data_dir)
     before = (data_dir / "alan.db").read_bytes()
-    (row,) = retrieval_rows(data_dir, ["pixels"], capture=True)
-    assert (row["run"], row["goal"], row["target"], row["features"]) == (run_id, "captured", "cabinet", "pixels")
-    assert row["searched"] >= 1 and row["top1"]
+    rows = retrieval_rows(data_dir, ["pixels", "change"], capture=True)
+    assert [(row["run"], row["goal"], row["target"], row["features"]) for row in rows] == [
+        (run_id, "captured", "cabinet", "pixels"), (run_id, "captured", "cabinet", "change")]
+    assert all(row["searched"] >= 1 and row["top1"] for row in rows)
     engine = sa.create_engine(f"sqlite:///file:{data_dir / 'alan.db'}?mode=ro&uri=true")
     with engine.connect() as connection:
         assert connection.execute(sa.text("SELECT count(*) FROM goals")).scalar() == 0

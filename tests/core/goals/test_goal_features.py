@@ -160,7 +160,7 @@ def test_phi_is_the_same_whichever_methods_run_reaches_first(tmp_path, monkeypat
 
 
 def test_the_registry_builds_the_builtin_and_plugged_in_extractors(tmp_path):
-    assert {"tcn", "pixels", "world_model"} <= set(extractor_names())
+    assert {"tcn", "change", "pixels", "world_model"} <= set(extractor_names())
     pixels = make_extractor("pixels", _context(tmp_path))
     assert isinstance(pixels, FeatureExtractor)
     assert pixels.embed(np.zeros((3, 40, 40, 3), np.uint8)).shape == (3, 16 * 16 * 3)
@@ -213,3 +213,75 @@ def test_feature_training_stops_when_asked(tmp_path):
     with pytest.raises(Cancelled):
         extractor.fit(synthetic_trajectories(3, 4, size=32))
     assert not cache_path(tmp_path, "kitchen2").exists(), "a cancelled fit caches nothing"
+
+
+def test_change_features_match_what_moved_not_where_the_arm_is(tmp_path):
+    """The goal shows the cabinet open with the arm moved away from its reset pose. One trajectory opens the door
+    with the arm left at rest, the other moves the arm to the goal's pose and opens nothing. Raw pixels match the
+    arm; ``change`` (the run's f_c, measured from the trial's start frame through ``retrieve_for_goal``) matches the
+    open door, at the step where it is open."""
+    import mujoco
+
+    from core.change import change_images
+    from core.change.checkpoints import load_or_train_segmenter
+    from core.change.metric import ChangeConfig
+    from core.goals.goal import GoalSpec
+    from core.goals.reach import ReachConfig, RunContext, retrieve_for_goal
+    from core.kitchen import AlanKitchenEnv
+    from core.models import WorldModel
+    from core.models.config import WorldModelConfig
+    from core.types import Trajectory
+
+    size = 64
+    env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=size)
+    try:
+        start, info = env.reset(seed=0)
+        door = env.objects.qpos_slices[env.objects.labels.index("cabinet")]
+
+        def render() -> np.ndarray:
+            mujoco.mj_forward(env.model, env.data)
+            return env.render_camera(env.policy_camera, size=size)["rgb"].copy()
+
+        rest = env.get_state()
+        env.data.qpos[door] = 0.7
+        opened = render()
+        env.set_state(rest)
+        env.randomize_arm(np.random.default_rng(3), near_objects=True)
+        arm_moved = render()
+        env.data.qpos[door] = 0.7
+        goal_image = render()
+    finally:
+        env.close()
+    segmenter = load_or_train_segmenter(tmp_path)
+
+    def labeller(frames: np.ndarray) -> np.ndarray:
+        return change_images(frames, segmenter, ChangeConfig(), reference="first")
+
+    def trajectory(frames: np.ndarray) -> Trajectory:
+        steps = len(frames) - 1
+        return Trajectory(frames=frames, actions=np.zeros((steps, 7), np.float32),
+                          proprio=np.zeros((steps + 1, 15), np.float32), change=labeller(frames),
+                          change_sum=np.zeros(steps + 1, np.float32), object_state=np.zeros((steps + 1, 4), np.float32))
+
+    torch.manual_seed(0)
+    run = RunContext(run_id=1, kitchen="kitchen1", target="cabinet", method="random", seed=0,
+                     world_model=WorldModel(WorldModelConfig.tiny()), cem=None, labeller=labeller,
+                     make_env=lambda: AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=size),
+                     trajectories=[(0, trajectory(np.stack([start, opened]))),
+                                   (1, trajectory(np.stack([start, arm_moved])))],
+                     data_dir=tmp_path)
+    goal = GoalSpec(image=goal_image, kitchen="kitchen1", target="cabinet", source="uploaded")
+    by_pixels, _ = retrieve_for_goal(goal, run, ReachConfig(features="pixels"))
+    assert by_pixels[0].trajectory == 1, "frame-wise pixels match the arm's pose"
+    by_change, name = retrieve_for_goal(goal, run, ReachConfig(features="change"))
+    assert name == "change"
+    assert (by_change[0].trajectory, by_change[0].step) == (0, 1), by_change
+    assert by_change[0].distance < 1.0 <= by_change[1].distance + 1e-6, "no change is at distance 1 from any goal"
+
+    extractor = make_extractor("change", ExtractorContext(kitchen="kitchen1", data_dir=tmp_path,
+                                                          device=torch.device("cpu"), labeller=labeller))
+    embedded = extractor.embed(np.stack([start, opened, start]))
+    assert embedded.shape == (3, 32 * 32)
+    np.testing.assert_allclose(np.linalg.norm(embedded, axis=1), [0.0, 1.0, 0.0], atol=1e-6)
+    with pytest.raises(ValueError, match="f_c"):
+        make_extractor("change", _context(tmp_path))
