@@ -295,8 +295,8 @@ class ReachCreate(_Strict):
     top_trajectories: int = Field(default=2, ge=1, le=10)
     executions: int = Field(default=5, ge=1, le=20)
     features: Features = Field(
-        default="tcn", description="goal features phi: time-contrastive encoder, environment change (f_c from the "
-        "start frame), the world model's embedding, pixels"
+        default="change", description="goal features phi: environment change (f_c from the start frame), "
+        "time-contrastive encoder, the world model's embedding, pixels"
     )
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
 

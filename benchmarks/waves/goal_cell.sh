@@ -9,8 +9,8 @@
 #
 #   nohup bash benchmarks/waves/goal_cell.sh data/grid10/fridge-alan-0 &
 #
-# GOAL_FEATURES (default tcn, the cells' own): another goal feature space phi (pixels, world_model; docs/science.md
-# §35). A reproduction's manifest is keyed by its preset, trajectory count and phi, and phi concerns reaching only,
+# GOAL_FEATURES (default tcn, the cells' own): another goal feature space phi (pixels, world_model: docs/science.md
+# §35; change: §36, which needs GRID_TREE=/work/wt/grid7c, `frozen_tree.sh /work/wt/grid7c b88fc80 9e83eec`). A reproduction's manifest is keyed by its preset, trajectory count and phi, and phi concerns reaching only,
 # so the copy's manifest takes the new phi before its reproduce runs with --features; its exploration stays finished.
 #
 # The copy is $LAB/data/$GOAL_WAVE/TARGET-METHOD-SEED (GOAL_WAVE default goals14). phi (the `tcn` goal features,

@@ -9,7 +9,7 @@ The entry point the server's reach job and ``alan reach`` call::
         goal,                    # GoalSpec(image (H, W, 3) uint8, kitchen, target, source, object_state, goal_id)
         run,                     # RunContext: the run's world model, f_c, kitchen factory, exploration data
         sink,                    # TrialSink: record(goal, run, result: TrialResult) -> trajectory id
-        config=ReachConfig(),    # top_trajectories=2, executions=5, features="tcn", cem=None, init_std, seed
+        config=ReachConfig(),    # top_trajectories=2, executions=5, features="change", cem=None, init_std, seed
         progress=callback,       # core.types.ProgressCallback: "features", "retrieved", "trial", "finished"
         should_stop=lambda: stop_requested,  # raises core.types.Cancelled at the next safe point
     ) -> dict                    # goal_id, run_id, method, target, features, trials, matches,

@@ -3,12 +3,12 @@
 phi maps frames to vectors in which Eq. (gc-policy)'s nearest neighbour is taken (``knn.py``).
 Three extractors ship with the lab:
 
-- ``"tcn"`` (the default): ``TimeContrastiveEncoder`` in ``contrastive.py``, a small conv encoder
+- ``"tcn"``: ``TimeContrastiveEncoder`` in ``contrastive.py``, a small conv encoder
   trained self-supervised (R3M-like time-contrastive objective with augmentation) on a random-play
   dataset of the kitchen (``playdata.py``: the same for every method, so no method's data shapes
   phi), cached per kitchen under ``$ALAN_DATA/features/<kitchen>.pt`` with that dataset's provenance
   (retrained when it differs). A run's own frames are only searched by kNN, never trained on.
-- ``"change"``: ``ChangeFeatures``, the lab's environment-change image c = f_c(x, x_start) (the robot masked out
+- ``"change"`` (the default, docs/science.md §36): ``ChangeFeatures``, the lab's environment-change image c = f_c(x, x_start) (the robot masked out
   by the segmenter, 32x32 binary), so a frame is compared with the goal by what has moved since a trajectory's
   start, not by where the arm is. A trajectory's frames are measured against its first (the stored c_t), the goal
   against the frame a trial starts from (``extractor.RelativeExtractor``). Nothing in it is learned from a

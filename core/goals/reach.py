@@ -35,7 +35,7 @@ class ReachConfig:
 
     top_trajectories: int = 2
     executions: int = 5
-    features: str = "tcn"
+    features: str = "change"
     cem: Any = None
     candidates: int | None = None
     iterations: int | None = None

@@ -52,7 +52,7 @@ class ReproduceConfig:
     seeds: int = 2
     first_seed: int = 0
     trajectories: int | None = None
-    features: str = "tcn"
+    features: str = "change"
     device: str | None = None
     reach: bool = True
 

@@ -15,8 +15,8 @@ if TYPE_CHECKING:
 
     from server.settings import Settings
 
-FEATURE_CHOICES_HELP = ("goal features phi: tcn (default, trained per kitchen), change (f_c from the start frame), world_model, "
-                        "pixels, or a plugged-in one")
+FEATURE_CHOICES_HELP = ("goal features phi: change (default, f_c from the start frame), tcn (trained per kitchen), "
+                        "world_model, pixels, or a plugged-in one")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -31,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--goal", help="goal id, image path, or 'capture'")
     parser.add_argument("--run", type=int, help="exploration run id whose data and world model to use")
-    parser.add_argument("--features", default="tcn", help=FEATURE_CHOICES_HELP)
+    parser.add_argument("--features", default="change", help=FEATURE_CHOICES_HELP)
     parser.add_argument("--top", type=int, default=2, help="retrieved trajectories to execute")
     parser.add_argument("--executions", type=int, default=5, help="executions of each retrieved trajectory")
     parser.add_argument("--candidates", type=int, default=None, help="CEM candidates (the run's planner budget otherwise)")

@@ -34,7 +34,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--first-seed", type=int, default=0, metavar="K",
                         help="the first seed: seeds K .. K+N-1 (a slice of a grid, its runs keyed by their seeds)")
     parser.add_argument("--trajectories", type=int, default=None, help="total trajectories per run (preset's)")
-    parser.add_argument("--features", default="tcn", help="goal features phi for reaching (tcn, change, world_model, pixels)")
+    parser.add_argument("--features", default="change",
+                        help="goal features phi for reaching (change, the default; tcn, world_model, pixels)")
     parser.add_argument("--device", default=None, help="torch device (CUDA when present, CPU otherwise)")
     parser.add_argument("--no-reach", dest="reach", action="store_false",
                         help="explore only: no goal reaching, no goal table")

@@ -147,7 +147,8 @@ def test_phi_is_the_same_whichever_methods_run_reaches_first(tmp_path, monkeypat
         torch.manual_seed(len(digests) + 7)  # the global RNG's state must not matter either
         for method in order:
             events = []
-            retrieve_for_goal(goal, run(method, seed={"alan": 1, "random": 2}[method]), ReachConfig(), events.append)
+            retrieve_for_goal(goal, run(method, seed={"alan": 1, "random": 2}[method]), ReachConfig(features="tcn"),
+                              events.append)
             trained = [event for event in events if event.get("kind") == "features"]
             assert bool(trained) == (method == order[0]), "only the first reach trains phi"
         encoder, metadata = load_encoder(cache_path(data_dir, "kitchen1"))
