@@ -286,6 +286,18 @@ class GoalPublic(_Public):
     created_at: datetime
 
 
+class GoalChangePublic(BaseModel):
+    """What goal reaching's default phi (``change``) compares for a goal: f_c of its image against the frame a
+    default reach's first trial starts from (the seeded reset ``start_seed`` of its kitchen). A goal whose image
+    sets few cells cannot be told from any frame that disturbed them (docs/science.md §36)."""
+
+    goal_id: int
+    cells: int = Field(description="change cells the goal image sets against the start frame")
+    of: int = Field(description="cells in the change image (32 x 32)")
+    start_seed: int
+    image: str = Field(description="the cells tinted over the goal image (PNG)")
+
+
 class ReachCreate(_Strict):
     """Reach a goal with each run's data: the paper's protocol runs the top 2 retrieved trajectories
     5 times each (10 trials); one job per run."""

@@ -114,13 +114,21 @@ class ChangeFeatures:
         assert frames.ndim == 4 and frames.dtype == np.uint8, (frames.shape, frames.dtype)
         change = np.asarray(self.labeller(frames))
         assert change.ndim == 3 and len(change) == len(frames), (change.shape, frames.shape)
-        flat = change.reshape(len(frames), -1).astype(np.float32)
-        norms = np.linalg.norm(flat, axis=1, keepdims=True)
-        return np.divide(flat, norms, out=np.zeros_like(flat), where=norms > 0)
+        return _unit(change.reshape(len(frames), -1).astype(np.float32))
+
+    def goal_change(self, goal: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """f_c(x_g, x_start), (C, C) bool: the cells ``embed_goal`` compares (the dashboard shows them)."""
+        assert goal.shape == start.shape and goal.ndim == 3, (goal.shape, start.shape)
+        return np.asarray(self.labeller(np.stack([start, goal]))[1], dtype=bool)
 
     def embed_goal(self, goal: np.ndarray, start: np.ndarray) -> np.ndarray:
-        assert goal.shape == start.shape and goal.ndim == 3, (goal.shape, start.shape)
-        return self.embed(np.stack([start, goal]))[1]
+        return _unit(self.goal_change(goal, start).reshape(1, -1).astype(np.float32))[0]
+
+
+def _unit(flat: np.ndarray) -> np.ndarray:
+    """Rows scaled to unit length; an all-zero row stays zero."""
+    norms = np.linalg.norm(flat, axis=1, keepdims=True)
+    return np.divide(flat, norms, out=np.zeros_like(flat), where=norms > 0)
 
 
 class WorldModelEmbedding:

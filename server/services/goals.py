@@ -1,15 +1,21 @@
-"""Goal images: reading an upload safely (size and pixel caps, type, decoding), capture in the simulator."""
+"""Goal images: reading an upload safely (size and pixel caps, type, decoding), capture in the simulator, and the
+change cells goal reaching's default phi compares."""
 
 from __future__ import annotations
 
+import hashlib
 import io
+import threading
 import warnings
+from collections import OrderedDict
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 from sqlalchemy.orm import Session
 
-from server.errors import NotFound, TooLarge, Unprocessable, UnsupportedMedia
+from server.errors import Conflict, NotFound, TooLarge, Unprocessable, UnsupportedMedia
 from storage import crud
 from storage.models import Goal
 
@@ -141,3 +147,64 @@ def get_goal(session: Session, goal_id: int) -> Goal:
     if goal is None:
         raise NotFound(f"no goal with id {goal_id}")
     return goal
+
+
+@dataclass(frozen=True)
+class GoalChange:
+    """What goal reaching's default phi (``change``) compares for a goal: the change cells set (of how many),
+    the reset seed of the start frame they are measured against, and the cells tinted over the goal image."""
+
+    cells: int
+    of: int
+    start_seed: int
+    png: bytes
+
+
+_CHANGE_CACHE: OrderedDict[tuple[str, int, str], GoalChange] = OrderedDict()
+_CHANGE_LOCK = threading.Lock()
+CHANGE_CACHE_SIZE = 32
+
+
+def goal_change(data_dir: Path, goal: Goal) -> GoalChange:
+    """f_c of ``goal``'s image against the frame a default reach's first trial starts from (the seeded reset
+    ``core.goals.reach.trial_seed(0, goal.id, 0)`` of its kitchen, at the image's size), with the lab's segmenter
+    and the default ChangeConfig, as ``core.goals.features.ChangeFeatures`` measures it. Cached per goal (a goal's
+    image never changes). Conflict when the lab has no segmenter checkpoint yet (one is never trained here)."""
+    key = (str(data_dir), goal.id, hashlib.sha256(goal.image_png).hexdigest())
+    with _CHANGE_LOCK:
+        if key in _CHANGE_CACHE:
+            _CHANGE_CACHE.move_to_end(key)
+            return _CHANGE_CACHE[key]
+    change = _measure_goal_change(data_dir, goal)
+    with _CHANGE_LOCK:
+        _CHANGE_CACHE[key] = change
+        while len(_CHANGE_CACHE) > CHANGE_CACHE_SIZE:
+            _CHANGE_CACHE.popitem(last=False)
+    return change
+
+
+def _measure_goal_change(data_dir: Path, goal: Goal) -> GoalChange:
+    from core.change import change_images, change_overlay_png
+    from core.change.checkpoints import load_segmenter
+    from core.change.metric import ChangeConfig
+    from core.goals import decode_goal_image
+    from core.goals.features import ChangeFeatures
+    from core.goals.reach import trial_seed
+    from core.kitchen import AlanKitchenEnv
+
+    try:
+        segmenter = load_segmenter(data_dir)
+    except FileNotFoundError as error:
+        raise Conflict(f"the lab has no robot segmenter yet, so f_c cannot be measured: {error}") from error
+    with Image.open(io.BytesIO(goal.image_png)) as stored:
+        size = stored.width
+    image = decode_goal_image(goal.image_png, size)
+    seed = trial_seed(0, goal.id, 0)
+    env = AlanKitchenEnv(kitchen=goal.kitchen, target=goal.target, image_size=size)
+    try:
+        start, _ = env.reset(seed=seed)
+    finally:
+        env.close()
+    features = ChangeFeatures(lambda frames: change_images(frames, segmenter, ChangeConfig(), reference="first"))
+    cells = features.goal_change(image, np.asarray(start))
+    return GoalChange(cells=int(cells.sum()), of=int(cells.size), start_seed=seed, png=change_overlay_png(image, cells))

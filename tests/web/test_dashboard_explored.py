@@ -141,6 +141,9 @@ def test_score_an_uploaded_goals_trials_by_hand_while_watching_reach_progress(la
     page.click("#goal-upload button[type=submit]")
     page.wait_for_selector("#goal-list figure.selected")
     goal_id = int(page.get_attribute("#goal-list figure.selected", "data-goal"))
+    # What the default phi compares for it: its change cells against a trial's start, tinted over the goal.
+    page.wait_for_selector("#goal-change figcaption:has-text('φ = change compares')")
+    assert page.get_attribute("#goal-change img", "src") == f"/api/goals/{goal_id}/change.png"
 
     # Reach it, watching the progress the job reports trial by trial.
     page.evaluate("""() => { window.reachSteps = [];

@@ -146,7 +146,24 @@ export class GoalsPage {
     document.getElementById("goal-selected").textContent = `Goal #${goal.id}: ${goal.kitchen}/${goal.target} (${judged})`;
     document.getElementById("reach-view").hidden = true;
     await this.loadGoals();
-    await this.loadTrials();
+    await Promise.all([this.loadTrials(), this.showGoalChange(goalId)]);
+  }
+
+  /** What φ = change compares for the goal: its change cells against a trial's start, tinted over the image. */
+  async showGoalChange(goalId) {
+    const figure = document.getElementById("goal-change");
+    const caption = figure.querySelector("figcaption");
+    figure.hidden = false;
+    caption.textContent = "measuring the goal's change cells…";
+    try {
+      const change = await get(`/goals/${goalId}/change`);
+      if (this.selectedGoal !== goalId) return;
+      figure.querySelector("img").src = change.image;
+      const few = change.cells < 10 ? ": few, so kNN under φ = change can hardly tell this goal from any frame that disturbed them" : "";
+      caption.textContent = `φ = change compares ${change.cells} of ${change.of} cells against a trial's start${few}`;
+    } catch (error) {
+      if (this.selectedGoal === goalId) caption.textContent = `no change cells: ${error.message}`;
+    }
   }
 
   async upload(form) {

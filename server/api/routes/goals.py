@@ -10,7 +10,7 @@ from starlette.concurrency import run_in_threadpool
 from server.api.errors import errors
 from server.api.params import PathId
 from server.deps import LabDep, OperatorDep, ReadSessionDep
-from server.schemas import GoalCaptureBody, GoalPublic, Kitchen, Target
+from server.schemas import GoalCaptureBody, GoalChangePublic, GoalPublic, Kitchen, Target
 from server.services import goal_intake as intake
 from server.services import goals as service
 from storage import crud
@@ -62,3 +62,19 @@ def get_goal(goal_id: PathId, session: ReadSessionDep) -> GoalPublic:
 @router.get("/{goal_id}/image.png", response_class=Response, responses={200: {"content": {"image/png": {}}}})
 def goal_image(goal_id: PathId, session: ReadSessionDep) -> Response:
     return Response(service.get_goal(session, goal_id).image_png, media_type="image/png")
+
+
+@router.get("/{goal_id}/change", response_model=GoalChangePublic, responses=errors(409))
+def goal_change(goal_id: PathId, session: ReadSessionDep, lab: LabDep) -> GoalChangePublic:
+    """The change cells goal reaching's default phi compares for this goal (measured once, then cached).
+    409 when the lab has no robot segmenter yet."""
+    change = service.goal_change(lab.data_dir, service.get_goal(session, goal_id))
+    return GoalChangePublic(goal_id=goal_id, cells=change.cells, of=change.of, start_seed=change.start_seed,
+                            image=f"/api/goals/{goal_id}/change.png")
+
+
+@router.get("/{goal_id}/change.png", response_class=Response,
+            responses={200: {"content": {"image/png": {}}}, **errors(409)})
+def goal_change_image(goal_id: PathId, session: ReadSessionDep, lab: LabDep) -> Response:
+    """The goal image with the cells of ``/change`` tinted red."""
+    return Response(service.goal_change(lab.data_dir, service.get_goal(session, goal_id)).png, media_type="image/png")

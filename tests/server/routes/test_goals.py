@@ -120,3 +120,36 @@ def test_capture_in_the_simulator(client, auth):
 
         row = crud.get_goal(session, goal["id"])
         assert row.object_state and row.sim_state
+
+
+def test_the_change_cells_that_phi_compares(client, auth, monkeypatch):
+    """A captured open cabinet sets many change cells against a trial's start; an uploaded frame of the kitchen at
+    rest (the arm elsewhere) sets almost none; the overlay is the goal image tinted where the cells are."""
+    from core.kitchen import AlanKitchenEnv
+
+    opened = client.post("/api/goals/capture", json={"kitchen": "kitchen1", "target": "cabinet"}, headers=auth).json()
+    env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=128)
+    try:
+        rest, _ = env.reset(seed=7)
+    finally:
+        env.close()
+    at_rest = upload(client, auth, encoded(rest)).json()
+    open_change = client.get(f"/api/goals/{opened['id']}/change").json()
+    rest_change = client.get(f"/api/goals/{at_rest['id']}/change").json()
+    assert open_change["goal_id"] == opened["id"] and open_change["of"] == rest_change["of"] == 32 * 32
+    assert open_change["cells"] >= 20 > 5 >= rest_change["cells"], (open_change, rest_change)
+    assert open_change["image"] == f"/api/goals/{opened['id']}/change.png"
+    overlay = np.asarray(Image.open(io.BytesIO(client.get(open_change["image"]).content)))
+    plain = np.asarray(Image.open(io.BytesIO(client.get(f"/api/goals/{opened['id']}/image.png").content)))
+    assert overlay.shape == plain.shape == (128, 128, 3)
+    tinted = np.any(overlay != plain, axis=-1)
+    assert 20 * 16 <= tinted.sum() <= open_change["cells"] * 16, "each changed cell tints its 4 x 4 pixels"
+    assert client.get("/api/goals/999/change").status_code == 404
+
+    from core.change import checkpoints
+
+    monkeypatch.setattr(checkpoints, "SHIPPED_CHECKPOINT", checkpoints.model_path(client.app.state.lab.data_dir))
+    unmeasured = upload(client, auth, encoded(rest)).json()
+    refused = client.get(f"/api/goals/{unmeasured['id']}/change")
+    assert refused.status_code == 409 and "segmenter" in refused.json()["detail"]
+    assert client.get(f"/api/goals/{opened['id']}/change").json() == open_change, "measured once, then cached"
