@@ -128,6 +128,8 @@ def test_label_a_queue_by_keyboard_with_a_note(lab, page):
 def test_score_an_uploaded_goals_trials_by_hand_while_watching_reach_progress(lab, page, explored):
     _engine, store, run_id, _env, _data = explored
     page.click("nav a[data-page=goals]")
+    page.wait_for_selector("#goal-upload")
+    assert page.is_hidden("#goal-change"), "no goal chosen yet, so no change cells shown"
     page.select_option("#goal-kitchen", "kitchen1")
     page.select_option("#goal-target", "cabinet")
     # A text file named .png: the lab's own words, and the error goes once another file is chosen.
