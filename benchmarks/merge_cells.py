@@ -66,7 +66,8 @@ def sessions(log: str) -> list[tuple[datetime, datetime | None, bool]]:
 
 def logged_wall_s(cell: Path) -> float | None:
     """The cell's wall time from its log and store when a session of it was killed (``sessions``; a killed
-    session counts up to the last trajectory it stored), else None (``alan reproduce``'s own figure stands)."""
+    session counts up to the last trajectory it stored, and a session that started after the cell's last
+    trajectory, a finished cell run again, not at all), else None (``alan reproduce``'s own figure stands)."""
     log = cell / "log"
     if not log.is_file():
         return None
@@ -80,8 +81,11 @@ def logged_wall_s(cell: Path) -> float | None:
                       connection.execute(sa.text("SELECT created_at FROM trajectories"))]
     finally:
         engine.dispose()
+    last = max(stored, default=None)
     total = 0.0
     for start, end, killed in found:
+        if last is not None and start > last:
+            continue  # started after the last trajectory: a finished cell run again, which explores nothing
         if not killed:
             assert end is not None
             total += (end - start).total_seconds()

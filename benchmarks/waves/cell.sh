@@ -21,6 +21,10 @@ shift 4
 dir=$LAB/data/$wave/$target-$method-$seed
 mkdir -p "$dir"
 refuse_if_running "$dir"
+if [ -s "$dir/exploration.csv" ] && grep -q " exit 0$" "$dir/log" 2>/dev/null; then
+  echo "finished already: $dir" >&2  # its row is written; reproduce would only reload it (and log the time)
+  exit 0
+fi
 cd "$GRID_TREE"
 echo "$(date -u +%FT%TZ) start $(git describe --always --dirty) $*" >> "$dir/log"
 ALAN_DATA=$dir MUJOCO_GL=egl PYOPENGL_PLATFORM=egl ALAN_TORCH_THREADS=1 \

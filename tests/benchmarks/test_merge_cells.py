@@ -104,6 +104,9 @@ def test_a_cell_with_a_killed_session_takes_its_wall_time_from_its_log_and_store
     assert logged_wall_s(cell) is None
     merge_cells([cell], results, tmp_path / "dense.csv", tmp_path / "moved.csv", tmp_path / "blocks.csv")
     assert _rows(results)[0]["wall_s"] == "12"
+    # A finished cell started again (the queue after a session's end) explores nothing: its session adds nothing.
+    (cell / "log").write_text(log + "2026-12-24T03:00:00Z start 07af3d3 \n2026-12-24T03:00:52Z exit 0\n")
+    assert logged_wall_s(cell) == expected
     (cell / "log").unlink()
     assert logged_wall_s(cell) is None
 
