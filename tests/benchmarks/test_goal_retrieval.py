@@ -10,16 +10,11 @@ import sqlalchemy as sa
 from benchmarks.goal_retrieval import main, retrieval_rows
 
 
-def test_a_goal_taken_from_a_stored_frame_retrieves_that_trajectory_first(explored_run, tmp_path, capsys):
+def test_a_goal_taken_from_a_stored_frame_retrieves_that_trajectory_first(store_copy, tmp_path, capsys):
     from storage import crud
-    from storage.db import make_engine, session_factory
-    from storage.store import TrajectoryStore
+    from storage.db import session_factory
 
-    source, run_id, _ = explored_run
-    data_dir = tmp_path / "cell"
-    shutil.copytree(source, data_dir)
-    engine = make_engine(f"sqlite:///{data_dir / 'alan.db'}")
-    store = TrajectoryStore(engine)
+    data_dir, run_id, engine, store = store_copy.folder, store_copy.run_id, store_copy.engine, store_copy.store
     chosen = store.count(run_id) - 1
     trajectory = store.load(run_id, chosen)
     frame = trajectory.frames[-1]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import shutil
 
 import numpy as np
 import pytest
@@ -11,16 +10,11 @@ import pytest
 from benchmarks.goal_trials import COLUMNS, main, trial_rows
 
 
-def test_a_trial_is_read_with_the_exploration_run_its_retrieval_came_from(explored_run, tmp_path, capsys):
+def test_a_trial_is_read_with_the_exploration_run_its_retrieval_came_from(store_copy, tmp_path, capsys):
     from storage import crud
-    from storage.db import make_engine, session_factory
-    from storage.store import TrajectoryStore
+    from storage.db import session_factory
 
-    source_dir, run_id, _ = explored_run
-    folder = tmp_path / "cell"
-    shutil.copytree(source_dir, folder)
-    engine = make_engine(f"sqlite:///{folder / 'alan.db'}")
-    store = TrajectoryStore(engine)
+    folder, run_id, engine, store = store_copy.folder, store_copy.run_id, store_copy.engine, store_copy.store
     source = store.load(run_id, 1)
     with session_factory(engine)() as session:
         goal = crud.create_goal(session, kitchen="kitchen1", target="cabinet", source="captured", image_png=b"png",
