@@ -6,18 +6,16 @@ cells cannot be told from any frame that disturbed them.
 
 Each goal is captured as ``alan reproduce`` captures it (the scripted expert, the first of reproduce's reset seeds
 that reaches it) and measured against a seeded reset of the same kitchen (the objects at rest, the arm where a trial
-starts), with the lab's segmenter (trained or shipped, under ``--data``) and the default ``ChangeConfig``.
+starts), with the shipped segmenter (or ``--data``'s, trained or shipped) and the default ``ChangeConfig``
+(``core.goals.features.measure_goal_change``, which the Goals page's ``/api/goals/{id}/change`` calls too).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import tempfile
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from benchmarks.what_moved import write_rows, write_table
 
@@ -25,22 +23,12 @@ COLUMNS = ("kitchen", "target", "size", "cells", "of")
 START_SEED = 12345
 
 
-def goal_cells(kitchen: str, target: str, size: int, data_dir: Path) -> dict[str, Any]:
+def goal_cells(kitchen: str, target: str, size: int, segmenter: Any) -> dict[str, Any]:
     """One row: the goal's change cells against a seeded reset's frame, and the change image's size."""
     from benchmarks.goal_retrieval import captured_goal
-    from core.change import change_images
-    from core.change.checkpoints import load_or_train_segmenter
-    from core.change.metric import ChangeConfig
-    from core.kitchen import AlanKitchenEnv
+    from core.goals.features import measure_goal_change
 
-    goal = captured_goal(kitchen, target, size)
-    env = AlanKitchenEnv(kitchen=kitchen, target=target, image_size=size)
-    try:
-        start, _ = env.reset(seed=START_SEED)
-    finally:
-        env.close()
-    segmenter = load_or_train_segmenter(data_dir)
-    change = change_images(np.stack([start, goal.image]), segmenter, ChangeConfig(), reference="first")[1]
+    change = measure_goal_change(captured_goal(kitchen, target, size).image, kitchen, target, START_SEED, segmenter)
     return {"kitchen": kitchen, "target": target, "size": size, "cells": int(change.sum()), "of": int(change.size)}
 
 
@@ -55,8 +43,10 @@ def main(argv: list[str] | None = None) -> int:
     pairs = [item.split("/", 1) for item in args.objects]
     if any(len(pair) != 2 for pair in pairs):
         raise SystemExit("objects are KITCHEN/TARGET, e.g. kitchen1/knife")
-    with tempfile.TemporaryDirectory() as scratch:
-        rows = [goal_cells(kitchen, target, args.size, args.data or Path(scratch)) for kitchen, target in pairs]
+    from core.change.checkpoints import SHIPPED_CHECKPOINT, load_segmenter, read_segmenter
+
+    segmenter = load_segmenter(args.data) if args.data else read_segmenter(SHIPPED_CHECKPOINT)[0]
+    rows = [goal_cells(kitchen, target, args.size, segmenter) for kitchen, target in pairs]
     if args.json:
         for row in rows:
             print(json.dumps(row))

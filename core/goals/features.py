@@ -125,6 +125,22 @@ class ChangeFeatures:
         return _unit(self.goal_change(goal, start).reshape(1, -1).astype(np.float32))[0]
 
 
+def measure_goal_change(image: np.ndarray, kitchen: str, target: str, start_seed: int, segmenter: Any) -> np.ndarray:
+    """What ``change`` compares for a goal image, (C, C) bool: f_c of ``image`` (H, W, 3 uint8) against the frame of
+    the seeded reset ``start_seed`` of ``kitchen`` (at the image's size), with ``segmenter`` and the default
+    ChangeConfig (every preset's)."""
+    from core.change import change_images
+    from core.kitchen import AlanKitchenEnv
+
+    env = AlanKitchenEnv(kitchen=kitchen, target=target, image_size=image.shape[0])
+    try:
+        start, _ = env.reset(seed=start_seed)
+    finally:
+        env.close()
+    features = ChangeFeatures(lambda frames: change_images(frames, segmenter, reference="first"))
+    return features.goal_change(image, np.asarray(start))
+
+
 def _unit(flat: np.ndarray) -> np.ndarray:
     """Rows scaled to unit length; an all-zero row stays zero."""
     norms = np.linalg.norm(flat, axis=1, keepdims=True)

@@ -184,27 +184,17 @@ def goal_change(data_dir: Path, goal: Goal) -> GoalChange:
 
 
 def _measure_goal_change(data_dir: Path, goal: Goal) -> GoalChange:
-    from core.change import change_images, change_overlay_png
+    from core.change import change_overlay_png
     from core.change.checkpoints import load_segmenter
-    from core.change.metric import ChangeConfig
-    from core.goals import decode_goal_image
-    from core.goals.features import ChangeFeatures
+    from core.goals.features import measure_goal_change
     from core.goals.reach import trial_seed
-    from core.kitchen import AlanKitchenEnv
 
     try:
         segmenter = load_segmenter(data_dir)
     except FileNotFoundError as error:
         raise Conflict(f"the lab has no robot segmenter yet, so f_c cannot be measured: {error}") from error
     with Image.open(io.BytesIO(goal.image_png)) as stored:
-        size = stored.width
-    image = decode_goal_image(goal.image_png, size)
+        image = np.asarray(stored.convert("RGB")).copy()
     seed = trial_seed(0, goal.id, 0)
-    env = AlanKitchenEnv(kitchen=goal.kitchen, target=goal.target, image_size=size)
-    try:
-        start, _ = env.reset(seed=seed)
-    finally:
-        env.close()
-    features = ChangeFeatures(lambda frames: change_images(frames, segmenter, ChangeConfig(), reference="first"))
-    cells = features.goal_change(image, np.asarray(start))
+    cells = measure_goal_change(image, goal.kitchen, goal.target, seed, segmenter)
     return GoalChange(cells=int(cells.sum()), of=int(cells.size), start_seed=seed, png=change_overlay_png(image, cells))
