@@ -1,0 +1,34 @@
+"""benchmarks/goal_probe.py: goal features ranked on candidate sets that no method made (docs/science.md §37)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from benchmarks.goal_probe import main, probe_rows
+
+
+def test_the_cabinet_experts_openings_rank_first_under_change():
+    rows = probe_rows("kitchen1", "cabinet", 20, ["change@32", "change@64", "pixels"],
+                      random=3, noisy=2, noise=0.0, image_size=64)
+    assert [row["features"] for row in rows] == ["change@32", "change@64", "pixels"]
+    for row in rows:
+        assert row["trajectories"] == 5
+        # The noiseless expert opens the door from every reset; random actions do not, in 20 steps from rest
+        assert row["successes"] == 2, row
+        ranks = [int(rank) for rank in row["success_ranks"].split()]
+        assert len(ranks) == 2 and ranks[0] == row["best_success_rank"]
+        assert row["hit"] == int(ranks[0] <= 2)
+        assert "noisy_expert" in row["top1"] or "random" in row["top1"]
+    change = {row["features"]: row for row in rows}
+    assert change["change@32"]["hit"] == change["change@64"]["hit"] == 1, rows
+
+
+def test_json_rows_and_a_bad_object(capsys):
+    with pytest.raises(SystemExit, match="KITCHEN/TARGET"):
+        main(["knife"])
+    assert main(["kitchen1/knife", "--seeds", "20", "--features", "change@32", "--random", "1", "--noisy", "1",
+                 "--size", "64", "--json"]) == 0
+    (row,) = (json.loads(line) for line in capsys.readouterr().out.splitlines())
+    assert (row["target"], row["features"], row["trajectories"]) == ("knife", "change@32", 2)
