@@ -41,8 +41,33 @@ def measure_change(frames: np.ndarray, data_dir: Path, repeats: int = 3) -> dict
         cpus.append(time.process_time() - cpu)
     assert change.shape == (len(frames), config.change_size, config.change_size), change.shape
     return {
+        **measure_change_features(frames, change, lambda x: change_images(x, segmenter, config), repeats),
         "change_ms_per_frame": 1000.0 * float(np.median(walls)) / len(frames),
         "change_cpu_ms_per_frame": 1000.0 * float(np.median(cpus)) / len(frames),
         "change_frames": float(len(frames)),
         "change_segmenter": weights,
     }
+
+
+def measure_change_features(frames: np.ndarray, change: np.ndarray, labeller, repeats: int = 3) -> dict[str, float]:
+    """Goal retrieval's phi = ``change`` for one stored trajectory (``frames`` and its c_t ``change``), median wall ms:
+    read from the stored c_t, as reaching does, and recomputed from the frames by ``labeller`` (what it did before)."""
+    from core.goals.features import ChangeFeatures
+    from core.types import Trajectory
+
+    steps = len(frames) - 1
+    trajectory = Trajectory(frames=frames, actions=np.zeros((steps, 7), np.float32),
+                            proprio=np.zeros((steps + 1, 1), np.float32), change=change,
+                            change_sum=change.reshape(steps + 1, -1).sum(axis=1).astype(np.float32),
+                            object_state=np.zeros((steps + 1, 1), np.float32))
+    figures = {}
+    for name, stored in (("stored", True), ("recomputed", False)):
+        features = ChangeFeatures(labeller, stored_change=stored)
+        walls = []
+        for _ in range(repeats):
+            wall = time.perf_counter()
+            embedded = features.embed_trajectory(trajectory)
+            walls.append(time.perf_counter() - wall)
+        assert embedded.shape == (len(frames), change[0].size), embedded.shape
+        figures[f"reach_change_{name}_ms_per_trajectory"] = 1000.0 * float(np.median(walls))
+    return figures

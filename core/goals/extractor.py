@@ -38,6 +38,23 @@ class RelativeExtractor(FeatureExtractor, Protocol):
         ...
 
 
+@runtime_checkable
+class TrajectoryExtractor(FeatureExtractor, Protocol):
+    """A phi that can embed a stored trajectory from what the store already holds instead of from its frames
+    (``change``: the c_t that the run's f_c computed when the trajectory was collected)."""
+
+    def embed_trajectory(self, trajectory: Any) -> np.ndarray:
+        """A ``core.types.Trajectory`` -> (T+1, D) float32, what ``embed(trajectory.frames)`` would give."""
+        ...
+
+
+def embed_trajectory(extractor: FeatureExtractor, trajectory: Any) -> np.ndarray:
+    """phi of every frame of a stored trajectory: from what the store holds where the extractor can use it."""
+    if isinstance(extractor, TrajectoryExtractor):
+        return extractor.embed_trajectory(trajectory)
+    return extractor.embed(trajectory.frames)
+
+
 def embed_goal(extractor: FeatureExtractor, goal: np.ndarray, start: Callable[[], np.ndarray]) -> np.ndarray:
     """phi(x_g): frame-wise extractors embed the goal alone; a ``RelativeExtractor`` measures it against
     ``start()`` (called only then: rendering a start frame costs a reset)."""
@@ -51,8 +68,8 @@ class ExtractorContext:
     """What a factory may use to build an extractor: the kitchen (for per-kitchen caches), the data
     directory, the device, the run's world model (None when the run has none), a progress callback,
     a ``should_stop`` poll for long fits (raise ``core.types.Cancelled`` when it turns true) and the
-    run's f_c (``labeller``: one trajectory's frames -> its change images against the first; None when
-    the caller has none)."""
+    run's f_c (``labeller``: one trajectory's frames -> its change images against the first, the f_c that labelled
+    the trajectories to be searched, so that their stored c_t are its output; None when the caller has none)."""
 
     kitchen: str
     data_dir: Path

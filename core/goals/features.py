@@ -50,6 +50,7 @@ import torch
 
 from core.goals.contrastive import CachedTimeContrastive
 from core.goals.extractor import ExtractorContext, FeatureExtractor, frames_to_tensor
+from core.types import Trajectory
 
 ExtractorFactory = Callable[[ExtractorContext], FeatureExtractor]
 _REGISTRY: dict[str, ExtractorFactory] = {}
@@ -99,13 +100,17 @@ class ChangeFeatures:
 
     ``labeller`` is the run's f_c (``RunContext.labeller``: (T+1, H, W, 3) uint8 -> (T+1, C, C) bool against
     the first frame). ``embed`` measures a trajectory's frames against its first, as the lab stores c_t;
-    ``embed_goal`` measures the goal against the frame a trial starts from.
+    ``embed_goal`` measures the goal against the frame a trial starts from. With ``stored_change`` (the labeller
+    is the f_c that labelled the searched trajectories, as the registry's ``change`` is given it),
+    ``embed_trajectory`` reads a stored trajectory's c_t instead of running the segmenter over its frames again
+    (most of a retrieval's time: one segmenter pass per frame searched).
     """
 
     name = "change"
 
-    def __init__(self, labeller: Callable[[np.ndarray], np.ndarray]) -> None:
+    def __init__(self, labeller: Callable[[np.ndarray], np.ndarray], stored_change: bool = False) -> None:
         self.labeller = labeller
+        self.stored_change = stored_change
 
     def fit(self, trajectories: Sequence[np.ndarray]) -> None:
         """f_c has nothing to learn from the run (its segmenter is the lab's)."""
@@ -115,6 +120,14 @@ class ChangeFeatures:
         change = np.asarray(self.labeller(frames))
         assert change.ndim == 3 and len(change) == len(frames), (change.shape, frames.shape)
         return _unit(change.reshape(len(frames), -1).astype(np.float32))
+
+    def embed_trajectory(self, trajectory: Trajectory) -> np.ndarray:
+        """``embed(trajectory.frames)``, from the trajectory's stored c_t when ``stored_change``."""
+        if not self.stored_change:
+            return self.embed(trajectory.frames)
+        change = np.asarray(trajectory.change, dtype=bool)
+        assert change.ndim == 3 and len(change) == len(trajectory.frames), (change.shape, trajectory.frames.shape)
+        return _unit(change.reshape(len(change), -1).astype(np.float32))
 
     def goal_change(self, goal: np.ndarray, start: np.ndarray) -> np.ndarray:
         """f_c(x_g, x_start), (C, C) bool: the cells ``embed_goal`` compares (the dashboard shows them)."""
@@ -179,7 +192,7 @@ def _tcn_factory(context: ExtractorContext) -> FeatureExtractor:
 def _change_factory(context: ExtractorContext) -> FeatureExtractor:
     if context.labeller is None:
         raise ValueError("the 'change' extractor needs the run's f_c (ExtractorContext.labeller)")
-    return ChangeFeatures(context.labeller)
+    return ChangeFeatures(context.labeller, stored_change=True)
 
 
 def _world_model_factory(context: ExtractorContext) -> FeatureExtractor:

@@ -11,7 +11,7 @@ from typing import Any, Protocol
 import numpy as np
 import torch
 
-from core.goals.extractor import ExtractorContext, embed_goal
+from core.goals.extractor import ExtractorContext, embed_goal, embed_trajectory
 from core.goals.features import make_extractor
 from core.goals.goal import GoalSpec
 from core.goals.knn import Match, rank_trajectories
@@ -188,18 +188,18 @@ def retrieve_for_goal(goal: GoalSpec, run: RunContext, config: ReachConfig,
                       progress: ProgressCallback | None = None,
                       should_stop: Callable[[], bool] | None = None) -> tuple[list[Match], str]:
     """Build the configured phi (``fit`` is shown the run's frames: ``tcn`` loads or trains its kitchen's
-    method-neutral encoder and does not use them), embed the run's frames and rank its trajectories for
-    the goal by Eq. (gc-policy); returns all matches (``trajectory`` = position in ``run.trajectories``)
+    method-neutral encoder and does not use them), embed the run's trajectories (``change`` reads their stored
+    c_t) and rank them for the goal by Eq. (gc-policy); returns all matches (``trajectory`` = position in ``run.trajectories``)
     and the extractor's name."""
     assert run.trajectories, f"run {run.run_id} has no exploration trajectories to search"
     context = ExtractorContext(kitchen=run.kitchen, data_dir=run.data_dir, device=run.world_model.device,
                                world_model=run.world_model, progress=progress, should_stop=should_stop,
                                labeller=run.labeller)
     extractor = make_extractor(config.features, context)
-    frames = [trajectory.frames for _, trajectory in run.trajectories]
-    extractor.fit(frames)
+    extractor.fit([trajectory.frames for _, trajectory in run.trajectories])
     goal_embedding = embed_goal(extractor, goal.image, lambda: start_frame(goal, run, config))
-    return rank_trajectories(goal_embedding, [extractor.embed(f) for f in frames]), extractor.name
+    embeddings = [embed_trajectory(extractor, trajectory) for _, trajectory in run.trajectories]
+    return rank_trajectories(goal_embedding, embeddings), extractor.name
 
 
 def start_frame(goal: GoalSpec, run: RunContext, config: ReachConfig) -> np.ndarray:

@@ -50,6 +50,7 @@ FIGURES = {
     "export_video_ms_per_trajectory", "paper_run_s", "paper_run_update_s",
     "paper_run_random_trajectory_s", "paper_run_explore_trajectory_s", "loop_cem_ms_per_action",
     "label_commit_p50_ms", "label_commit_p999_ms", "label_commit_p999_ms_sqlite_checkpoints",
+    "reach_change_stored_ms_per_trajectory", "reach_change_recomputed_ms_per_trajectory",
 }
 
 

@@ -186,6 +186,7 @@ def test_score_an_uploaded_goals_trials_by_hand_while_watching_reach_progress(la
     page.wait_for_selector("#reach-play.playing")
     page.wait_for_selector("#reach-frame-caption:has-text('final frame')", timeout=30_000)
     assert page.text_content("#reach-verdict") == "human ✓"
+    loaded(page, "#reach-frame-large")  # the final frame's render, not a frame still on its way
     save_screenshot(page, "goals", full_page=True)
 
 

@@ -96,3 +96,55 @@ def test_a_perturbed_kitchen_frame_retrieves_its_own_trajectory_first(explored):
     for known, step in [(0, steps), (1, steps), (1, steps - 1)]:
         ranked = retrieve(perturb(trajectories[known][step], seed=step), trajectories, PixelFeatures())
         assert ranked[0].trajectory == known, (known, step, ranked)
+
+
+def test_change_features_of_a_stored_trajectory_are_its_stored_change(explored):
+    """``change`` ranks a run's trajectories from their stored c_t (the run's f_c labelled them when they were
+    collected) instead of running the segmenter over their frames again: the same features, read not recomputed,
+    for a trajectory that opened the door, once it has been through the store (frames as PNGs, c_t as arrays)."""
+    from core.change import change_images
+    from core.change.checkpoints import SHIPPED_CHECKPOINT, read_segmenter
+    from core.explore.rollout import collect_trajectory
+    from core.goals.extractor import ExtractorContext, embed_trajectory
+    from core.goals.features import ChangeFeatures, make_extractor
+    from core.kitchen import AlanKitchenEnv
+    from core.kitchen.experts import expert_policy
+
+    _engine, store, run_id, _env, data_dir = explored
+    segmenter = read_segmenter(SHIPPED_CHECKPOINT)[0]  # the fixture's tiny one sees no change at 64²
+
+    calls = []
+
+    def labeller(frames: np.ndarray) -> np.ndarray:
+        calls.append(len(frames))
+        return change_images(frames, segmenter, reference="first")
+
+    class Expert:
+        def begin(self, observation, info):
+            self.policy = expert_policy(env)
+
+        def act(self, observation, info):
+            return self.policy(observation, info), None
+
+        def metrics(self):
+            return {}
+
+    env = AlanKitchenEnv(kitchen="kitchen1", target="cabinet", image_size=64, episode_length=20)
+    try:
+        opened, _ = collect_trajectory(env, Expert(), labeller, "explore", seed=0)
+    finally:
+        env.close()
+    assert opened.success and opened.change.any(), "the expert opens the door, and its change shows"
+    index = store.count(run_id)
+    store.append(run_id, index, opened)
+    extractor = make_extractor("change", ExtractorContext(kitchen="kitchen1", data_dir=data_dir,
+                                                          device=torch.device("cpu"), labeller=labeller))
+    assert isinstance(extractor, ChangeFeatures) and extractor.stored_change
+    stored = store.load(run_id, index)
+    calls.clear()
+    read = embed_trajectory(extractor, stored)
+    assert calls == [], "read from the store, not recomputed"
+    np.testing.assert_array_equal(read, extractor.embed(stored.frames))
+    # Without stored_change (a labeller that did not label the store) the frames are measured again.
+    other = ChangeFeatures(lambda frames: np.ones((len(frames), 4, 4), dtype=bool))
+    np.testing.assert_array_equal(embed_trajectory(other, stored), np.full((len(stored.frames), 16), 0.25))
