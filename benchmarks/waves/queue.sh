@@ -10,7 +10,10 @@
 #   nohup bash benchmarks/waves/queue.sh SLOTS FILE >> data/queue.log 2>&1 &
 #
 # LAB as in cell.sh; QUEUE_POLL_S: seconds between counts (default 30); QUEUE_SETTLE_S: seconds a started line is
-# given to show up in the count before the next is considered (default 20).
+# given to show up in the count before the next is considered (default 20). QUEUE_UNTIL: a time (anything `date -d`
+# reads, e.g. 2026-12-24T18:30Z) after which no line starts: on a machine that goes with its session, a run started
+# too late to finish is lost (docs/science.md §27), and only takes CPU from those that can; the runs going are left
+# to finish, and the lines not started are printed.
 set -euo pipefail
 if [ $# -ne 2 ] || ! [[ $1 =~ ^[1-9][0-9]*$ ]] || [ ! -r "$2" ]; then
   echo "usage: $0 SLOTS FILE  (SLOTS a positive integer, FILE readable)" >&2
@@ -20,6 +23,10 @@ slots=$1 file=$2
 here=$(cd "$(dirname "$0")" && pwd)
 LAB=${LAB:-$(cd "$here/../.." && pwd)}
 poll=${QUEUE_POLL_S:-30} settle=${QUEUE_SETTLE_S:-20}
+until_s=
+if [ -n "${QUEUE_UNTIL:-}" ]; then
+  until_s=$(date -d "$QUEUE_UNTIL" +%s 2>/dev/null) || { echo "QUEUE_UNTIL: not a time: $QUEUE_UNTIL" >&2; exit 2; }
+fi
 
 # Lab runs going now: distinct ALAN_DATA stores under $LAB/data/ (a run's threads and helpers share one) of
 # processes niced 10 or below. A process's niceness is the larger of its autogroup's (where the kernel has
@@ -52,6 +59,14 @@ running() {
 while IFS= read -r line || [ -n "$line" ]; do
   [[ -z ${line//[[:space:]]/} || $line =~ ^[[:space:]]*# ]] && continue
   while going=$(running) && [ "$going" -ge "$slots" ]; do sleep "$poll"; done
+  if [ -n "$until_s" ] && [ "$(date +%s)" -ge "$until_s" ]; then
+    echo "$(date -u +%FT%TZ) past QUEUE_UNTIL ($QUEUE_UNTIL), not started: $line"
+    while IFS= read -r line || [ -n "$line" ]; do
+      [[ -z ${line//[[:space:]]/} || $line =~ ^[[:space:]]*# ]] || echo "not started: $line"
+    done
+    wait
+    exit 0
+  fi
   echo "$(date -u +%FT%TZ) start: $line  ($going of $slots slots taken before it)"
   # Words of the line: leading NAME=VALUE words are its environment, the next its script (in this folder unless
   # it names a path), the rest the script's arguments.

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+import time
 from pathlib import Path
 
 from core.explore.presets import explore_config, parse_settings
@@ -145,6 +146,27 @@ def test_queue_keeps_at_most_its_slots_going_counting_other_runs_but_not_niced_o
         going += step
         peak = max(peak, going)
     assert peak == 2, f"{peak} runs at once with 2 slots; the queue printed:\n{done.stdout}"
+
+
+def test_queue_starts_nothing_after_its_deadline_and_says_what_it_left(tmp_path):
+    lab, events = tmp_path, tmp_path / "events"
+    run = tmp_path / "run.sh"
+    run.write_text('ALAN_DATA="$LAB/data/w/$1" bash -c \'echo "start $1 $(date +%s.%N)" >> "$LAB/events"; '
+                   'sleep "$2"; echo "end $1 $(date +%s.%N)" >> "$LAB/events"\' bash "$1" "$2"\n')
+    (tmp_path / "queue").write_text(f"{run} a 3\n# a comment\n{run} b 1\n{run} c 1\n")
+    env = {**os.environ, "LAB": str(lab), "QUEUE_POLL_S": "0.2", "QUEUE_SETTLE_S": "0.5",
+           "QUEUE_UNTIL": f"@{int(time.time()) + 2}"}
+    # One slot: a starts at once, and its slot frees after the deadline, so b and c never start.
+    done = subprocess.run(["bash", str(QUEUE), "1", str(tmp_path / "queue")], capture_output=True, text=True,
+                          timeout=60, env=env)
+    assert done.returncode == 0, done.stderr
+    assert sorted(_intervals(events)) == ["a"], "a run started after the deadline"
+    assert f"not started: {run} b 1" in done.stdout and f"not started: {run} c 1" in done.stdout, done.stdout
+    assert "a comment" not in done.stdout and "queue done" not in done.stdout
+    late = subprocess.run(["bash", str(QUEUE), "1", str(tmp_path / "queue")], capture_output=True, text=True,
+                          timeout=30, env={**env, "QUEUE_UNTIL": "half past never"})
+    assert late.returncode == 2 and "QUEUE_UNTIL" in late.stderr
+    assert sorted(_intervals(events)) == ["a"]
 
 
 def test_queue_refuses_a_bad_slot_count_or_a_missing_file(tmp_path):
