@@ -28,6 +28,8 @@ import numpy as np
 
 from benchmarks.what_moved import write_rows, write_table
 
+ACTION_DIM = 7
+"""The kitchen's action: 6-DOF end-effector motion and the gripper, each in [-1, 1]."""
 COLUMNS = ("kitchen", "target", "seed", "features", "trajectories", "successes", "best_success_rank", "hit",
            "success_ranks", "top1", "top2")
 
@@ -69,7 +71,7 @@ def candidate_set(kitchen: str, target: str, seed: int, random: int, noisy: int,
         for kind, count in ((0, random), (1, noisy)):
             for index in range(count):
                 rng = np.random.default_rng(reset_seed(seed, kind, index))
-                actor: Any = (RandomActor(env.action_space.shape[0], rng, lambda: None) if kind == 0
+                actor: Any = (RandomActor(ACTION_DIM, rng, lambda: None) if kind == 0
                               else NoisyExpert(env, noise, rng))
                 trajectory, _ = collect_trajectory(env, actor, labeller, "explore", seed=reset_seed(seed, kind, index))
                 trajectory.info["probe_kind"] = "random" if kind == 0 else "noisy_expert"
