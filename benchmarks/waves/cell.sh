@@ -9,7 +9,9 @@
 # The store is $LAB/data/WAVE/TARGET-METHOD-SEED/alan.db, the row its exploration.csv, the log its log.
 # GRID_TREE: the frozen checkout the cell runs (default /work/wt/grid7s; §26 says how to rebuild it);
 # LAB: the checkout holding data/ and .venv (default the one this script is in); ALAN_NICE: the autogroup nice
-# value (default 10; 19 for runs that should take only what the others leave).
+# value (default 10; 19 for runs that should take only what the others leave); CELL_TORCH_THREADS: torch's threads
+# (default 1: a synchronous cell uses one core with one thread, so N cells fill N cores; 2 lets a lone cell use both,
+# scheduling only).
 set -euo pipefail
 if [ $# -lt 4 ]; then
   echo "usage: $0 WAVE TARGET METHOD SEED [alan reproduce arguments]" >&2
@@ -27,7 +29,7 @@ if [ -s "$dir/exploration.csv" ] && grep -q " exit 0$" "$dir/log" 2>/dev/null; t
 fi
 cd "$GRID_TREE"
 echo "$(date -u +%FT%TZ) start $(git describe --always --dirty) $*" >> "$dir/log"
-ALAN_DATA=$dir MUJOCO_GL=egl PYOPENGL_PLATFORM=egl ALAN_TORCH_THREADS=1 \
+ALAN_DATA=$dir MUJOCO_GL=egl PYOPENGL_PLATFORM=egl ALAN_TORCH_THREADS=${CELL_TORCH_THREADS:-1} \
   "$LAB/.venv/bin/python" -m server.cli reproduce --preset paper --out "$dir/out" --targets "$target" \
   --methods "$method" --first-seed "$seed" --seeds 1 --no-reach --results "$dir/exploration.csv" "$@" \
   >> "$dir/log" 2>&1 || rc=$?
