@@ -34,6 +34,32 @@ def test_a_run_still_going_is_left_alone_and_a_stopped_one_goes_on(tmp_path):
     assert "would-start" in _would_start(store).stdout
 
 
+CELL = SESSION.parent / "cell.sh"
+
+
+def test_a_cell_runs_with_one_torch_thread_unless_told_and_skips_once_finished(tmp_path):
+    lab, tree = tmp_path, tmp_path / "tree"
+    python = lab / ".venv" / "bin" / "python"
+    python.parent.mkdir(parents=True)
+    python.write_text('#!/usr/bin/env bash\necho "$ALAN_TORCH_THREADS" >> "$ALAN_DATA/threads"\n'
+                      'printf "%s\\n" "$@" > "$ALAN_DATA/args"\n')
+    python.chmod(0o755)
+    tree.mkdir()
+    env = {**os.environ, "LAB": str(lab), "GRID_TREE": str(tree), "ALAN_CELL_SESSION": "1"}
+    store = lab / "data" / "w" / "fridge-ec-0"
+    for extra in ({}, {"CELL_TORCH_THREADS": "2"}):
+        done = subprocess.run(["setsid", "bash", str(CELL), "w", "fridge", "ec", "0"], capture_output=True,
+                              text=True, timeout=60, env={**env, **extra})
+        assert done.returncode == 0, done.stderr
+    assert (store / "threads").read_text().split() == ["1", "2"]
+    args = (store / "args").read_text().split()
+    assert args[:4] == ["-m", "server.cli", "reproduce", "--preset"] and "--no-reach" in args
+    (store / "exploration.csv").write_text("kitchen,target\n")  # its row written, and its log ends "exit 0"
+    done = subprocess.run(["setsid", "bash", str(CELL), "w", "fridge", "ec", "0"], capture_output=True, text=True,
+                          timeout=60, env=env)
+    assert "finished already" in done.stderr and (store / "threads").read_text().split() == ["1", "2"]
+
+
 DEV = SESSION.parent / "dev.sh"
 
 
