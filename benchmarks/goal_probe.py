@@ -35,10 +35,12 @@ COLUMNS = ("kitchen", "target", "seed", "features", "trajectories", "successes",
 
 
 class NoisyExpert:
-    """The scripted expert for the env's target with N(0, ``noise``²) added to every action dimension."""
+    """The scripted expert for the env's target with N(0, ``noise``²) added to every action dimension; with
+    ``grasp=False`` its gripper is held open throughout (it reaches the part and moves as if holding it, so it pushes
+    or drags what it would have carried: a near miss made the same way for every object)."""
 
-    def __init__(self, env: Any, noise: float, rng: np.random.Generator) -> None:
-        self.env, self.noise, self.rng = env, noise, rng
+    def __init__(self, env: Any, noise: float, rng: np.random.Generator, grasp: bool = True) -> None:
+        self.env, self.noise, self.rng, self.grasp = env, noise, rng, grasp
         self.policy: Any = None
 
     def begin(self, observation: np.ndarray, info: dict[str, Any]) -> None:
@@ -48,7 +50,10 @@ class NoisyExpert:
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> tuple[np.ndarray, float | None]:
         action = np.asarray(self.policy(observation, info), dtype=np.float32)
-        return action + self.rng.normal(0.0, self.noise, size=action.shape).astype(np.float32), None
+        action = action + self.rng.normal(0.0, self.noise, size=action.shape).astype(np.float32)
+        if not self.grasp:
+            action[-1] = -1.0  # the gripper command: open
+        return action, None
 
     def metrics(self) -> dict[str, float]:
         return {}
@@ -59,22 +64,27 @@ def reset_seed(seed: int, kind: int, index: int) -> int:
     return int(np.random.SeedSequence([seed, kind, index, 37]).generate_state(1)[0])
 
 
+KINDS = {0: "random", 1: "noisy_expert", 3: "open_expert"}
+"""Candidate kinds by their reset-seed key (2 is the goal's start frame)."""
+
+
 def candidate_set(kitchen: str, target: str, seed: int, random: int, noisy: int, noise: float, image_size: int,
-                  labeller: Any) -> list[Any]:
-    """``random`` random-actor and ``noisy`` noisy-expert trajectories, each from its own seeded reset."""
+                  labeller: Any, open_hand: int = 0) -> list[Any]:
+    """``random`` random-actor, ``noisy`` noisy-expert and ``open_hand`` open-gripper noisy-expert trajectories, each
+    from its own seeded reset."""
     from core.explore.rollout import RandomActor, collect_trajectory
     from core.kitchen import AlanKitchenEnv
 
     env = AlanKitchenEnv(kitchen=kitchen, target=target, image_size=image_size, reset_mode="prior")
     trajectories = []
     try:
-        for kind, count in ((0, random), (1, noisy)):
+        for kind, count in ((0, random), (1, noisy), (3, open_hand)):
             for index in range(count):
                 rng = np.random.default_rng(reset_seed(seed, kind, index))
                 actor: Any = (RandomActor(ACTION_DIM, rng, lambda: None) if kind == 0
-                              else NoisyExpert(env, noise, rng))
+                              else NoisyExpert(env, noise, rng, grasp=kind == 1))
                 trajectory, _ = collect_trajectory(env, actor, labeller, "explore", seed=reset_seed(seed, kind, index))
-                trajectory.info["probe_kind"] = "random" if kind == 0 else "noisy_expert"
+                trajectory.info["probe_kind"] = KINDS[kind]
                 trajectories.append(trajectory)
     finally:
         env.close()
@@ -96,7 +106,8 @@ def feature_space(name: str, segmenter: Any) -> Any:
 
 
 def probe_rows(kitchen: str, target: str, seed: int, features: list[str], *, random: int = 40, noisy: int = 10,
-               noise: float = 0.3, image_size: int = 128, segmenter: Any = None) -> list[dict[str, Any]]:
+               noise: float = 0.3, image_size: int = 128, segmenter: Any = None, open_hand: int = 0
+               ) -> list[dict[str, Any]]:
     """One row per feature space for one (object, probe seed)."""
     from benchmarks.goal_retrieval import captured_goal, target_motion
     from core.change import change_images
@@ -109,7 +120,7 @@ def probe_rows(kitchen: str, target: str, seed: int, features: list[str], *, ran
 
         segmenter = read_segmenter(SHIPPED_CHECKPOINT)[0]
     trajectories = candidate_set(kitchen, target, seed, random, noisy, noise, image_size,
-                                 lambda frames: change_images(frames, segmenter, reference="first"))
+                                 lambda frames: change_images(frames, segmenter, reference="first"), open_hand)
     goal = captured_goal(kitchen, target, image_size)
     env = AlanKitchenEnv(kitchen=kitchen, target=target, image_size=image_size, reset_mode="prior")
     try:
@@ -141,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--features", nargs="+", default=["change@32", "change@64", "change@128", "pixels"])
     parser.add_argument("--random", type=int, default=40, help="random-actor trajectories per set")
     parser.add_argument("--noisy", type=int, default=10, help="noisy-expert trajectories per set")
+    parser.add_argument("--open", type=int, default=0, dest="open_hand",
+                        help="open-gripper noisy-expert trajectories per set (near misses: §37's second probe)")
     parser.add_argument("--noise", type=float, default=0.3, help="the expert's action noise (std)")
     parser.add_argument("--size", type=int, default=128, help="image size (the paper preset's 128)")
     parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
@@ -153,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
     for kitchen, target in pairs:
         for seed in args.seeds:
             rows.extend(probe_rows(kitchen, target, seed, args.features, random=args.random, noisy=args.noisy,
-                                   noise=args.noise, image_size=args.size))
+                                   noise=args.noise, image_size=args.size, open_hand=args.open_hand))
             if args.json:
                 for row in rows[-len(args.features):]:
                     print(json.dumps(row), flush=True)

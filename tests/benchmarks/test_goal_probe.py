@@ -32,3 +32,10 @@ def test_json_rows_and_a_bad_object(capsys):
                  "--size", "64", "--json"]) == 0
     (row,) = (json.loads(line) for line in capsys.readouterr().out.splitlines())
     assert (row["target"], row["features"], row["trajectories"]) == ("knife", "change@32", 2)
+
+
+def test_an_open_handed_expert_reaches_the_knife_but_does_not_lift_it():
+    (row,) = probe_rows("kitchen1", "knife", 20, ["change@32"], random=0, noisy=0, open_hand=2, noise=0.0,
+                        image_size=64)
+    assert (row["trajectories"], row["successes"]) == (2, 0), row
+    assert "open_expert" in row["top1"] and row["hit"] == 0
