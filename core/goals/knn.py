@@ -23,14 +23,16 @@ class Match:
 def rank_trajectories(goal: np.ndarray, embeddings: Sequence[np.ndarray]) -> list[Match]:
     """Rank trajectories by their nearest frame to the goal.
 
-    ``goal`` is phi(x_g), shape (D,); ``embeddings[i]`` is phi of every frame of trajectory i,
+    ``goal`` is phi(x_g), shape (D,), or one phi(x_g) per trajectory, shape (N, D) (a relative phi that measures
+    the goal against each trajectory's own start); ``embeddings[i]`` is phi of every frame of trajectory i,
     shape (T_i + 1, D). Returns one Match per trajectory, nearest first (ties keep list order).
     """
-    assert goal.ndim == 1, goal.shape
+    assert goal.ndim == 1 or (goal.ndim == 2 and len(goal) == len(embeddings)), (goal.shape, len(embeddings))
     matches = []
     for index, frames in enumerate(embeddings):
-        assert frames.ndim == 2 and frames.shape[1] == goal.shape[0], (index, frames.shape, goal.shape)
-        distances = np.linalg.norm(frames.astype(np.float64) - goal.astype(np.float64), axis=1)
+        target = goal if goal.ndim == 1 else goal[index]
+        assert frames.ndim == 2 and frames.shape[1] == target.shape[0], (index, frames.shape, goal.shape)
+        distances = np.linalg.norm(frames.astype(np.float64) - target.astype(np.float64), axis=1)
         step = int(np.argmin(distances))
         matches.append(Match(trajectory=index, step=step, distance=float(distances[step])))
     return sorted(matches, key=lambda match: match.distance)

@@ -39,3 +39,23 @@ def test_an_open_handed_expert_reaches_the_knife_but_does_not_lift_it():
                         image_size=64)
     assert (row["trajectories"], row["successes"]) == (2, 0), row
     assert "open_expert" in row["top1"] and row["hit"] == 0
+
+
+def test_a_continual_set_starts_where_the_last_trajectory_left_the_knife():
+    # The noiseless expert lifts the knife from rest; the arm's reset lets it fall, so the next trajectory of a
+    # continual set starts with the knife away from rest, while in a fresh-reset set every start is at rest
+    rows = {continual: probe_rows("kitchen1", "knife", 20, ["change@32", "change@32:own"], random=0, noisy=2,
+                                  noise=0.0, image_size=64, continual=continual) for continual in (False, True)}
+
+    def starts(row):
+        return [float(top.rsplit("start ", 1)[1].rstrip(")")) for top in (row["top1"], row["top2"])]
+
+    for row in rows[False]:
+        assert (row["continual"], row["successes"], row["success_offsets"]) == (0, 2, "0.000 0.000"), row
+        assert starts(row) == [0.0, 0.0]
+    for row in rows[True]:
+        assert (row["continual"], row["trajectories"]) == (1, 2), row
+        assert sorted(starts(row))[0] == 0.0 and sorted(starts(row))[1] > 0.05, row
+    assert [row["features"] for row in rows[True]] == ["change@32", "change@32:own"]
+    with pytest.raises(SystemExit, match="start frame"):
+        probe_rows("kitchen1", "knife", 20, ["pixels:own"], random=1, noisy=0, image_size=64)

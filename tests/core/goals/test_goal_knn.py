@@ -30,6 +30,17 @@ def test_rank_takes_the_minimum_over_each_trajectory_then_the_argmin():
 def test_rank_rejects_mismatched_feature_widths():
     with pytest.raises(AssertionError):
         rank_trajectories(np.zeros(3), [np.zeros((4, 2))])
+    with pytest.raises(AssertionError):  # one goal per trajectory, or one for all
+        rank_trajectories(np.zeros((3, 2)), [np.zeros((4, 2))] * 2)
+
+
+def test_rank_with_one_goal_per_trajectory_measures_each_against_its_own():
+    embeddings = [np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0.0, 0.0], [0.0, 1.0]])]
+    # Against one goal (1, 0) the first trajectory reaches it; with a goal of its own each does, the second exactly
+    assert [match.trajectory for match in rank_trajectories(np.array([1.0, 0.0]), embeddings)] == [0, 1]
+    ranked = rank_trajectories(np.array([[3.0, 0.0], [0.0, 1.0]]), embeddings)
+    assert [(match.trajectory, match.step) for match in ranked] == [(1, 1), (0, 1)]
+    assert [match.distance for match in ranked] == pytest.approx([0.0, 2.0])
 
 
 @pytest.mark.parametrize(("known", "step"), [(3, 7), (5, 12), (0, 2)])
