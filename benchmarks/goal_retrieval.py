@@ -17,7 +17,9 @@ the kitchen's cache from the store's folder, or trains it there; ``pixels`` need
 features): trajectories searched, successes among them, the best rank of a success (1 = retrieved first) and every
 success's rank, the top two's stored index, oracle success, matched step and the target's largest displacement
 (``core.kitchen.layout.object_motions``, the lab's own ``target_motion``: a door's angle or a panel's travel, a free
-body's displacement in metres).
+body's displacement in metres), and how far the target lay from rest at each success's start and at the top two's
+(``success_offsets``, ``start`` in the top two: 0 for a trajectory that began with the kitchen as a seeded reset
+leaves it; in continual play most do not, docs/science.md §38).
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ import numpy as np
 from benchmarks.what_moved import write_rows, write_table
 
 COLUMNS = ("store", "run", "goal", "target", "method", "seed", "features", "searched", "successes", "best_success_rank",
-           "success_ranks", "top1", "top2")
+           "success_ranks", "success_offsets", "top1", "top2")
 
 
 def target_motion(kitchen: str, target: str, object_state: np.ndarray) -> float:
@@ -42,12 +44,18 @@ def target_motion(kitchen: str, target: str, object_state: np.ndarray) -> float:
     return object_motions(kitchen, object_state)[target]
 
 
-def describe(kitchen: str, target: str, entry: tuple[int, Any], step: int) -> str:
-    """A retrieved trajectory as the rows show it: its stored index, oracle verdict, matched step and how far the
-    target moved in it."""
+def start_offset(kitchen: str, target: str, rest: np.ndarray, trajectory: Any) -> float:
+    """How far the target lay from ``rest`` (a seeded reset's object state) at the trajectory's first step."""
+    return target_motion(kitchen, target, np.stack([rest, trajectory.object_state[0]]))
+
+
+def describe(kitchen: str, target: str, entry: tuple[int, Any], step: int, rest: np.ndarray) -> str:
+    """A retrieved trajectory as the rows show it: its stored index, oracle verdict, matched step, how far the
+    target moved in it and how far from rest it started."""
     index, trajectory = entry
     return (f"{index} ({'success' if trajectory.success else 'no success'}, step {step}, moved "
-            f"{target_motion(kitchen, target, trajectory.object_state):.3f})")
+            f"{target_motion(kitchen, target, trajectory.object_state):.3f}, start "
+            f"{start_offset(kitchen, target, rest, trajectory):.3f})")
 
 
 def captured_goal(kitchen: str, target: str, image_size: int) -> Any:
@@ -98,15 +106,23 @@ def retrieval_rows(data_dir: Path, features: list[str], device: str = "cpu", cap
                     assert goal_row is not None, goal_id
                     goal = goal_spec_from_row(goal_row, size)
             successes = [bool(trajectory.success) for _, trajectory in run.trajectories]
+            env = run.make_env()
+            try:  # every seeded reset leaves the objects at rest (only the arm differs)
+                rest = np.asarray(env.reset(seed=0)[1]["object_state"])
+            finally:
+                env.close()
             for name in features:
                 ranked, _ = retrieve_for_goal(goal, run, ReachConfig(features=name, seed=run.seed))
                 ranks = [rank + 1 for rank, match in enumerate(ranked) if successes[match.trajectory]]
-                tops = [describe(run.kitchen, run.target, run.trajectories[match.trajectory], match.step)
+                tops = [describe(run.kitchen, run.target, run.trajectories[match.trajectory], match.step, rest)
                         for match in ranked[:2]]
+                offsets = [start_offset(run.kitchen, run.target, rest, run.trajectories[match.trajectory][1])
+                           for match in ranked if successes[match.trajectory]]
                 rows.append({"store": str(data_dir), "run": run_id, "goal": "captured" if capture else goal_id, "target": run.target, "method": run.method,
                              "seed": run.seed, "features": name, "searched": len(ranked), "successes": len(ranks),
                              "best_success_rank": ranks[0] if ranks else "",
-                             "success_ranks": " ".join(map(str, ranks)), "top1": tops[0],
+                             "success_ranks": " ".join(map(str, ranks)),
+                             "success_offsets": " ".join(f"{offset:.3f}" for offset in offsets), "top1": tops[0],
                              "top2": tops[1] if len(tops) > 1 else ""})
     finally:
         engine.dispose()

@@ -36,6 +36,8 @@ def test_a_goal_taken_from_a_stored_frame_retrieves_that_trajectory_first(store_
     assert row["best_success_rank"] == 1 and row["success_ranks"] == "1"
     assert row["top1"].startswith(f"{chosen} (success, step "), "a distance of 0 at the goal's own frame"
     assert row["top2"] and "no success" in row["top2"]
+    (offset,) = row["success_offsets"].split()  # the chosen one's start, as far from rest as its top1 says
+    assert float(offset) >= 0.0 and row["top1"].endswith(f", start {offset})")
     assert row["store"] == str(data_dir)
     assert main(["--data", str(data_dir), "--features", "pixels"]) == 0
     lines = capsys.readouterr().out.splitlines()
