@@ -7,7 +7,8 @@ The goal is captured as ``alan reproduce`` captures it; every set is ranked for 
 feature space, as ``core.goals.reach.retrieve_for_goal`` ranks a run (the goal measured against the seeded reset the
 first trial starts from). ``change@S`` is φ = ``change`` with f_c pooled to an S×S image (``ChangeConfig.change_size``;
 the lab's is 32), everything else of f_c the lab's default; ``change@S:own`` measures the goal against each candidate
-trajectory's own first frame instead (§38). With ``--continual`` a set is collected as exploration collects, in one
+trajectory's own first frame instead (§38), ``change@S:rest`` every candidate frame against the trial's start frame
+as the goal is (§38b). With ``--continual`` a set is collected as exploration collects, in one
 kitchen whose objects stay as the last trajectory left them (§38), in a seeded random order of its kinds.
 
     python -m benchmarks.goal_probe kitchen1/knife kitchen1/cabinet kitchen2/fridge kitchen2/shelf \
@@ -109,7 +110,7 @@ def feature_space(name: str, segmenter: Any) -> Any:
     from core.goals.features import ChangeFeatures, make_extractor
 
     if name.startswith("change@"):
-        config = dataclasses.replace(ChangeConfig(), change_size=int(name.split("@", 1)[1].removesuffix(":own")))
+        config = dataclasses.replace(ChangeConfig(), change_size=int(name.split("@", 1)[1].split(":", 1)[0]))
         return ChangeFeatures(lambda frames: change_images(frames, segmenter, config, reference="first"))
     return make_extractor(name, ExtractorContext(kitchen="", data_dir=Path("."), device=torch.device("cpu")))
 
@@ -125,9 +126,9 @@ def probe_rows(kitchen: str, target: str, seed: int, features: list[str], *, ran
     from core.kitchen import AlanKitchenEnv
     from core.kitchen.layout import object_motions
 
-    own = [name for name in features if name.endswith(":own")]
-    if any(not name.startswith("change@") for name in own):
-        raise SystemExit(f"only change@S measures the goal against a start frame: {own}")
+    referenced = [name for name in features if ":" in name]
+    if any(not name.startswith("change@") or name.split(":", 1)[1] not in ("own", "rest") for name in referenced):
+        raise SystemExit(f"only change@S measures against a start frame, :own or :rest: {referenced}")
     if segmenter is None:
         from core.change.checkpoints import SHIPPED_CHECKPOINT, read_segmenter
 
@@ -148,12 +149,16 @@ def probe_rows(kitchen: str, target: str, seed: int, features: list[str], *, ran
     rows, embedded = [], {}
     for name in features:
         extractor = feature_space(name, segmenter)
-        base = name.removesuffix(":own")  # the same phi of the frames, only the goal's reference differs
-        if base not in embedded:
-            embedded[base] = [extractor.embed(trajectory.frames) for trajectory in trajectories]
-        embeddings = embedded[base]
+        base, _, reference = name.partition(":")
+        if reference == "rest":  # each frame against the trial's start: embed measures against the first frame given
+            embeddings = [extractor.embed(np.concatenate([start[None], trajectory.frames]))[1:]
+                          for trajectory in trajectories]
+        else:  # against each trajectory's first frame; :own differs only in the goal's reference
+            if base not in embedded:
+                embedded[base] = [extractor.embed(trajectory.frames) for trajectory in trajectories]
+            embeddings = embedded[base]
         goal_embedding = (np.stack([extractor.embed_goal(goal.image, trajectory.frames[0]) for trajectory in trajectories])
-                          if name in own else embed_goal(extractor, goal.image, lambda: start))
+                          if reference == "own" else embed_goal(extractor, goal.image, lambda: start))
         ranked = rank_trajectories(goal_embedding, embeddings)
         ranks = [rank + 1 for rank, match in enumerate(ranked) if successes[match.trajectory]]
         tops = [f"{match.trajectory} ({trajectories[match.trajectory].info['probe_kind']}, "

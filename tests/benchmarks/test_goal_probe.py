@@ -44,7 +44,8 @@ def test_an_open_handed_expert_reaches_the_knife_but_does_not_lift_it():
 def test_a_continual_set_starts_where_the_last_trajectory_left_the_knife():
     # The noiseless expert lifts the knife from rest; the arm's reset lets it fall, so the next trajectory of a
     # continual set starts with the knife away from rest, while in a fresh-reset set every start is at rest
-    rows = {continual: probe_rows("kitchen1", "knife", 20, ["change@32", "change@32:own"], random=0, noisy=2,
+    rows = {continual: probe_rows("kitchen1", "knife", 20, ["change@32", "change@32:own", "change@32:rest"],
+                                  random=0, noisy=2,
                                   noise=0.0, image_size=64, continual=continual) for continual in (False, True)}
 
     def starts(row):
@@ -56,6 +57,9 @@ def test_a_continual_set_starts_where_the_last_trajectory_left_the_knife():
     for row in rows[True]:
         assert (row["continual"], row["trajectories"]) == (1, 2), row
         assert sorted(starts(row))[0] == 0.0 and sorted(starts(row))[1] > 0.05, row
-    assert [row["features"] for row in rows[True]] == ["change@32", "change@32:own"]
-    with pytest.raises(SystemExit, match="start frame"):
-        probe_rows("kitchen1", "knife", 20, ["pixels:own"], random=1, noisy=0, image_size=64)
+    assert [row["features"] for row in rows[True]] == ["change@32", "change@32:own", "change@32:rest"]
+    # From fresh resets at rest, every start is the trial's kitchen: the three references rank alike
+    assert len({row["success_ranks"] for row in rows[False]}) == 1, rows[False]
+    for bad in ("pixels:own", "change@32:elsewhere"):
+        with pytest.raises(SystemExit, match="start frame"):
+            probe_rows("kitchen1", "knife", 20, [bad], random=1, noisy=0, image_size=64)
