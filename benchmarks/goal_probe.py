@@ -119,12 +119,11 @@ def probe_rows(kitchen: str, target: str, seed: int, features: list[str], *, ran
                noise: float = 0.3, image_size: int = 128, segmenter: Any = None, open_hand: int = 0,
                continual: bool = False) -> list[dict[str, Any]]:
     """One row per feature space for one (object, probe seed)."""
-    from benchmarks.goal_retrieval import captured_goal, target_motion
+    from benchmarks.goal_retrieval import captured_goal, start_offset, target_motion
     from core.change import change_images
     from core.goals.extractor import embed_goal
     from core.goals.knn import rank_trajectories
     from core.kitchen import AlanKitchenEnv
-    from core.kitchen.layout import object_motions
 
     referenced = [name for name in features if ":" in name]
     if any(not name.startswith("change@") or name.split(":", 1)[1] not in ("own", "rest") for name in referenced):
@@ -144,8 +143,7 @@ def probe_rows(kitchen: str, target: str, seed: int, features: list[str], *, ran
     finally:
         env.close()
     successes = [trajectory.success for trajectory in trajectories]
-    offsets = [object_motions(kitchen, np.stack([rest, trajectory.object_state[0]]))[target]
-               for trajectory in trajectories]
+    offsets = [start_offset(kitchen, target, rest, trajectory) for trajectory in trajectories]
     rows, embedded = [], {}
     for name in features:
         extractor = feature_space(name, segmenter)
