@@ -119,7 +119,7 @@ def probe_rows(kitchen: str, target: str, seed: int, features: list[str], *, ran
                noise: float = 0.3, image_size: int = 128, segmenter: Any = None, open_hand: int = 0,
                continual: bool = False) -> list[dict[str, Any]]:
     """One row per feature space for one (object, probe seed)."""
-    from benchmarks.goal_retrieval import captured_goal, start_offset, target_motion
+    from benchmarks.goal_retrieval import captured_goal, describe, start_offset
     from core.change import change_images
     from core.goals.extractor import embed_goal
     from core.goals.knn import rank_trajectories
@@ -159,10 +159,8 @@ def probe_rows(kitchen: str, target: str, seed: int, features: list[str], *, ran
                           if reference == "own" else embed_goal(extractor, goal.image, lambda: start))
         ranked = rank_trajectories(goal_embedding, embeddings)
         ranks = [rank + 1 for rank, match in enumerate(ranked) if successes[match.trajectory]]
-        tops = [f"{match.trajectory} ({trajectories[match.trajectory].info['probe_kind']}, "
-                f"{'success' if successes[match.trajectory] else 'no success'}, step {match.step}, moved "
-                f"{target_motion(kitchen, target, trajectories[match.trajectory].object_state):.3f}, start "
-                f"{offsets[match.trajectory]:.3f})" for match in ranked[:2]]
+        tops = [describe(kitchen, target, (match.trajectory, trajectories[match.trajectory]), match.step, rest,
+                         trajectories[match.trajectory].info["probe_kind"]) for match in ranked[:2]]
         rows.append({"kitchen": kitchen, "target": target, "seed": seed, "features": name, "continual": int(continual),
                      "trajectories": len(trajectories), "successes": sum(successes),
                      "best_success_rank": ranks[0] if ranks else "", "hit": int(bool(ranks) and ranks[0] <= 2),

@@ -49,11 +49,13 @@ def start_offset(kitchen: str, target: str, rest: np.ndarray, trajectory: Any) -
     return target_motion(kitchen, target, np.stack([rest, trajectory.object_state[0]]))
 
 
-def describe(kitchen: str, target: str, entry: tuple[int, Any], step: int, rest: np.ndarray) -> str:
-    """A retrieved trajectory as the rows show it: its stored index, oracle verdict, matched step, how far the
-    target moved in it and how far from rest it started."""
+def describe(kitchen: str, target: str, entry: tuple[int, Any], step: int, rest: np.ndarray,
+             kind: str | None = None) -> str:
+    """A retrieved trajectory as the rows show it: its stored index, its ``kind`` where given (a probe's candidate
+    kind), oracle verdict, matched step, how far the target moved in it and how far from rest it started."""
     index, trajectory = entry
-    return (f"{index} ({'success' if trajectory.success else 'no success'}, step {step}, moved "
+    return (f"{index} ({'' if kind is None else kind + ', '}{'success' if trajectory.success else 'no success'}, "
+            f"step {step}, moved "
             f"{target_motion(kitchen, target, trajectory.object_state):.3f}, start "
             f"{start_offset(kitchen, target, rest, trajectory):.3f})")
 

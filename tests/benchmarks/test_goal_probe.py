@@ -60,6 +60,7 @@ def test_a_continual_set_starts_where_the_last_trajectory_left_the_knife():
     assert [row["features"] for row in rows[True]] == ["change@32", "change@32:own", "change@32:rest"]
     # From fresh resets at rest, every start is the trial's kitchen: the three references rank alike
     assert len({row["success_ranks"] for row in rows[False]}) == 1, rows[False]
+    assert len({row["top1"].split(" (")[0] for row in rows[False]}) == 1, rows[False]  # the same trajectory first
     for bad in ("pixels:own", "change@32:elsewhere"):
         with pytest.raises(SystemExit, match="start frame"):
             probe_rows("kitchen1", "knife", 20, [bad], random=1, noisy=0, image_size=64)
