@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from benchmarks.goal_trials import COLUMNS, main, trial_rows
+from benchmarks.goal_trials import COLUMNS, SUMMARY_COLUMNS, main, summary_rows, trial_rows
 
 
 def test_a_trial_is_read_with_the_exploration_run_its_retrieval_came_from(store_copy, tmp_path, capsys):
@@ -41,10 +41,37 @@ def test_a_trial_is_read_with_the_exploration_run_its_retrieval_came_from(store_
     assert (row["target"], row["method"], row["features"], row["trial"], row["source_index"]) == (
         "cabinet", "alan", "pixels", 0, 1)
     assert row["source_success"] is bool(source.success) and row["matched_step"] == 7
+    assert row["source_phase"] == source.phase and source.phase in ("random", "explore")
     assert row["moved"] == "0.400" and row["knn_distance"] == "0.1250" and row["success"] is True
     door_angles = np.asarray(source.object_state)[:, door]
     assert float(row["source_moved"]) == pytest.approx(float(np.max(np.abs(door_angles - door_angles[0]))), abs=1e-3)
-    assert main([str(folder)]) == 0
-    assert capsys.readouterr().out.splitlines()[0] == ",".join(COLUMNS)
+    trials_csv = tmp_path / "trials.csv"
+    assert main([str(folder), "--out", str(trials_csv)]) == 0
+    assert trials_csv.read_text().splitlines()[0] == ",".join(COLUMNS)
+    assert main(["--summary", str(trials_csv)]) == 0
+    header, line = capsys.readouterr().out.splitlines()
+    random = int(source.phase == "random")
+    assert header == ",".join(SUMMARY_COLUMNS)
+    assert line == f"{folder},cabinet,alan,{row['seed']},pixels,1,1,{random},{random}"
     with pytest.raises(SystemExit, match="no store"):
         main([str(tmp_path / "none")])
+
+
+def test_the_summary_counts_successes_that_replayed_the_random_phase_apart(tmp_path):
+    def trial(store: str, phase: str, success: bool) -> dict[str, str]:
+        return {"store": store, "target": "knife", "method": "ec", "seed": "1", "features": "change",
+                "source_phase": phase, "success": str(success)}
+
+    trials = [trial("a", "random", True), trial("a", "random", False), trial("a", "explore", True),
+              trial("a", "explore", False), trial("b", "explore", False)]
+    a, b = summary_rows(trials)
+    assert (a["trials"], a["successes"], a["random_sources"], a["random_successes"]) == (4, 2, 2, 1)
+    assert (b["store"], b["trials"], b["successes"], b["random_sources"], b["random_successes"]) == ("b", 1, 0, 0, 0)
+    with pytest.raises(ValueError, match="neither random nor explore"):
+        summary_rows([trial("a", "goal", True)])
+    other = tmp_path / "other.csv"
+    other.write_text("store,target\na,knife\n")
+    with pytest.raises(SystemExit, match="are not goal_trials'"):
+        main(["--summary", str(other)])
+    with pytest.raises(SystemExit, match="no trials file"):
+        main(["--summary", str(tmp_path / "none.csv")])
