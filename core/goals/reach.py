@@ -307,7 +307,7 @@ def execute_trial(goal: GoalSpec, run: RunContext, env: Any, config: ReachConfig
     goal_distance = actor.final_distance(trajectory.frames[-1])
     trajectory.info.update(method=run.method, goal={
         "goal_id": goal.goal_id, "trial": trial, "rank": rank, "source_index": source_index,
-        "matched_step": match.step, "knn_distance": match.distance, "features": features,
+        "source_phase": source.phase, "matched_step": match.step, "knn_distance": match.distance, "features": features,
         "oracle_success": oracle_success, "oracle_event": oracle_event, "goal_distance": goal_distance,
         "planned_distances": actor.distances})
     return TrialResult(trial, rank, source_index, match, trajectory, oracle_success, oracle_event, goal_distance)

@@ -186,6 +186,12 @@ def test_score_an_uploaded_goals_trials_by_hand_while_watching_reach_progress(la
     page.wait_for_selector("#reach-play.playing")
     page.wait_for_selector("#reach-frame-caption:has-text('final frame')", timeout=30_000)
     assert page.text_content("#reach-verdict") == "human ✓"
+    # Which exploration trajectory the trial replayed, and that trajectory's phase.
+    goal_info = lab.api("GET", f"/trajectories/{trials[0]['trajectory_id']}")["info"]["goal"]
+    phase = {"random": "of the random phase", "explore": "explored"}[goal_info["source_phase"]]
+    source = page.text_content("#reach-source")
+    assert source.startswith(f"replays trajectory {goal_info['source_index']}, {phase}"), source
+    assert f"retrieval {goal_info['rank'] + 1} · matched at step {goal_info['matched_step']}" in source, source
     loaded(page, "#reach-frame-large")  # the final frame's render, not a frame still on its way
     save_screenshot(page, "goals", full_page=True)
 

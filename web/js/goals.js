@@ -7,6 +7,17 @@ import { bindKitchenTarget, element, methodNames, runLabel, toast } from "./ui.j
 
 const ENDED = new Set(["finished", "failed", "stopped", "interrupted"]);
 
+/** Where a trial came from, from its stored goal info: the exploration trajectory its retrieval replayed (with that
+ * trajectory's phase where recorded: a seed's random phase is the same for every method), the retrieval's rank and
+ * the step matched to the goal. */
+export function sourceText(info) {
+  const goal = info?.goal;
+  if (!goal || goal.source_index === undefined) return "";
+  const phase = { random: ", of the random phase (every method of its seed shares it)", explore: ", explored" }[goal.source_phase] ?? "";
+  const distance = typeof goal.knn_distance === "number" ? ` · kNN distance ${goal.knn_distance.toFixed(3)}` : "";
+  return `replays trajectory ${goal.source_index}${phase} · retrieval ${goal.rank + 1} · matched at step ${goal.matched_step}${distance}`;
+}
+
 /** A trial's verdicts as shown: the oracle's where the goal has one, the operator's where given, else "unscored". */
 export function verdictText(trial) {
   const parts = [];
@@ -248,7 +259,7 @@ export class GoalsPage {
       };
       return element(
         "figure",
-        { title: `trial ${trial.trial}`, "data-trial": trial.id, class: trial.id === this.openTrial?.id ? "selected" : "",
+        { title: `trial ${trial.trial + 1}: ${sourceText(trial.trajectory.info)}`, "data-trial": trial.id, class: trial.id === this.openTrial?.id ? "selected" : "",
           onclick: () => this.open(trial) },
         element("img", { src: frameUrl(trial.trajectory_id, trial.trajectory.length), alt: `trial ${trial.trial} last frame` }),
         element("figcaption", {}, `${run ? run.method : `run #${trial.run_id}`} · trial ${trial.trial + 1}`),
@@ -275,6 +286,7 @@ export class GoalsPage {
     document.getElementById("reach-view").hidden = false;
     document.getElementById("reach-view-title").textContent =
       `Trial ${trial.trial + 1} of ${run ? runLabel(run) : `run #${trial.run_id}`} (trajectory ${trial.trajectory_id})`;
+    document.getElementById("reach-source").textContent = sourceText(trial.trajectory.info);
     document.getElementById("reach-goal-large").src = goalImageUrl(trial.goal_id);
     this.player.load(trial.trajectory.length, (t) => renderUrl(trial.trajectory_id, t), trial.trajectory.length);
     for (const figure of document.querySelectorAll("#reach-trials figure")) {

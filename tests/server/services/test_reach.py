@@ -50,6 +50,7 @@ def test_reach_end_to_end_at_smoke_scale_stores_ten_trials(explored):
     assert stored.phase == "goal" and stored.length == steps, "a trial lasts the run's episode length"
     assert stored.info["goal"]["goal_id"] == goal_id and stored.info["goal"]["rank"] == 0
     assert stored.info["goal"]["source_index"] == source_index
+    assert stored.info["goal"]["source_phase"] == source.phase, "a trial names the phase its retrieval came from"
     assert stored.change.shape == (steps + 1, *source.change.shape[1:])
     # A second attempt must ask to replace the first one's trial rows.
     with pytest.raises(ValueError, match="already has 10 trials"):
