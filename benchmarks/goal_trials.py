@@ -6,6 +6,7 @@ separates a retrieval that found nothing near the goal from a refinement that lo
 (docs/science.md §34–35).
 
     python -m benchmarks.goal_trials data/goals14/*/ [--out FILE.csv]
+    python -m benchmarks.goal_trials data/goals16/CELL --merge docs/results/goal_trials.csv   # its rows replaced
     python -m benchmarks.goal_trials --summary docs/results/goal_trials.csv   # per cell: which phase it replayed
 
 ``source_phase`` is the phase the retrieved trajectory was collected in. A seed's ``random`` phase (its first
@@ -98,6 +99,17 @@ def read_trials(path: Path) -> list[dict[str, str]]:
         return list(reader)
 
 
+def merge_trials(path: Path, rows: list[dict[str, Any]], stores: list[str]) -> None:
+    """``rows`` (of ``stores``) into the ``COLUMNS`` CSV at ``path``: the old rows of those stores go, the others
+    stay in their order and the new follow; written through a temporary file."""
+    kept = [row for row in read_trials(path) if row["store"] not in stores] if path.exists() else []
+    partial = path.with_name(path.name + ".partial")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(partial, "w", newline="") as handle:
+        write_table([*kept, *rows], handle, COLUMNS, 3)
+    partial.replace(path)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("folders", type=Path, nargs="*", help="store folders (each with alan.db)")
@@ -105,7 +117,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="summarise a CSV this command wrote, per store: trials, successes and how many of "
                              "each replayed a random-phase trajectory")
     parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
+    parser.add_argument("--merge", type=Path, default=None, metavar="TRIALS_CSV",
+                        help="merge the stores' rows into this CSV: the rows of each store given replace its old "
+                             "ones, every other row is kept (the file is replaced whole, never half-written)")
     args = parser.parse_args(argv)
+    if args.merge is not None and (args.out is not None or args.summary is not None):
+        parser.error("--merge writes its own file: give it without --out or --summary")
     if args.summary is not None:
         if args.folders:
             parser.error("give store folders or --summary, not both")
@@ -120,8 +137,11 @@ def main(argv: list[str] | None = None) -> int:
     missing = [str(folder) for folder in args.folders if not (folder / "alan.db").is_file()]
     if missing:
         raise SystemExit(f"no store in: {', '.join(missing)}")
-    write_rows([row for folder in args.folders for row in trial_rows(folder)], args.out,
-               lambda rows, handle: write_table(rows, handle, COLUMNS, 3))
+    rows = [row for folder in args.folders for row in trial_rows(folder)]
+    if args.merge is not None:
+        merge_trials(args.merge, rows, [str(folder) for folder in args.folders])
+        return 0
+    write_rows(rows, args.out, lambda rows, handle: write_table(rows, handle, COLUMNS, 3))
     return 0
 
 

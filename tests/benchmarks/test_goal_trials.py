@@ -55,6 +55,15 @@ def test_a_trial_is_read_with_the_exploration_run_its_retrieval_came_from(store_
     assert line == f"{folder},cabinet,alan,{row['seed']},pixels,1,1,{random},{random}"
     with pytest.raises(SystemExit, match="no store"):
         main([str(tmp_path / "none")])
+    # Merging replaces this store's rows and keeps another store's.
+    merged = tmp_path / "merged.csv"
+    fresh = trials_csv.read_text().splitlines()[1]
+    other, stale = fresh.replace(str(folder), "data/goals0/other", 1), fresh[:fresh.rindex(",")] + ",False"
+    merged.write_text("\n".join([",".join(COLUMNS), stale, other]) + "\n")
+    assert main([str(folder), "--merge", str(merged)]) == 0
+    assert merged.read_text().splitlines() == [",".join(COLUMNS), other, fresh]
+    assert main([str(folder), "--merge", str(merged)]) == 0, "merging again changes nothing"
+    assert len(merged.read_text().splitlines()) == 3
 
 
 def test_the_summary_counts_successes_that_replayed_the_random_phase_apart(tmp_path):
