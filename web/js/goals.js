@@ -259,7 +259,7 @@ export class GoalsPage {
       };
       return element(
         "figure",
-        { title: `trial ${trial.trial + 1}: ${sourceText(trial.trajectory.info)}`, "data-trial": trial.id, class: trial.id === this.openTrial?.id ? "selected" : "",
+        { title: [`trial ${trial.trial + 1}`, sourceText(trial.trajectory.info)].filter(Boolean).join(": "), "data-trial": trial.id, class: trial.id === this.openTrial?.id ? "selected" : "",
           onclick: () => this.open(trial) },
         element("img", { src: frameUrl(trial.trajectory_id, trial.trajectory.length), alt: `trial ${trial.trial} last frame` }),
         element("figcaption", {}, `${run ? run.method : `run #${trial.run_id}`} · trial ${trial.trial + 1}`),
