@@ -4,6 +4,8 @@ training schedule. The binary oracle success says whether a run crossed the thre
 close it came and how it behaved, per run (docs/science.md cites the CSV this writes).
 
     python -m benchmarks.dense_figures --db data/grid/alan.db --out docs/results/exploration_dense.csv
+    python -m benchmarks.dense_figures --out docs/results/exploration_dense.csv \
+        --cells docs/results/exploration_dense_cells.csv    # per object and method: mean and interval over seeds
 
 ``acting_updates`` is the weights version the last explored trajectory acted with times
 ``publish_every`` (the updates the acting model had seen); ``allowance`` is what the schedule owed then
@@ -101,16 +103,61 @@ def arm_summary(path: Path, columns: tuple[str, ...] = ("target_motion_mean", "t
             for arm, items in arms.items()}
 
 
+CELL_FIGURES = ("successes", "target_motion_mean", "target_motion_p90", "target_motion_max", "contact_steps_mean",
+                "grasp_hold_mean", "change_sum_mean")
+CELL_COLUMNS = ("preset", "target", "method", "seeds", "figure", "mean", "low", "high")
+
+
+def cell_rows(path: Path, figures: tuple[str, ...] = CELL_FIGURES) -> list[dict[str, Any]]:
+    """Rows of a CSV this module wrote, grouped by (preset, object, method) as ``alan results`` groups the
+    successes: per dense figure, its mean over the cell's seeds with its bootstrap 90 % interval over seeds
+    (``CELL_COLUMNS``; the binary successes first, the dense figures beside them)."""
+    from core.goals.results import METHOD_ORDER, TARGET_ORDER
+    from core.reproduce.stats import bootstrap_interval
+
+    with open(path) as handle:
+        rows = list(csv.DictReader(handle))
+    cells: dict[tuple[str, str, str], list[dict[str, str]]] = {}
+    for row in rows:
+        cells.setdefault((row["preset"], row["target"], row["method"]), []).append(row)
+
+    def order(key: tuple[str, str, str]) -> tuple[str, int, int]:
+        preset, target, method = key
+        return (preset, TARGET_ORDER.index(target) if target in TARGET_ORDER else len(TARGET_ORDER),
+                METHOD_ORDER.index(method) if method in METHOD_ORDER else len(METHOD_ORDER))
+
+    out = []
+    for key in sorted(cells, key=order):
+        items = sorted(cells[key], key=lambda row: int(row["seed"]))
+        for figure in figures:
+            interval = bootstrap_interval([float(row[figure]) for row in items])
+            out.append({"preset": key[0], "target": key[1], "method": key[2],
+                        "seeds": " ".join(row["seed"] for row in items), "figure": figure,
+                        "mean": interval.mean, "low": interval.low, "high": interval.high})
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--db", type=Path, required=True, help="the lab's alan.db (opened read-only)")
+    parser.add_argument("--db", type=Path, default=None, help="the lab's alan.db (opened read-only)")
     parser.add_argument("--out", type=Path, default=None, help="write the CSV here (default: print it)")
     parser.add_argument("--all", action="store_true", help="also runs that are not finished")
     parser.add_argument("--explored", type=int, default=None, metavar="N",
                         help="each run's first N explored trajectories only (compare runs of different lengths)")
     parser.add_argument("--arms", action="store_true",
                         help="read --out's CSV back and print each arm's means over seeds with their intervals")
+    parser.add_argument("--cells", type=Path, default=None, metavar="CSV",
+                        help="read --out's CSV back and write here, per (preset, object, method), each dense figure's "
+                             "mean over seeds with its bootstrap 90 %% interval")
     args = parser.parse_args(argv)
+    if args.cells is not None:
+        if args.out is None or not args.out.is_file():
+            raise SystemExit("--cells reads the CSV named by --out, which must exist")
+        from benchmarks.what_moved import write_table
+
+        with open(args.cells, "w", newline="") as handle:
+            write_table(cell_rows(args.out), handle, CELL_COLUMNS, 3)
+        return 0
     if args.arms:
         if args.out is None or not args.out.is_file():
             raise SystemExit("--arms reads the CSV named by --out, which must exist")
@@ -118,6 +165,8 @@ def main(argv: list[str] | None = None) -> int:
             figures = "; ".join(f"{name} {value.format(3)}" for name, value in summary.items() if name != "seeds")
             print(f"{arm} (seeds {', '.join(map(str, summary['seeds']))}): {figures}")
         return 0
+    if args.db is None:
+        parser.error("--db is needed, unless --arms or --cells reads --out back")
     if not args.db.is_file():
         raise SystemExit(f"no database at {args.db}")
     engine = sa.create_engine(f"sqlite:///file:{args.db}?mode=ro&uri=true")

@@ -3,6 +3,7 @@
 import csv
 
 import numpy as np
+import pytest
 
 from benchmarks.dense_figures import COLUMNS, dense_rows, main
 
@@ -69,6 +70,34 @@ def test_arm_summary_averages_an_arms_seeds_with_their_interval(explored, tmp_pa
     wins = summary["start"]["successes"]
     assert (wins.mean, wins.low, wins.high, wins.n) == (2.0, 1.0, 3.0, 2)
     assert summary["current"]["successes"].n == 1
+
+
+def test_cells_summarise_each_object_and_method_over_its_seeds(explored, tmp_path):
+    from benchmarks.dense_figures import CELL_COLUMNS, CELL_FIGURES, write_csv
+
+    row = dense_rows(explored[0], finished_only=False)[0]
+    rows = [{**row, "preset": "paper", "target": target, "method": method, "seed": seed, "successes": wins,
+             "target_motion_mean": motion}
+            for target, method, seed, wins, motion in (("knife", "random", 1, 2, 0.30), ("knife", "random", 0, 1, 0.10),
+                                                       ("cabinet", "alan", 0, 4, 0.20), ("knife", "alan", 0, 0, 0.05))]
+    write_csv(rows, tmp_path / "dense.csv")
+    out = tmp_path / "cells.csv"
+    assert main(["--out", str(tmp_path / "dense.csv"), "--cells", str(out)]) == 0
+    with open(out, newline="") as handle:
+        cells = list(csv.DictReader(handle))
+    assert tuple(cells[0]) == CELL_COLUMNS and len(cells) == 3 * len(CELL_FIGURES)
+    # Fig. 7's order (cabinet, knife; then ALAN before random), seeds in order, each figure over its seeds.
+    assert [(c["target"], c["method"], c["seeds"]) for c in cells[::len(CELL_FIGURES)]] == [
+        ("cabinet", "alan", "0"), ("knife", "alan", "0"), ("knife", "random", "0 1")]
+    random = {c["figure"]: c for c in cells if c["method"] == "random"}
+    assert (random["successes"]["mean"], random["successes"]["low"], random["successes"]["high"]) == (
+        "1.500", "1.000", "2.000")
+    assert (random["target_motion_mean"]["mean"], random["target_motion_mean"]["low"],
+            random["target_motion_mean"]["high"]) == ("0.200", "0.100", "0.300")
+    with pytest.raises(SystemExit, match="--cells reads the CSV named by --out"):
+        main(["--out", str(tmp_path / "none.csv"), "--cells", str(out)])
+    with pytest.raises(SystemExit):
+        main(["--out", str(tmp_path / "dense.csv")])  # no --db and nothing to read back
 
 
 def test_a_store_at_an_older_revision_is_read_as_it_is(tmp_path):
