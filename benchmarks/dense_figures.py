@@ -113,6 +113,7 @@ def cell_rows(path: Path, figures: tuple[str, ...] = CELL_FIGURES) -> list[dict[
     successes: per dense figure, its mean over the cell's seeds with its bootstrap 90 % interval over seeds
     (``CELL_COLUMNS``; the binary successes first, the dense figures beside them)."""
     from core.goals.results import METHOD_ORDER, TARGET_ORDER
+    from core.reproduce.report import _rank
     from core.reproduce.stats import bootstrap_interval
 
     with open(path) as handle:
@@ -120,14 +121,8 @@ def cell_rows(path: Path, figures: tuple[str, ...] = CELL_FIGURES) -> list[dict[
     cells: dict[tuple[str, str, str], list[dict[str, str]]] = {}
     for row in rows:
         cells.setdefault((row["preset"], row["target"], row["method"]), []).append(row)
-
-    def order(key: tuple[str, str, str]) -> tuple[str, int, int]:
-        preset, target, method = key
-        return (preset, TARGET_ORDER.index(target) if target in TARGET_ORDER else len(TARGET_ORDER),
-                METHOD_ORDER.index(method) if method in METHOD_ORDER else len(METHOD_ORDER))
-
     out = []
-    for key in sorted(cells, key=order):
+    for key in sorted(cells, key=lambda key: (key[0], _rank(key[1], TARGET_ORDER), _rank(key[2], METHOD_ORDER))):
         items = sorted(cells[key], key=lambda row: int(row["seed"]))
         for figure in figures:
             interval = bootstrap_interval([float(row[figure]) for row in items])
