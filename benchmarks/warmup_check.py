@@ -1,10 +1,10 @@
-"""Whether two stores' runs share their random phase, trajectory by trajectory: the check that a rerun of a cell
-(docs/science.md §40) is the grid's run at the grid's code and seed, not a different draw. The random phase that
-opens every run is drawn from the seed alone, so two runs of one object and seed on one machine and one code, of
-any methods, store the same first trajectories (§32); where they do not, they are different samples, and a
-comparison of what the two explored afterwards is between two warm-ups as well as two methods.
+"""Whether two stores' runs share their random phase, trajectory by trajectory: the check that the runs of one seed
+pair as the grid's paired comparisons assume (docs/science.md §40-41). The random phase that opens every run is
+drawn from the seed alone, so two runs of one object and seed on one machine and one code, of any methods, store the
+same first trajectories (§32); where they do not, they are different samples, and a comparison of what the two
+explored afterwards is between two warm-ups as well as two methods.
 
-    python -m benchmarks.warmup_check data/grid14/cabinet-alan-0/alan.db data/grid12/cabinet-ec-0/alan.db
+    python -m benchmarks.warmup_check data/grid14/cabinet-alan-3/alan.db data/grid14/cabinet-lexa-3/alan.db
     python -m benchmarks.warmup_check A.db B.db --out docs/results/warmup_check.csv   # one row per trajectory
 
 Each store must hold one run (a cell's store does), or name it with ``--run-a``/``--run-b``; runs of different

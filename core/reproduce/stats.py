@@ -10,8 +10,10 @@ resamples for small n; the Monte Carlo figure converges to it (tests/core/reprod
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from statistics import NormalDist
 
 import numpy as np
 
@@ -70,6 +72,35 @@ def exact_bootstrap(values: Sequence[float], level: float = LEVEL) -> Interval:
     means = np.array([array[list(rows)].mean() for rows in itertools.product(range(len(array)), repeat=len(array))])
     low, high = _quantiles(means, level)
     return Interval(float(array.mean()), float(low), float(high), len(array), level)
+
+
+def sign_flip_p(differences: Sequence[float]) -> float:
+    """The exact one-sided p-value of a paired sign-flip (randomisation) test that the mean of ``differences``
+    (one per seed: method A's figure minus method B's on the same seed) is above zero.
+
+    Under no difference each seed's difference is as likely to have had the other sign, so p is the share of the
+    2^n sign assignments whose mean is at least the observed one. With n seeds the smallest p there is is 2^-n
+    (0.125 at three seeds), whatever the differences."""
+    array = np.asarray(differences, dtype=float)
+    assert 1 <= len(array) <= 20, "2^n sign assignments: n ≤ 20"
+    signs = np.array(list(itertools.product((1.0, -1.0), repeat=len(array))))
+    means = (signs * np.abs(array)).mean(1)
+    return float(np.mean(means >= array.mean() - 1e-12))
+
+
+def seeds_for_power(differences: Sequence[float], alpha: float = 0.05, power: float = 0.8) -> int | None:
+    """How many seeds a one-sided paired test at ``alpha`` needs to find the observed mean difference with
+    probability ``power``, from the normal approximation n = ((z_(1-alpha) + z_power) · sd / mean)², with sd the
+    differences' sample deviation; never fewer than the sign-flip test needs to reach ``alpha`` at all
+    (ceil(log2(1/alpha)): 5 at 0.05). None when the mean is not above zero (nothing to find in that direction)
+    or fewer than two seeds give no deviation. An estimate from few seeds' spread, so a planning figure only."""
+    array = np.asarray(differences, dtype=float)
+    if len(array) < 2 or array.mean() <= 0:
+        return None
+    normal = NormalDist()
+    z = normal.inv_cdf(1 - alpha) + normal.inv_cdf(power)
+    least = math.ceil(math.log2(1 / alpha) - 1e-12)
+    return max(least, math.ceil((z * float(array.std(ddof=1)) / float(array.mean())) ** 2 - 1e-9))
 
 
 @dataclass(frozen=True)

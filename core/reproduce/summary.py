@@ -98,8 +98,9 @@ def _mean_over(cell: Cell, seeds: Sequence[int]) -> float:
     return sum(values) / len(values)
 
 
-def format_summary(cells: Sequence[Cell], verdicts: Sequence[Verdict] = ()) -> str:
-    """A Markdown table (mean and bootstrap 90 % interval over seeds, per-seed counts) and the bar."""
+def format_summary(cells: Sequence[Cell], verdicts: Sequence[Verdict] = (), seeds: Sequence[int] = BAR_SEEDS) -> str:
+    """A Markdown table (mean and bootstrap 90 % interval over seeds, per-seed counts) and the bar, judged on
+    ``seeds``."""
     lines = ["| preset | object | method | seeds | successes per seed | mean [90 % interval] | mean wall (min) |",
              "|---|---|---|---|---|---|---|"]
     for cell in cells:
@@ -109,8 +110,9 @@ def format_summary(cells: Sequence[Cell], verdicts: Sequence[Verdict] = ()) -> s
         lines.append(f"| {cell.preset} | {cell.kitchen}/{cell.target} | {cell.method} | {len(cell.seeds)} | "
                      f"{per_seed} | {cell.interval.format(2)} | {wall:.1f} |")
     if verdicts:
-        lines += ["", "Bar (issue 14, pre-registered): ALAN's mean above LEXA's and random's on each object, "
-                  "and ALAN lifting the knife.", ""]
+        on = ", ".join(map(str, seeds))
+        lines += ["", f"Bar (issue 14, pre-registered; judged on seeds {on}): ALAN's mean above LEXA's and "
+                  "random's on each object, and ALAN lifting the knife.", ""]
         lines += [f"- {verdict.target}: {verdict.reason}" for verdict in verdicts]
     return "\n".join(lines) + "\n"
 

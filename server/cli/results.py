@@ -29,6 +29,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "reproduce --goal-results): per (preset, object, method) the success rate of each seed, "
                         "their mean and a bootstrap 90 %% interval over seeds")
     parser.add_argument("--preset", default="paper", help="the preset the bar is judged at")
+    parser.add_argument("--bar-seeds", type=int, nargs="+", default=None, metavar="SEED",
+                        help="judge the bar on these seeds instead of the evaluation seeds 0 1 2 (a replication on "
+                        "new seeds, docs/science.md §41); the table still shows every seed")
     parser.add_argument("--out", type=Path, default=None, help="also write the Markdown summary here")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of Markdown")
     parser.set_defaults(handler=_handle)
@@ -36,6 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _handle(args: argparse.Namespace) -> int:
     from core.reproduce.summary import (
+        BAR_SEEDS,
         format_goal_summary,
         format_summary,
         judge_bar,
@@ -50,8 +54,9 @@ def _handle(args: argparse.Namespace) -> int:
     parts = []
     if args.csv is not None or args.goals is None or path.is_file():
         cells = _read(path, lambda: summarize(read_results(path)))
-        verdicts = judge_bar(cells, preset=args.preset)
-        parts.append(format_summary(cells, verdicts))
+        seeds = tuple(args.bar_seeds) if args.bar_seeds else BAR_SEEDS
+        verdicts = judge_bar(cells, preset=args.preset, seeds=seeds)
+        parts.append(format_summary(cells, verdicts, seeds))
         payload["cells"] = [_interval_fields(cell) for cell in cells]
         payload["bar"] = [dataclasses.asdict(verdict) for verdict in verdicts]
     if args.goals is not None:

@@ -3,7 +3,13 @@
 import numpy as np
 import pytest
 
-from core.reproduce.stats import bootstrap_band, bootstrap_interval, exact_bootstrap
+from core.reproduce.stats import (
+    bootstrap_band,
+    bootstrap_interval,
+    exact_bootstrap,
+    seeds_for_power,
+    sign_flip_p,
+)
 
 
 def test_three_seeds_zero_zero_three_match_the_hand_worked_distribution():
@@ -49,3 +55,27 @@ def test_the_interval_is_reproducible_and_the_level_is_respected():
     assert bootstrap_interval(values) == bootstrap_interval(values)
     wide, narrow = bootstrap_interval(values, level=0.99), bootstrap_interval(values, level=0.5)
     assert wide.low <= narrow.low <= narrow.high <= wide.high
+
+
+def test_the_sign_flip_p_value_counts_the_sign_assignments_worked_by_hand():
+    # Three positive differences: only the observed signs reach the observed mean, 1 of 8.
+    assert sign_flip_p([2, 4, 11]) == pytest.approx(1 / 8)
+    # [-4, 0, 2] (mean -2/3): the assignments of (±4, ±2) give means 2, 2/3, -2/3, -2, each twice for the 0's two
+    # signs; three of the four reach -2/3, so p = 6/8. In the other direction [4, 0, -2]: 2 and 2/3 reach it, 4/8.
+    assert sign_flip_p([-4, 0, 2]) == pytest.approx(6 / 8)
+    assert sign_flip_p([4, 0, -2]) == pytest.approx(4 / 8)
+    # All zeros: every assignment ties with the observed mean.
+    assert sign_flip_p([0, 0, 0]) == 1.0
+    # Five positive seeds reach 1/32 < 0.05, the fewest that can.
+    assert sign_flip_p([1, 2, 3, 4, 5]) == pytest.approx(1 / 32)
+
+
+def test_seeds_for_power_follows_the_normal_approximation_and_the_sign_flips_least_count():
+    # [1, 3, 5]: mean 3, sd 2; z_0.95 + z_0.8 = 1.6449 + 0.8416 = 2.4865; (2.4865 · 2 / 3)² = 2.75 → 3, below the
+    # five seeds a sign-flip test needs to reach 0.05 at all.
+    assert seeds_for_power([1, 3, 5]) == 5
+    # [1, 3, 11]: mean 5, sd 5.2915; (2.4865 · 5.2915 / 5)² = 6.92 → 7.
+    assert seeds_for_power([1, 3, 11]) == 7
+    # [-4.5, 0.5, 6.5]: mean 0.8333, sd 5.5076; (2.4865 · 5.5076 / 0.8333)² = 270.06 → 271.
+    assert seeds_for_power([-4.5, 0.5, 6.5]) == 271
+    assert seeds_for_power([0, -1, -2]) is None and seeds_for_power([3]) is None

@@ -80,6 +80,24 @@ def test_alan_results_cli_prints_the_table_and_json(tmp_path):
     assert failed.returncode != 0 and "is not a results file" in failed.stderr
 
 
+def test_alan_results_judges_the_bar_on_the_seeds_it_is_given(tmp_path):
+    # Seeds 0-2: ALAN above both on every object. Seeds 3-5 on the cabinet only: ALAN level with LEXA.
+    path = tmp_path / "exploration.csv"
+    new = [_row("cabinet", method, seed, count) for method, counts in (("alan", [2, 2, 2]), ("lexa", [2, 3, 1]),
+                                                                        ("random", [0, 0, 0]))
+           for seed, count in zip((3, 4, 5), counts, strict=True)]
+    merge_results(path, _grid([3, 2, 4], [1, 0, 2], [0, 1, 0]) + new)
+    command = [sys.executable, "-m", "server.cli", "results", str(path)]
+    default = subprocess.run(command, capture_output=True, text=True, check=True).stdout
+    assert "judged on seeds 0, 1, 2" in default and "- cabinet: met: ALAN 3.00, LEXA 1.00, RANDOM 0.33" in default
+    assert "| paper | kitchen1/cabinet | alan | 6 |" in default, "the table shows every seed"
+    replicated = subprocess.run([*command, "--bar-seeds", "3", "4", "5", "--json"], capture_output=True, text=True,
+                                check=True).stdout
+    bar = {verdict["target"]: verdict for verdict in json.loads(replicated)["bar"]}
+    assert bar["cabinet"]["met"] is False and "ALAN 2.00 ≤ LEXA 2.00" in bar["cabinet"]["reason"]
+    assert bar["knife"]["met"] is None and "alan seed 3" in bar["knife"]["reason"]
+
+
 def _goal(target, method, seed, successes, trials=10, preset="paper"):
     kitchen = "kitchen2" if target in ("fridge", "shelf") else "kitchen1"
     return GoalResult(kitchen, target, method, seed, preset, trials, successes)
