@@ -417,6 +417,31 @@ class Successes(BaseModel):
     methods: list[MethodCurve]
 
 
+class PairedSeed(BaseModel):
+    seed: int
+    run_id: int
+    against_run_id: int
+    explored: int = Field(description="explored trajectories compared: the shorter of the two runs'")
+    successes: int
+    against_successes: int
+
+
+class PairedComparison(BaseModel):
+    kitchen: str
+    target: str
+    method: str
+    against: str
+    seeds: list[PairedSeed]
+    mean_difference: float = Field(description="mean over seeds of successes minus against_successes")
+    p_method_above: float = Field(description="exact one-sided sign-flip p-value of method above against")
+    p_against_above: float = Field(description="the same, the other way")
+
+
+class Paired(BaseModel):
+    source: Literal["oracle", "human"]
+    comparisons: list[PairedComparison]
+
+
 class MetricPoint(BaseModel):
     name: str
     step: int

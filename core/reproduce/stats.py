@@ -19,6 +19,7 @@ import numpy as np
 
 LEVEL = 0.9
 DRAWS = 10_000
+EXACT_SIGNS = 16
 
 
 @dataclass(frozen=True)
@@ -80,10 +81,14 @@ def sign_flip_p(differences: Sequence[float]) -> float:
 
     Under no difference each seed's difference is as likely to have had the other sign, so p is the share of the
     2^n sign assignments whose mean is at least the observed one. With n seeds the smallest p there is is 2^-n
-    (0.125 at three seeds), whatever the differences."""
+    (0.125 at three seeds), whatever the differences. Past ``EXACT_SIGNS`` seeds the assignments are drawn
+    (2^16 of them, a fixed generator) instead of enumerated."""
     array = np.asarray(differences, dtype=float)
-    assert 1 <= len(array) <= 20, "2^n sign assignments: n ≤ 20"
-    signs = np.array(list(itertools.product((1.0, -1.0), repeat=len(array))))
+    assert len(array) >= 1, "no differences"
+    if len(array) <= EXACT_SIGNS:
+        signs = np.array(list(itertools.product((1.0, -1.0), repeat=len(array))))
+    else:
+        signs = np.random.default_rng(0).choice((1.0, -1.0), size=(2**16, len(array)))
     means = (signs * np.abs(array)).mean(1)
     return float(np.mean(means >= array.mean() - 1e-12))
 

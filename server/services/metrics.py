@@ -15,6 +15,7 @@ from storage import crud
 from storage.models import Goal, GoalTrial, Run
 
 Source = Literal["oracle", "human"]
+PAIR_ORDER = ("alan", "lexa", "ec", "awr", "random")
 
 
 def success_curves(session: Session, run_ids: Sequence[int], source: Source) -> tuple[list[dict], list[dict]]:
@@ -49,6 +50,58 @@ def success_curves(session: Session, run_ids: Sequence[int], source: Source) -> 
         mean = np.mean([curve[:length] for curve in curves], axis=0).tolist() if length else []
         method_curves.append({"method": method, "kitchen": kitchen, "target": target, "runs": len(curves), "mean": mean})
     return run_curves, method_curves
+
+
+def paired_comparisons(session: Session, run_ids: Sequence[int], source: Source) -> list[dict[str, Any]]:
+    """Per object and pair of methods, their runs paired by seed (docs/science.md §40): on each seed both ran,
+    the successes among the first ``explored`` explored trajectories of each (the shorter run's count, so a run
+    still going is compared at the length both reached; the random phase is left out), their differences' mean,
+    and the exact one-sided sign-flip p-value each way (``core.reproduce.stats.sign_flip_p``). Where a method has
+    several runs of one seed, its latest is used. ALAN comes first in a pair, then the others in the paper's order.
+    Without ``run_ids``, every exploration run."""
+    from core.reproduce.report import _rank
+    from core.reproduce.stats import sign_flip_p
+    from storage.models import Trajectory
+
+    query = sa.select(Run).order_by(Run.id)
+    if run_ids:
+        query = query.where(Run.id.in_(run_ids))
+    runs = [run for run in session.scalars(query).all() if run_ids or not is_reach_run(run)]
+    latest: dict[tuple[str, str], dict[str, dict[int, Run]]] = defaultdict(lambda: defaultdict(dict))
+    for run in runs:
+        latest[(run.kitchen, run.target)][run.method][run.seed] = run  # runs come in id order: the last one stays
+    verdicts: dict[int, list[bool]] = {}
+
+    def explored(run: Run) -> list[bool]:
+        if run.id not in verdicts:
+            rows = session.execute(sa.select(Trajectory.id, Trajectory.success).where(
+                Trajectory.run_id == run.id, Trajectory.phase == "explore").order_by(Trajectory.index)).all()
+            human = crud.human_verdicts(session, run.id) if source == "human" else {}
+            verdicts[run.id] = [human.get(tid, False) if source == "human" else bool(success) for tid, success in rows]
+        return verdicts[run.id]
+
+    out = []
+    for (kitchen, target), by_method in sorted(latest.items()):
+        methods = sorted(by_method, key=lambda name: (_rank(name, PAIR_ORDER), name))
+        for position, method in enumerate(methods):
+            for against in methods[position + 1:]:
+                seeds = []
+                for seed in sorted(set(by_method[method]) & set(by_method[against])):
+                    one, other = by_method[method][seed], by_method[against][seed]
+                    length = min(len(explored(one)), len(explored(other)))
+                    if length == 0:
+                        continue
+                    seeds.append({"seed": seed, "run_id": one.id, "against_run_id": other.id, "explored": length,
+                                  "successes": sum(explored(one)[:length]),
+                                  "against_successes": sum(explored(other)[:length])})
+                if not seeds:
+                    continue
+                differences = [entry["successes"] - entry["against_successes"] for entry in seeds]
+                out.append({"kitchen": kitchen, "target": target, "method": method, "against": against,
+                            "seeds": seeds, "mean_difference": float(np.mean(differences)),
+                            "p_method_above": sign_flip_p(differences),
+                            "p_against_above": sign_flip_p([-value for value in differences])})
+    return out
 
 
 def run_metrics(session: Session, run_id: int, prefix: str | None) -> list[tuple[str, int, float]]:

@@ -245,3 +245,45 @@ def test_read_the_training_and_exploration_charts(lab, page):
     page.check("#explore-per-seed")
     page.wait_for_function("document.getElementById('chart-successes').data.length === 3")
     save_screenshot(page, "exploration", full_page=True)
+
+
+def test_read_two_methods_paired_by_seed(lab, page, explored):
+    """A random run of the explored run's seed, its trajectories the explored run's with only the first explored one a
+    success: the exploration page's paired table compares them seed by seed over the explored trajectories."""
+    import dataclasses
+
+    from core.reproduce.stats import sign_flip_p
+    from storage import crud
+    from storage.db import session_factory
+
+    engine, store, run_id, _env, _data_dir = explored
+    stored = [store.load(run_id, index) for index in range(store.count(run_id))]
+    explored_ones = [trajectory for trajectory in stored if trajectory.phase == "explore"]
+    assert explored_ones, "the smoke run explored"
+    with session_factory(engine)() as session:
+        seed = crud.get_run(session, run_id).seed
+        other = crud.create_run(session, kitchen="kitchen1", target="cabinet", method="random", preset="smoke",
+                                seed=seed, config={}).id
+        crud.update_run(session, other, status="finished")
+    first = True
+    for index, trajectory in enumerate(stored):
+        if trajectory.phase == "explore":
+            trajectory = dataclasses.replace(trajectory, events={**trajectory.events, "success": first})
+            first = False
+        store.append(other, index, trajectory)
+    alan = sum(bool(trajectory.events.get("success")) for trajectory in explored_ones)
+    difference = alan - 1
+
+    page.goto(f"{lab.url}/#explore?runs={run_id},{other}")
+    page.select_option("#explore-source", "oracle")
+    row = "#paired-table tbody tr[data-pair='cabinet/alan/random']"
+    sign = "+" if difference > 0 else ""
+    expected = f"s{seed}: {sign}{difference} ({alan}–1 of {len(explored_ones)})"
+    page.wait_for_function(f"document.querySelector({row!r})?.children[4].textContent === {expected!r}")
+    cells = page.eval_on_selector_all(f"{row} td", "(cells) => cells.map((cell) => cell.textContent)")
+    assert cells[:5] == ["kitchen1/cabinet", "alan", "random", "1", expected], cells
+    assert cells[5] == f"{difference:.2f}"
+    assert cells[6:] == [f"{sign_flip_p([difference]):.3f}", f"{sign_flip_p([-difference]):.3f}"], cells
+    # One method alone has nothing to pair.
+    page.goto(f"{lab.url}/#explore?runs={run_id}")
+    page.wait_for_function("document.querySelector('#paired-table tbody').textContent.includes('share a seed')")

@@ -3,7 +3,7 @@
 
 import { get, query } from "./api.js";
 import { BAND_TEXT, bandTraces, bootstrapBand, METHOD_COLOURS, metricSeries, plot, runColour, TrainingChart } from "./charts.js";
-import { methodNames, runLabel } from "./ui.js";
+import { element, methodNames, runLabel } from "./ui.js";
 
 /** The exploration charts for the runs chosen in the selector (or passed as #explore?runs=1,2). */
 export class ExplorePage {
@@ -51,6 +51,7 @@ export class ExplorePage {
     const runs = this.runs.filter((run) => ids.includes(run.id));
     const curves = await get(`/metrics/successes${query({ run_id: ids, source: this.source.value })}`);
     this.plotSuccesses(runs, curves);
+    this.showPaired(await get(`/metrics/paired${query({ run_id: ids, source: this.source.value })}`));
     const metrics = new Map(await Promise.all(runs.map(async (run) => [run.id, metricSeries(await get(`/metrics/runs/${run.id}`))])));
     this.plotInteraction(runs, metrics);
     this.plotPrediction(runs, metrics);
@@ -90,6 +91,28 @@ export class ExplorePage {
     });
     document.getElementById("band-note").textContent = `Lines: the mean over seeds; shaded: ${BAND_TEXT} (the spread of the mean, not min–max).`;
     plot("chart-successes", traces, layout);
+  }
+
+  /** The chosen runs paired by seed, a row per object and pair of methods (GET /metrics/paired). */
+  showPaired(paired) {
+    const body = document.querySelector("#paired-table tbody");
+    const p = (value) => (value < 0.001 ? value.toExponential(1) : value.toFixed(3));
+    const rows = paired.comparisons.map((item) => {
+      const differences = item.seeds.map((entry) => {
+        const difference = entry.successes - entry.against_successes;
+        return `s${entry.seed}: ${difference > 0 ? "+" : ""}${difference} (${entry.successes}–${entry.against_successes} of ${entry.explored})`;
+      });
+      return element("tr", { "data-pair": `${item.target}/${item.method}/${item.against}` },
+        element("td", {}, `${item.kitchen}/${item.target}`), element("td", {}, item.method), element("td", {}, item.against),
+        element("td", {}, String(item.seeds.length)), element("td", {}, differences.join(", ")),
+        element("td", {}, item.mean_difference.toFixed(2)), element("td", {}, p(item.p_method_above)),
+        element("td", {}, p(item.p_against_above)));
+    });
+    if (!rows.length) {
+      rows.push(element("tr", {}, element("td", { colspan: "8", class: "muted" },
+        "No two methods of one object share a seed among the chosen runs.")));
+    }
+    body.replaceChildren(...rows);
   }
 
   async plotChange(runs) {

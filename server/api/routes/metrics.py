@@ -1,4 +1,5 @@
-"""``/api/metrics``: cumulative coincidental successes (per run, per method), run curves, the reach table."""
+"""``/api/metrics``: cumulative coincidental successes (per run, per method), the runs paired by seed, run curves,
+the reach table."""
 
 from __future__ import annotations
 
@@ -9,7 +10,16 @@ from fastapi import APIRouter, Query
 
 from server.api.params import PathId, QueryIds
 from server.deps import ReadSessionDep
-from server.schemas import MethodCurve, MetricPoint, ReachCell, ReachTable, RunCurve, Successes
+from server.schemas import (
+    MethodCurve,
+    MetricPoint,
+    Paired,
+    PairedComparison,
+    ReachCell,
+    ReachTable,
+    RunCurve,
+    Successes,
+)
 from server.services import metrics as service
 from server.services.runs import get_run
 
@@ -27,6 +37,18 @@ def successes(
     return Successes(
         source=source, runs=[RunCurve(**curve) for curve in runs], methods=[MethodCurve(**curve) for curve in methods]
     )
+
+
+@router.get("/paired", response_model=Paired)
+def paired(
+    session: ReadSessionDep,
+    run_id: QueryIds = [],  # noqa: B006 - FastAPI reads list defaults per request
+    source: Literal["oracle", "human"] = "oracle",
+) -> Paired:
+    """Per object and pair of methods, the runs paired by seed: each seed's successes among the explored
+    trajectories both reached, the mean difference and the exact one-sided sign-flip p-value each way."""
+    return Paired(source=source, comparisons=[PairedComparison(**item)
+                                              for item in service.paired_comparisons(session, run_id, source)])
 
 
 @router.get("/runs/{run_id}", response_model=list[MetricPoint])

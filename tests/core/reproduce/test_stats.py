@@ -68,6 +68,10 @@ def test_the_sign_flip_p_value_counts_the_sign_assignments_worked_by_hand():
     assert sign_flip_p([0, 0, 0]) == 1.0
     # Five positive seeds reach 1/32 < 0.05, the fewest that can.
     assert sign_flip_p([1, 2, 3, 4, 5]) == pytest.approx(1 / 32)
+    # Past 16 seeds the assignments are drawn. Twenty +1s and one -1 (sum 19): a sum of at least 19 needs at most one
+    # negative sign, 1 + 21 of the 2^21 assignments. Ten of each (mean 0): P(at most 10 of 20 signs negative) = 0.588.
+    assert sign_flip_p([1.0] * 20 + [-1.0]) == pytest.approx(22 / 2**21, abs=2e-4)
+    assert sign_flip_p([1.0] * 10 + [-1.0] * 10) == pytest.approx(0.588, abs=0.01)
 
 
 def test_seeds_for_power_follows_the_normal_approximation_and_the_sign_flips_least_count():

@@ -1,12 +1,18 @@
-"""``/api/metrics``: cumulative coincidental successes per run and per method, run curves, the reach table."""
+"""``/api/metrics``: cumulative coincidental successes per run and per method, the runs paired by seed, run curves,
+the reach table."""
 
 from __future__ import annotations
 
 import math
 
+import dataclasses
+
+import numpy as np
+import pytest
+
 from storage import crud
 
-from ..conftest import add_run
+from ..conftest import add_run, make_trajectory
 from .test_reach import goal
 
 
@@ -25,6 +31,57 @@ def test_success_curves_by_oracle_and_by_label(client, lab, auth):
     assert human["source"] == "human" and human["runs"][0]["cumulative"] == [1, 1, 1]
     assert len(client.get("/api/metrics/successes").json()["runs"]) == 3
     assert client.get("/api/metrics/successes", params={"source": "crowd"}).status_code == 422
+
+
+def _seeded_run(lab, method, seed, explored, target="cabinet", random=(False,)):
+    """A finished run of ``seed`` whose random phase has the verdicts ``random`` and its explored ones ``explored``."""
+    rng = np.random.default_rng(seed)
+    with lab.sessions() as session:
+        run = crud.create_run(session, kitchen="kitchen1", target=target, method=method, preset="smoke", seed=seed,
+                              config={})
+        run = crud.update_run(session, run.id, status="finished")
+    phases = [("random", success) for success in random] + [("explore", success) for success in explored]
+    ids = [lab.store.append(run.id, index, dataclasses.replace(make_trajectory(rng, success=success), phase=phase))
+           for index, (phase, success) in enumerate(phases)]
+    return run, ids
+
+
+def test_runs_pair_by_seed_over_the_explored_trajectories_both_reached(client, lab, auth):
+    # Seeds 0-2 of alan and lexa on the cabinet; random's seed 0 only; a second, later alan seed-2 run replaces the
+    # first; lexa's seed 1 still going (2 explored), so seed 1 compares the first 2. Random phases full of successes
+    # count for neither.
+    F, T = False, True
+    _seeded_run(lab, "alan", 0, (T, T, F, T), random=(T, T))
+    _seeded_run(lab, "alan", 1, (F, T, T, F))
+    _seeded_run(lab, "alan", 2, (F, F, F, F))
+    later, _ = _seeded_run(lab, "alan", 2, (T, F, T, T))
+    _seeded_run(lab, "lexa", 0, (F, F, T, F))
+    lexa1, lexa1_ids = _seeded_run(lab, "lexa", 1, (F, F))
+    _seeded_run(lab, "lexa", 2, (F, T, F, F))
+    _seeded_run(lab, "random", 0, (F, F, F, F))
+    _seeded_run(lab, "lexa", 0, (T, T, T, T), target="knife")  # another object, no alan run: no pair
+    paired = client.get("/api/metrics/paired").json()
+    assert paired["source"] == "oracle"
+    pairs = {(c["target"], c["method"], c["against"]): c for c in paired["comparisons"]}
+    assert set(pairs) == {("cabinet", "alan", "lexa"), ("cabinet", "alan", "random"), ("cabinet", "lexa", "random")}
+    lexa = pairs[("cabinet", "alan", "lexa")]
+    assert [(s["seed"], s["explored"], s["successes"], s["against_successes"]) for s in lexa["seeds"]] == [
+        (0, 4, 3, 1), (1, 2, 1, 0), (2, 4, 3, 1)]
+    assert lexa["seeds"][2]["run_id"] == later.id and lexa["seeds"][1]["against_run_id"] == lexa1.id
+    # Differences +2, +1, +2: only the observed signs reach the mean, 1 of 8; the other way every assignment does.
+    assert lexa["mean_difference"] == pytest.approx(5 / 3)
+    assert lexa["p_method_above"] == pytest.approx(1 / 8) and lexa["p_against_above"] == 1.0
+    assert [s["seed"] for s in pairs[("cabinet", "alan", "random")]["seeds"]] == [0]
+
+    # By the labels: an unlabelled trajectory is no success, so labelling lexa seed 1's two explored ones a success
+    # turns seed 1's difference to 0 - 2.
+    for trajectory_id in lexa1_ids[1:]:
+        client.put(f"/api/trajectories/{trajectory_id}/label", json={"success": True}, headers=auth)
+    human = client.get("/api/metrics/paired", params={"source": "human"}).json()
+    seeds = next(c for c in human["comparisons"] if c["against"] == "lexa" and c["method"] == "alan")["seeds"]
+    assert [(s["seed"], s["successes"], s["against_successes"]) for s in seeds] == [(0, 0, 0), (1, 0, 2), (2, 0, 0)]
+    assert client.get("/api/metrics/paired", params={"run_id": [later.id]}).json()["comparisons"] == []
+    assert client.get("/api/metrics/paired", params={"source": "crowd"}).status_code == 422
 
 
 def test_run_curves(client, lab):
