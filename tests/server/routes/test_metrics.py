@@ -3,9 +3,8 @@ the reach table."""
 
 from __future__ import annotations
 
-import math
-
 import dataclasses
+import math
 
 import numpy as np
 import pytest
