@@ -427,6 +427,7 @@ class PairedSeed(BaseModel):
 
 
 class PairedComparison(BaseModel):
+    preset: str
     kitchen: str
     target: str
     method: str

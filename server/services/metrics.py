@@ -53,7 +53,7 @@ def success_curves(session: Session, run_ids: Sequence[int], source: Source) -> 
 
 
 def paired_comparisons(session: Session, run_ids: Sequence[int], source: Source) -> list[dict[str, Any]]:
-    """Per object and pair of methods, their runs paired by seed (docs/science.md §40): on each seed both ran,
+    """Per preset, object and pair of methods, their runs paired by seed (docs/science.md §40): on each seed both ran,
     the successes among the first ``explored`` explored trajectories of each (the shorter run's count, so a run
     still going is compared at the length both reached; the random phase is left out), their differences' mean,
     and the exact one-sided sign-flip p-value each way (``core.reproduce.stats.sign_flip_p``). Where a method has
@@ -67,9 +67,9 @@ def paired_comparisons(session: Session, run_ids: Sequence[int], source: Source)
     if run_ids:
         query = query.where(Run.id.in_(run_ids))
     runs = [run for run in session.scalars(query).all() if run_ids or not is_reach_run(run)]
-    latest: dict[tuple[str, str], dict[str, dict[int, Run]]] = defaultdict(lambda: defaultdict(dict))
-    for run in runs:
-        latest[(run.kitchen, run.target)][run.method][run.seed] = run  # runs come in id order: the last one stays
+    latest: dict[tuple[str, str, str], dict[str, dict[int, Run]]] = defaultdict(lambda: defaultdict(dict))
+    for run in runs:  # in id order, so a seed's last run stays; runs of different presets never pair
+        latest[(run.preset, run.kitchen, run.target)][run.method][run.seed] = run
     verdicts: dict[int, list[bool]] = {}
 
     def explored(run: Run) -> list[bool]:
@@ -81,7 +81,7 @@ def paired_comparisons(session: Session, run_ids: Sequence[int], source: Source)
         return verdicts[run.id]
 
     out = []
-    for (kitchen, target), by_method in sorted(latest.items()):
+    for (preset, kitchen, target), by_method in sorted(latest.items()):
         methods = sorted(by_method, key=lambda name: (_rank(name, PAIR_ORDER), name))
         for position, method in enumerate(methods):
             for against in methods[position + 1:]:
@@ -97,7 +97,7 @@ def paired_comparisons(session: Session, run_ids: Sequence[int], source: Source)
                 if not seeds:
                     continue
                 differences = [entry["successes"] - entry["against_successes"] for entry in seeds]
-                out.append({"kitchen": kitchen, "target": target, "method": method, "against": against,
+                out.append({"preset": preset, "kitchen": kitchen, "target": target, "method": method, "against": against,
                             "seeds": seeds, "mean_difference": float(np.mean(differences)),
                             "p_method_above": sign_flip_p(differences),
                             "p_against_above": sign_flip_p([-value for value in differences])})

@@ -276,12 +276,12 @@ def test_read_two_methods_paired_by_seed(lab, page, explored):
 
     page.goto(f"{lab.url}/#explore?runs={run_id},{other}")
     page.select_option("#explore-source", "oracle")
-    row = "#paired-table tbody tr[data-pair='cabinet/alan/random']"
+    row = "#paired-table tbody tr[data-pair='smoke/cabinet/alan/random']"
     sign = "+" if difference > 0 else ""
     expected = f"s{seed}: {sign}{difference} ({alan}–1 of {len(explored_ones)})"
     page.wait_for_function(f"document.querySelector({row!r})?.children[4].textContent === {expected!r}")
     cells = page.eval_on_selector_all(f"{row} td", "(cells) => cells.map((cell) => cell.textContent)")
-    assert cells[:5] == ["kitchen1/cabinet", "alan", "random", "1", expected], cells
+    assert cells[:5] == ["kitchen1/cabinet (smoke)", "alan", "random", "1", expected], cells
     assert cells[5] == f"{difference:.2f}"
     assert cells[6:] == [f"{sign_flip_p([difference]):.3f}", f"{sign_flip_p([-difference]):.3f}"], cells
     # One method alone has nothing to pair.

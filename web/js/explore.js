@@ -93,7 +93,7 @@ export class ExplorePage {
     plot("chart-successes", traces, layout);
   }
 
-  /** The chosen runs paired by seed, a row per object and pair of methods (GET /metrics/paired). */
+  /** The chosen runs paired by seed, a row per preset, object and pair of methods (GET /metrics/paired). */
   showPaired(paired) {
     const body = document.querySelector("#paired-table tbody");
     const p = (value) => (value < 0.001 ? value.toExponential(1) : value.toFixed(3));
@@ -102,8 +102,8 @@ export class ExplorePage {
         const difference = entry.successes - entry.against_successes;
         return `s${entry.seed}: ${difference > 0 ? "+" : ""}${difference} (${entry.successes}–${entry.against_successes} of ${entry.explored})`;
       });
-      return element("tr", { "data-pair": `${item.target}/${item.method}/${item.against}` },
-        element("td", {}, `${item.kitchen}/${item.target}`), element("td", {}, item.method), element("td", {}, item.against),
+      return element("tr", { "data-pair": `${item.preset}/${item.target}/${item.method}/${item.against}` },
+        element("td", {}, `${item.kitchen}/${item.target} (${item.preset})`), element("td", {}, item.method), element("td", {}, item.against),
         element("td", {}, String(item.seeds.length)), element("td", {}, differences.join(", ")),
         element("td", {}, item.mean_difference.toFixed(2)), element("td", {}, p(item.p_method_above)),
         element("td", {}, p(item.p_against_above)));

@@ -32,11 +32,11 @@ def test_success_curves_by_oracle_and_by_label(client, lab, auth):
     assert client.get("/api/metrics/successes", params={"source": "crowd"}).status_code == 422
 
 
-def _seeded_run(lab, method, seed, explored, target="cabinet", random=(False,)):
+def _seeded_run(lab, method, seed, explored, target="cabinet", random=(False,), preset="smoke"):
     """A finished run of ``seed`` whose random phase has the verdicts ``random`` and its explored ones ``explored``."""
     rng = np.random.default_rng(seed)
     with lab.sessions() as session:
-        run = crud.create_run(session, kitchen="kitchen1", target=target, method=method, preset="smoke", seed=seed,
+        run = crud.create_run(session, kitchen="kitchen1", target=target, method=method, preset=preset, seed=seed,
                               config={})
         run = crud.update_run(session, run.id, status="finished")
     phases = [("random", success) for success in random] + [("explore", success) for success in explored]
@@ -59,6 +59,7 @@ def test_runs_pair_by_seed_over_the_explored_trajectories_both_reached(client, l
     _seeded_run(lab, "lexa", 2, (F, T, F, F))
     _seeded_run(lab, "random", 0, (F, F, F, F))
     _seeded_run(lab, "lexa", 0, (T, T, T, T), target="knife")  # another object, no alan run: no pair
+    _seeded_run(lab, "ec", 0, (T, T, T, T), preset="small")  # another preset: pairs with no smoke run
     paired = client.get("/api/metrics/paired").json()
     assert paired["source"] == "oracle"
     pairs = {(c["target"], c["method"], c["against"]): c for c in paired["comparisons"]}
@@ -67,6 +68,7 @@ def test_runs_pair_by_seed_over_the_explored_trajectories_both_reached(client, l
     assert [(s["seed"], s["explored"], s["successes"], s["against_successes"]) for s in lexa["seeds"]] == [
         (0, 4, 3, 1), (1, 2, 1, 0), (2, 4, 3, 1)]
     assert lexa["seeds"][2]["run_id"] == later.id and lexa["seeds"][1]["against_run_id"] == lexa1.id
+    assert lexa["preset"] == "smoke"
     # Differences +2, +1, +2: only the observed signs reach the mean, 1 of 8; the other way every assignment does.
     assert lexa["mean_difference"] == pytest.approx(5 / 3)
     assert lexa["p_method_above"] == pytest.approx(1 / 8) and lexa["p_against_above"] == 1.0
