@@ -31,7 +31,7 @@ def power_rows(path: Path, method: str = "alan", against: tuple[str, ...] | None
     direction the observed mean points to, and empty when the mean is zero."""
     from core.goals.results import METHOD_ORDER, TARGET_ORDER
     from core.reproduce.report import _rank
-    from core.reproduce.stats import bootstrap_interval, seeds_for_power, sign_flip_p
+    from core.reproduce.stats import bootstrap_interval, paired_test
     from core.reproduce.summary import read_results
 
     successes: dict[tuple[str, str, str], dict[str, dict[int, int]]] = {}
@@ -51,16 +51,12 @@ def power_rows(path: Path, method: str = "alan", against: tuple[str, ...] | None
             if not seeds:
                 continue
             differences = [runs[method][seed] - runs[other][seed] for seed in seeds]
-            interval = bootstrap_interval(differences)
-            mean = interval.mean
-            needed = (seeds_for_power(differences) if mean > 0 else
-                      seeds_for_power([-value for value in differences]) if mean < 0 else None)
+            interval, test = bootstrap_interval(differences), paired_test(differences)
             rows.append({"preset": key[0], "kitchen": key[1], "target": key[2], "method": method, "against": other,
                          "seeds": " ".join(map(str, seeds)), "differences": " ".join(f"{value:+d}" for value in differences),
-                         "mean": mean, "low": interval.low, "high": interval.high,
-                         "p_method_above": sign_flip_p(differences),
-                         "p_against_above": sign_flip_p([-value for value in differences]),
-                         "seeds_needed": "" if needed is None else needed})
+                         "mean": test.mean, "low": interval.low, "high": interval.high,
+                         "p_method_above": test.p_above, "p_against_above": test.p_below,
+                         "seeds_needed": "" if test.seeds_needed is None else test.seeds_needed})
     return rows
 
 

@@ -25,6 +25,8 @@ from typing import Any
 import numpy as np
 import sqlalchemy as sa
 
+from benchmarks.what_moved import read_stores, store_runs
+
 ARRAYS = ("actions", "proprio", "object_state", "change", "change_sum")
 COLUMNS = ("index", "identical", "success_a", "success_b", *(f"{name}_max_diff" for name in ARRAYS))
 IDENTITY = ("kitchen", "target", "seed", "preset")
@@ -32,10 +34,7 @@ IDENTITY = ("kitchen", "target", "seed", "preset")
 
 def store_run(connection: sa.Connection, run_id: int | None):
     """The store's run ``run_id``, or its only run; ValueError otherwise."""
-    from storage.models import Run
-
-    runs = connection.execute(sa.select(Run.id, Run.kitchen, Run.target, Run.method, Run.seed, Run.preset)
-                              .order_by(Run.id)).all()
+    runs = store_runs(connection, finished_only=False)
     if run_id is not None:
         chosen = [run for run in runs if run.id == run_id]
         if not chosen:
@@ -78,17 +77,23 @@ def largest_difference(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a.astype(np.float64) - b.astype(np.float64)), initial=0.0))
 
 
-def compare(engine_a: sa.Engine, engine_b: sa.Engine, run_a: int | None = None,
-            run_b: int | None = None) -> tuple[list[dict[str, Any]], list[str]]:
+def load(engine: sa.Engine, run_id: int | None) -> tuple[Any, dict[int, Stored]]:
+    """The store's run (``store_run``) and its random-phase trajectories."""
+    with engine.connect() as connection:
+        run = store_run(connection, run_id)
+        return run, random_phase(connection, run.id)
+
+
+def compare(a: tuple[Any, dict[int, Stored]], b: tuple[Any, dict[int, Stored]]
+            ) -> tuple[list[dict[str, Any]], list[str]]:
     """One row per random-phase index both runs stored (``COLUMNS``), and the lines that say what was compared:
-    each run, the indices only one of them holds. ValueError for runs that are not of one setting and seed."""
-    with engine_a.connect() as a, engine_b.connect() as b:
-        first, second = store_run(a, run_a), store_run(b, run_b)
-        different = [name for name in IDENTITY if getattr(first, name) != getattr(second, name)]
-        if different:
-            raise ValueError("the runs differ in " + ", ".join(
-                f"{name} ({getattr(first, name)} against {getattr(second, name)})" for name in different))
-        trajectories_a, trajectories_b = random_phase(a, first.id), random_phase(b, second.id)
+    each run, the indices only one of them holds. ``a`` and ``b`` are what ``load`` read. ValueError for runs that
+    are not of one setting and seed."""
+    (first, trajectories_a), (second, trajectories_b) = a, b
+    different = [name for name in IDENTITY if getattr(first, name) != getattr(second, name)]
+    if different:
+        raise ValueError("the runs differ in " + ", ".join(
+            f"{name} ({getattr(first, name)} against {getattr(second, name)})" for name in different))
     lines = [f"{label}: run {run.id}, {run.kitchen}/{run.target} {run.method} seed {run.seed} at {run.preset}, "
              f"{len(held)} random-phase trajectories"
              for label, run, held in (("a", first, trajectories_a), ("b", second, trajectories_b))]
@@ -124,17 +129,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--run-b", type=int, default=None, help="the run of B (default: its only run)")
     parser.add_argument("--out", type=Path, default=None, help="also write one row per compared trajectory here")
     args = parser.parse_args(argv)
-    missing = [str(path) for path in (args.a, args.b) if not path.is_file()]
-    if missing:
-        raise SystemExit(f"no database at {', '.join(missing)}")
-    engines = [sa.create_engine(f"sqlite:///file:{path}?mode=ro&uri=true") for path in (args.a, args.b)]
+    (first,) = read_stores([args.a], lambda engine: [load(engine, args.run_a)])
+    (second,) = read_stores([args.b], lambda engine: [load(engine, args.run_b)])
     try:
-        rows, lines = compare(engines[0], engines[1], run_a=args.run_a, run_b=args.run_b)
+        rows, lines = compare(first, second)
     except ValueError as error:
         raise SystemExit(str(error)) from error
-    finally:
-        for engine in engines:
-            engine.dispose()
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         with open(args.out, "w", newline="") as handle:

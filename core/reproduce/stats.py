@@ -109,6 +109,27 @@ def seeds_for_power(differences: Sequence[float], alpha: float = 0.05, power: fl
 
 
 @dataclass(frozen=True)
+class PairedTest:
+    """Paired differences (one per seed: A's figure minus B's), their mean, the exact one-sided sign-flip p-value
+    of A above B and of B above A, and the seeds a paired test would need in the direction the mean points to
+    (``seeds_for_power``; None at a zero mean)."""
+
+    differences: tuple[float, ...]
+    mean: float
+    p_above: float
+    p_below: float
+    seeds_needed: int | None
+
+
+def paired_test(differences: Sequence[float]) -> PairedTest:
+    values = tuple(float(value) for value in differences)
+    mean = float(np.mean(values))
+    flipped = [-value for value in values]
+    needed = seeds_for_power(values) if mean > 0 else seeds_for_power(flipped) if mean < 0 else None
+    return PairedTest(values, mean, sign_flip_p(values), sign_flip_p(flipped), needed)
+
+
+@dataclass(frozen=True)
 class Agreement:
     """Two raters' binary verdicts on the same items (here the operators' and the oracle's).
 

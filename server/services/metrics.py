@@ -18,6 +18,15 @@ Source = Literal["oracle", "human"]
 PAIR_ORDER = ("alan", "lexa", "ec", "awr", "random")
 
 
+def chosen_runs(session: Session, run_ids: Sequence[int]) -> list[Run]:
+    """The runs ``run_ids`` in id order; without them every exploration run (the companion runs of goal-reaching
+    trials left out)."""
+    query = sa.select(Run).order_by(Run.id)
+    if run_ids:
+        query = query.where(Run.id.in_(run_ids))
+    return [run for run in session.scalars(query).all() if run_ids or not is_reach_run(run)]
+
+
 def success_curves(session: Session, run_ids: Sequence[int], source: Source) -> tuple[list[dict], list[dict]]:
     """Cumulative coincidental successes against stored trajectories, per run and averaged per method.
 
@@ -27,9 +36,6 @@ def success_curves(session: Session, run_ids: Sequence[int], source: Source) -> 
     of one (method, kitchen, target) over the length all of them reached. Without ``run_ids`` every
     exploration run is included (the companion runs of goal-reaching trials are not).
     """
-    query = sa.select(Run).order_by(Run.id)
-    if run_ids:
-        query = query.where(Run.id.in_(run_ids))
     run_curves: list[dict[str, Any]] = [
         {
             "run_id": run.id,
@@ -38,8 +44,7 @@ def success_curves(session: Session, run_ids: Sequence[int], source: Source) -> 
             "target": run.target,
             "cumulative": crud.success_curve(session, run.id, source),
         }
-        for run in session.scalars(query).all()
-        if run_ids or not is_reach_run(run)
+        for run in chosen_runs(session, run_ids)
     ]
     groups: dict[tuple[str, str, str], list[list[int]]] = defaultdict(list)
     for curve in run_curves:
@@ -60,13 +65,10 @@ def paired_comparisons(session: Session, run_ids: Sequence[int], source: Source)
     several runs of one seed, its latest is used. ALAN comes first in a pair, then the others in the paper's order.
     Without ``run_ids``, every exploration run."""
     from core.reproduce.report import _rank
-    from core.reproduce.stats import sign_flip_p
+    from core.reproduce.stats import paired_test
     from storage.models import Trajectory
 
-    query = sa.select(Run).order_by(Run.id)
-    if run_ids:
-        query = query.where(Run.id.in_(run_ids))
-    runs = [run for run in session.scalars(query).all() if run_ids or not is_reach_run(run)]
+    runs = chosen_runs(session, run_ids)
     latest: dict[tuple[str, str, str], dict[str, dict[int, Run]]] = defaultdict(lambda: defaultdict(dict))
     for run in runs:  # in id order, so a seed's last run stays; runs of different presets never pair
         latest[(run.preset, run.kitchen, run.target)][run.method][run.seed] = run
@@ -96,11 +98,10 @@ def paired_comparisons(session: Session, run_ids: Sequence[int], source: Source)
                                   "against_successes": sum(explored(other)[:length])})
                 if not seeds:
                     continue
-                differences = [entry["successes"] - entry["against_successes"] for entry in seeds]
+                test = paired_test([entry["successes"] - entry["against_successes"] for entry in seeds])
                 out.append({"preset": preset, "kitchen": kitchen, "target": target, "method": method, "against": against,
-                            "seeds": seeds, "mean_difference": float(np.mean(differences)),
-                            "p_method_above": sign_flip_p(differences),
-                            "p_against_above": sign_flip_p([-value for value in differences])})
+                            "seeds": seeds, "mean_difference": test.mean, "p_method_above": test.p_above,
+                            "p_against_above": test.p_below})
     return out
 
 
