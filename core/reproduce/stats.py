@@ -129,6 +129,21 @@ def paired_test(differences: Sequence[float]) -> PairedTest:
     return PairedTest(values, mean, sign_flip_p(values), sign_flip_p(flipped), needed)
 
 
+def holm(p_values: Sequence[float], alpha: float = 0.05) -> list[bool]:
+    """Holm's step-down rule over one family of tests at a family-wise ``alpha``: the p-values are taken smallest
+    first, the k-th of m (from 1) is rejected while it is at most alpha / (m - k + 1), and once one is not, neither
+    is any larger. Returned in the order given: True where the null is rejected. With two tests at 0.05 the smaller
+    must be at most 0.025 and the larger at most 0.05 (docs/science.md §41)."""
+    assert 0 < alpha < 1, "alpha in (0, 1)"
+    order = sorted(range(len(p_values)), key=lambda index: p_values[index])
+    rejected = [False] * len(p_values)
+    for rank, index in enumerate(order):
+        if p_values[index] > alpha / (len(p_values) - rank) + 1e-12:
+            break
+        rejected[index] = True
+    return rejected
+
+
 @dataclass(frozen=True)
 class Agreement:
     """Two raters' binary verdicts on the same items (here the operators' and the oracle's).

@@ -49,3 +49,36 @@ def test_rows_pair_the_seeds_both_methods_finished_and_test_each_direction(tmp_p
         main([str(tmp_path / "missing.csv")])
     with pytest.raises(SystemExit, match="no object where awr"):
         main([str(path), "--method", "awr"])
+
+
+def test_the_preregistered_holm_verdict_over_chosen_seeds(tmp_path):
+    # docs/science.md §41: ALAN above LEXA and above random on the cabinet over seeds 0-5, one family by Holm at 5 %.
+    alan, lexa, random = [4, 4, 18, 6, 9, 5], [2, 0, 7, 1, 3, 2], [1, 2, 1, 7, 2, 1]
+    rows = [("cabinet", "alan", seed, value, "paper") for seed, value in enumerate(alan)]
+    rows += [("cabinet", "lexa", seed, value, "paper") for seed, value in enumerate(lexa)]
+    rows += [("cabinet", "random", seed, value, "paper") for seed, value in enumerate(random)]
+    rows += [("cabinet", "alan", 6, 0, "paper"), ("cabinet", "lexa", 6, 30, "paper")]  # a later seed: left out
+    path = _results(tmp_path / "exploration.csv", rows)
+    judged = power_rows(path, against=("lexa", "random"), seeds=tuple(range(6)), holm_alpha=0.05)
+    by_other = {row["against"]: row for row in judged}
+    # LEXA below on all six seeds: p = 1/64 <= 0.025. Random above on seed 3 (-1 against 6 others): p = 2/64 <= 0.05.
+    assert by_other["lexa"]["seeds"] == "0 1 2 3 4 5" and by_other["lexa"]["p_method_above"] == pytest.approx(1 / 64)
+    assert by_other["random"]["differences"] == "+3 +2 +17 -1 +7 +4"
+    assert by_other["random"]["p_method_above"] == pytest.approx(2 / 64)
+    assert by_other["lexa"]["holm"] == by_other["random"]["holm"] == "rejected"
+    # Seed 6 counted: LEXA above by 30 there, the LEXA p grows past 0.025 and, the family stopping there, random's
+    # comparison is kept too although its p alone is below 0.05.
+    loose = {row["against"]: row for row in power_rows(path, against=("lexa", "random"), holm_alpha=0.05)}
+    assert loose["lexa"]["seeds"] == "0 1 2 3 4 5 6" and loose["lexa"]["p_method_above"] > 0.025
+    assert loose["random"]["p_method_above"] < 0.05 and loose["lexa"]["holm"] == loose["random"]["holm"] == "kept"
+    assert "holm" not in power_rows(path)[0]
+
+    out = tmp_path / "judged.csv"
+    assert main([str(path), "--against", "lexa", "random", "--seeds", *map(str, range(6)), "--holm", "0.05",
+                 "--out", str(out)]) == 0
+    written = list(csv.DictReader(open(out)))
+    assert tuple(written[0]) == COLUMNS + ("holm",) and [row["holm"] for row in written] == ["rejected", "rejected"]
+    with pytest.raises(SystemExit):
+        main([str(path), "--holm", "1.5"])
+    with pytest.raises(SystemExit, match="on seeds 9"):
+        main([str(path), "--seeds", "9"])

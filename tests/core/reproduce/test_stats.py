@@ -7,6 +7,7 @@ from core.reproduce.stats import (
     bootstrap_band,
     bootstrap_interval,
     exact_bootstrap,
+    holm,
     seeds_for_power,
     sign_flip_p,
 )
@@ -83,3 +84,16 @@ def test_seeds_for_power_follows_the_normal_approximation_and_the_sign_flips_lea
     # [-4.5, 0.5, 6.5]: mean 0.8333, sd 5.5076; (2.4865 · 5.5076 / 0.8333)² = 270.06 → 271.
     assert seeds_for_power([-4.5, 0.5, 6.5]) == 271
     assert seeds_for_power([0, -1, -2]) is None and seeds_for_power([3]) is None
+
+
+def test_holm_steps_down_from_the_smallest_p_and_stops_at_the_first_kept():
+    # Two tests at 0.05: the smaller against 0.025, the larger against 0.05 (docs/science.md §41).
+    assert holm([1 / 64, 1 / 32]) == [True, True]
+    assert holm([1 / 32, 1 / 64]) == [True, True]  # returned in the order given
+    assert holm([1 / 64, 0.0625]) == [True, False]
+    assert holm([0.03, 0.04]) == [False, False]  # each below 0.05, but the smaller is above 0.025: nothing rejected
+    # Three tests: 0.01 <= 0.05/3, 0.02 <= 0.05/2, 0.04 <= 0.05; a failure at the second stops the third.
+    assert holm([0.04, 0.01, 0.02]) == [True, True, True]
+    assert holm([0.03, 0.001, 0.04]) == [False, True, False]  # 0.03 > 0.025 stops it: 0.04 is kept though <= 0.05
+    assert holm([0.01, 0.03, 0.04], alpha=0.1) == [True, True, True]
+    assert holm([]) == []
