@@ -11,6 +11,12 @@ endpoint is drawn, from ``docs/results/exploration.csv``: the mean over seeds wi
 the legend says "endpoint only". A block row must agree with its run's row (the blocks' successes add up to the
 run's and cover its explored trajectories), or nothing is drawn. ``--curves`` (default beside the figure, ``.csv``)
 gets every plotted point: ``target, method, seeds, explored, mean, low, high, resolution``.
+
+``--seeds`` draws only those seeds' runs: where some of an object's seeds never kept their blocks, a figure of the
+seeds that did has curves (wave 14's cabinet at seeds 3-5, docs/science.md §41), and one of the seeds every method
+shares compares the methods on the same seeds:
+
+    python -m benchmarks.grid_figure --seeds 3 4 5 --out docs/results/exploration_grid_seeds345.png
 """
 
 from __future__ import annotations
@@ -61,10 +67,12 @@ def read_blocks(path: Path, preset: str) -> dict[tuple[str, str, int], list[tupl
     return {key: sorted(rows) for key, rows in blocks.items()}
 
 
-def grid_curves(results_path: Path, blocks_path: Path, preset: str = "paper") -> list[GridCurve]:
-    """The curves of every (object, method) with a finished ``preset`` run, in Fig. 7's order; ValueError where a
-    run's blocks disagree with its row."""
-    runs = [result for result in read_results(results_path) if result.preset == preset]
+def grid_curves(results_path: Path, blocks_path: Path, preset: str = "paper",
+                seeds: tuple[int, ...] | None = None) -> list[GridCurve]:
+    """The curves of every (object, method) with a finished ``preset`` run (of ``seeds`` only, when given), in Fig.
+    7's order; ValueError where a run's blocks disagree with its row."""
+    runs = [result for result in read_results(results_path)
+            if result.preset == preset and (seeds is None or result.seed in seeds)]
     blocks = read_blocks(blocks_path, preset)
     curves = []
     targets = [name for name in TARGET_ORDER if any(run.target == name for run in runs)]
@@ -73,7 +81,7 @@ def grid_curves(results_path: Path, blocks_path: Path, preset: str = "paper") ->
         for method in methods:
             cell = sorted((run for run in runs if run.target == target and run.method == method),
                           key=lambda run: run.seed)
-            seeds = tuple(run.seed for run in cell)
+            cell_seeds = tuple(run.seed for run in cell)
             for run in cell:
                 kept = blocks.get((target, method, run.seed))
                 if kept and (sum(block[1] for block in kept) != run.explored
@@ -81,17 +89,17 @@ def grid_curves(results_path: Path, blocks_path: Path, preset: str = "paper") ->
                     raise ValueError(f"{target}/{method} seed {run.seed}: blocks count {sum(b[1] for b in kept)} "
                                      f"explored and {sum(b[2] for b in kept)} successes, its row {run.explored} and "
                                      f"{run.successes}")
-            if all(blocks.get((target, method, seed)) for seed in seeds) and len(
-                    {tuple(block[1] for block in blocks[(target, method, seed)]) for seed in seeds}) == 1:
-                sizes = [block[1] for block in blocks[(target, method, seeds[0])]]
+            if all(blocks.get((target, method, seed)) for seed in cell_seeds) and len(
+                    {tuple(block[1] for block in blocks[(target, method, seed)]) for seed in cell_seeds}) == 1:
+                sizes = [block[1] for block in blocks[(target, method, cell_seeds[0])]]
                 values = np.array([np.cumsum([block[2] for block in blocks[(target, method, seed)]])
-                                   for seed in seeds], dtype=float)
+                                   for seed in cell_seeds], dtype=float)
                 explored, resolution = np.cumsum(sizes), "blocks"
             else:
                 values = np.array([[run.successes] for run in cell], dtype=float)
                 explored, resolution = np.array([min(run.explored for run in cell)]), "endpoint"
             mean, low, high = bootstrap_band(values)
-            curves.append(GridCurve(target, method, seeds, explored, mean, low, high, resolution))
+            curves.append(GridCurve(target, method, cell_seeds, explored, mean, low, high, resolution))
     return curves
 
 
@@ -164,17 +172,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--preset", default="paper")
     parser.add_argument("--out", type=Path, default=OUT, help="the figure (PNG)")
     parser.add_argument("--curves", type=Path, default=None, help="the plotted points (default: --out as .csv)")
+    parser.add_argument("--seeds", type=int, nargs="+", default=None, help="only these seeds' runs (default all)")
     args = parser.parse_args(argv)
     if not args.results.is_file():
         raise SystemExit(f"no results file at {args.results}")
     try:
-        curves = grid_curves(args.results, args.blocks, args.preset)
+        curves = grid_curves(args.results, args.blocks, args.preset, tuple(args.seeds) if args.seeds else None)
     except ValueError as error:
         raise SystemExit(str(error)) from None
+    chosen = f" of seeds {' '.join(map(str, args.seeds))}" if args.seeds else ""
     if not curves:
-        raise SystemExit(f"no finished {args.preset} runs in {args.results}")
+        raise SystemExit(f"no finished {args.preset} runs{chosen} in {args.results}")
     runs = sum(len(curve.seeds) for curve in curves)
-    plot_grid(curves, args.out, f"Fig. 7's layout at the {args.preset} preset: {runs} finished runs "
+    plot_grid(curves, args.out, f"Fig. 7's layout at the {args.preset} preset: {runs} finished runs{chosen} "
                                 f"({args.results.name})")
     write_curves(curves, args.curves or args.out.with_suffix(".csv"))
     return 0

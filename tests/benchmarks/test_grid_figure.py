@@ -75,3 +75,23 @@ def test_the_figure_and_its_points_are_written_and_disagreeing_blocks_refused(fi
         main(["--results", str(results), "--blocks", str(blocks), "--out", str(out), "--preset", "smoke"])
     with pytest.raises(SystemExit, match="no results file"):
         main(["--results", str(tmp_path / "none.csv"), "--out", str(out)])
+
+
+def test_chosen_seeds_draw_curves_where_the_seeds_left_out_kept_no_blocks(files, tmp_path):
+    results, blocks = files
+    # Random's seed 1 kept no blocks: all seeds give its endpoint, seed 0 alone its curve.
+    curves = {(curve.target, curve.method): curve for curve in grid_curves(results, blocks, seeds=(0,))}
+    assert list(curves) == [("cabinet", "lexa"), ("knife", "alan"), ("knife", "random")]
+    random = curves["knife", "random"]
+    assert random.resolution == "blocks" and random.seeds == (0,)
+    np.testing.assert_allclose(random.mean, [0.0, 0.0])
+    assert curves["knife", "alan"].seeds == (0,) and curves["cabinet", "lexa"].resolution == "endpoint"
+    np.testing.assert_allclose(curves["cabinet", "lexa"].mean, [2.0])
+    assert [curve.method for curve in grid_curves(results, blocks, seeds=(1,))] == ["lexa", "alan", "random"]
+
+    out = tmp_path / "seed1.png"
+    assert main(["--results", str(results), "--blocks", str(blocks), "--out", str(out), "--seeds", "1"]) == 0
+    with open(out.with_suffix(".csv"), newline="") as handle:
+        assert {row["seeds"] for row in csv.DictReader(handle)} == {"1"}
+    with pytest.raises(SystemExit, match="no finished paper runs of seeds 7"):
+        main(["--results", str(results), "--blocks", str(blocks), "--out", str(out), "--seeds", "7"])
