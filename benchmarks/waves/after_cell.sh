@@ -36,7 +36,7 @@ $python -m benchmarks.grid_figure
 $python -m benchmarks.dense_figures --out docs/results/exploration_dense.csv \
   --cells docs/results/exploration_dense_cells.csv > /dev/null
 $python -m benchmarks.seed_power --out docs/results/seed_power.csv > /dev/null
-grep -h "${name//-/,}" docs/results/exploration.csv || true
+grep -h ",${name//-/,}," docs/results/exploration.csv || true
 [ "${AFTER_GOALS:-1}" = 0 ] && { stamp "done (no Table I)"; exit 0; }
 
 stamp "Table I copy of $name"
@@ -51,11 +51,12 @@ $python -m benchmarks.goal_trials --summary docs/results/goal_trials.csv --out d
 stamp "retrieval table over data/$goal_wave"
 new=data/goal_retrieval38.new.csv old=docs/results/goal_retrieval38.csv
 $python -m benchmarks.goal_retrieval --data "data/$goal_wave"/*/ --features change --out "$new" > /dev/null
-missing=$(comm -23 <(sort "$old") <(sort "$new") | wc -l)
-if [ "$missing" -ne 0 ]; then
-  echo "$missing committed retrieval rows differ or are gone; the new table is $new, not committed" >&2
-  comm -23 <(sort "$old") <(sort "$new") | head -n 5 >&2
+missing=$(comm -23 <(sort "$old") <(sort "$new"))
+if [ -n "$missing" ]; then
+  echo "$(wc -l <<< "$missing") committed retrieval rows differ or are gone; the new table is $new, not committed" >&2
+  head -n 5 <<< "$missing" >&2
   exit 1
 fi
+added=$(comm -13 <(sort "$old") <(sort "$new") | wc -l)
 mv "$new" "$old"
-stamp "done: $(comm -13 <(git show HEAD:"$old" | sort) <(sort "$old") | wc -l) new retrieval rows"
+stamp "done: $added new retrieval rows"
