@@ -1,4 +1,5 @@
-"""benchmarks/waves: a cell or development run still going is left alone, never resumed a second time."""
+"""benchmarks/waves: a cell or development run still going is left alone, never resumed a second time; the queue
+keeps its slots; a finished cell's steps (after_cell.sh) run in order and never overwrite a committed row."""
 
 from __future__ import annotations
 
@@ -276,3 +277,96 @@ def test_a_goal_cell_refuses_a_cell_that_has_not_finished(tmp_path):
                           timeout=60, env=env)
     assert done.returncode == 2 and "has not finished" in done.stderr
     assert not (lab / "data" / "goals14" / "fridge-lexa-0").exists()
+
+
+AFTER_CELL = SESSION.parent / "after_cell.sh"
+RETRIEVAL_HEADER = "kitchen,target,method,seed,rank,trajectory,phase,progress\n"
+
+
+def _after_lab(tmp_path: Path, new_retrieval: str) -> tuple[Path, Path, dict[str, str]]:
+    """A lab for after_cell.sh: one finished cell, data/grid14/fridge-lexa-0, committed results with two retrieval
+    rows, and a stand-in python that records each `-m MODULE ...` call in order (scripts on stdin go to the real
+    one), writes the goal copy's goals.csv for `server.cli`, and ``new_retrieval`` as goal_retrieval's --out."""
+    import sys
+
+    lab, cell, env = _goal_lab(tmp_path)
+    (lab / "data" / "grid14").mkdir()
+    cell = cell.rename(lab / "data" / "grid14" / cell.name)
+    (cell / "log").write_text("2026-12-25T10:00:00Z start abc\n2026-12-25T12:00:00Z exit 0\n")
+    results = lab / "docs" / "results"
+    results.mkdir(parents=True)
+    (results / "exploration.csv").write_text("kitchen,target,method,seed\nkitchen2,fridge,lexa,0,\nkitchen2,fridge,"
+                                             "lexa,10,\n")
+    (results / "goal_retrieval38.csv").write_text(RETRIEVAL_HEADER + "kitchen2,fridge,alan,0,1,7,explore,0.5\n"
+                                                  "kitchen2,fridge,alan,0,2,9,random,0.1\n")
+    (lab / "retrieval.new").write_text(new_retrieval)
+    python = lab / ".venv" / "bin" / "python"
+    python.write_text(f"""#!/usr/bin/env bash
+if [ "$1" = - ]; then exec "{sys.executable}" "$@"; fi
+echo "$*" >> "$CALLS"
+case $2 in
+  server.cli) echo "kitchen,target,method,seed,trials,successes" > "$ALAN_DATA/goals.csv" ;;
+  benchmarks.goal_retrieval) while [ $# -gt 0 ]; do [ "$1" = --out ] && cp "{lab}/retrieval.new" "$2"; shift; done ;;
+esac
+""")
+    return lab, cell, {**env, "CALLS": str(lab / "calls")}
+
+
+def _after_cell(cell: Path, env: dict[str, str]) -> subprocess.CompletedProcess:
+    # A session of its own: goal_cell.sh sets its autogroup's nice, which must not be pytest's.
+    return subprocess.run(["setsid", "bash", str(AFTER_CELL), str(cell)], capture_output=True, text=True,
+                          timeout=120, env=env)
+
+
+def _modules(lab: Path) -> list[str]:
+    return [line.split()[1] for line in (lab / "calls").read_text().splitlines()]
+
+
+def test_after_cell_runs_a_finished_cells_steps_in_order_and_adds_retrieval_rows(tmp_path):
+    committed = "kitchen2,fridge,alan,0,1,7,explore,0.5\nkitchen2,fridge,alan,0,2,9,random,0.1\n"
+    lab, cell, env = _after_lab(tmp_path, RETRIEVAL_HEADER + committed + "kitchen2,fridge,lexa,0,1,3,explore,0.2\n")
+    done = _after_cell(cell, env)
+    assert done.returncode == 0, done.stderr
+    assert _modules(lab) == ["benchmarks.merge_cells", "benchmarks.grid_figure", "benchmarks.dense_figures",
+                             "benchmarks.seed_power", "server.cli", "benchmarks.merge_cells",
+                             "benchmarks.goal_trials", "benchmarks.goal_trials", "benchmarks.goal_retrieval"]
+    calls = (lab / "calls").read_text().splitlines()
+    assert calls[0] == "-m benchmarks.merge_cells data/grid14/fridge-lexa-0/", "the wave's cells, expanded"
+    assert "--features change" in calls[4] and "--features change" in calls[8]
+    assert "data/goals16/fridge-lexa-0/" in calls[5] and "--merge docs/results/goal_trials.csv" in calls[6]
+    assert "kitchen2,fridge,lexa,0," in done.stdout and "kitchen2,fridge,lexa,10," not in done.stdout
+    assert done.stdout.rstrip().endswith("done: 1 new retrieval rows")
+    table = lab / "docs" / "results" / "goal_retrieval38.csv"
+    assert table.read_text().endswith("kitchen2,fridge,lexa,0,1,3,explore,0.2\n")
+    assert not (lab / "data" / "goal_retrieval38.new.csv").exists()
+    assert (lab / "data" / "goals16" / "fridge-lexa-0" / "log").read_text().rstrip().endswith(" exit 0")
+
+
+def test_after_cell_keeps_the_committed_retrieval_table_when_a_committed_row_changed(tmp_path):
+    changed = RETRIEVAL_HEADER + ("kitchen2,fridge,alan,0,1,7,explore,0.4\nkitchen2,fridge,alan,0,2,9,random,0.1\n"
+                                  "kitchen2,fridge,lexa,0,1,3,explore,0.2\n")
+    lab, cell, env = _after_lab(tmp_path, changed)
+    table = lab / "docs" / "results" / "goal_retrieval38.csv"
+    before = table.read_text()
+    done = _after_cell(cell, env)
+    assert done.returncode == 1
+    assert "1 committed retrieval rows differ or are gone" in done.stderr
+    assert "kitchen2,fridge,alan,0,1,7,explore,0.5" in done.stderr, "names the row"
+    assert table.read_text() == before
+    assert (lab / "data" / "goal_retrieval38.new.csv").read_text() == changed
+
+
+def test_after_cell_refuses_an_unfinished_cell_and_skips_table_i_when_told(tmp_path):
+    lab, cell, env = _after_lab(tmp_path, RETRIEVAL_HEADER)
+    (cell / "log").write_text("2026-12-25T10:00:00Z start abc\n2026-12-25T12:00:00Z exit 143\n")
+    done = _after_cell(cell, env)
+    assert done.returncode == 1 and f"not finished (its log does not end with exit 0): {cell}" in done.stderr
+    assert not (lab / "calls").exists(), "nothing ran"
+
+    (cell / "log").write_text("2026-12-25T10:00:00Z start abc\n2026-12-25T12:00:00Z exit 0\n")
+    done = _after_cell(cell, {**env, "AFTER_GOALS": "0"})
+    assert done.returncode == 0, done.stderr
+    assert _modules(lab)[-1] == "benchmarks.seed_power" and done.stdout.rstrip().endswith("done (no Table I)")
+    assert not (lab / "data" / "goals16").exists()
+    usage = subprocess.run(["bash", str(AFTER_CELL)], capture_output=True, text=True, timeout=30)
+    assert usage.returncode == 2 and "usage" in usage.stderr
