@@ -370,3 +370,33 @@ def test_after_cell_refuses_an_unfinished_cell_and_skips_table_i_when_told(tmp_p
     assert not (lab / "data" / "goals16").exists()
     usage = subprocess.run(["bash", str(AFTER_CELL)], capture_output=True, text=True, timeout=30)
     assert usage.returncode == 2 and "usage" in usage.stderr
+
+
+def test_every_committed_queue_line_names_a_script_here_and_a_known_cell():
+    """A typo in a queue line costs a session (the queue starts it, the cell fails at once, its slot moves on): each
+    line of benchmarks/waves/*.queue names a script in this folder, and a cell.sh line a known target, a method of
+    the lab's five and an integer seed; no (wave, target, method, seed) appears twice in one file."""
+    from core.explore.methods import METHODS
+    from core.kitchen.layout import KITCHENS
+
+    targets = {target for kitchen in KITCHENS.values() for target in kitchen}
+    queues = sorted(SESSION.parent.glob("*.queue"))
+    assert any(queue.name == "wave16.queue" for queue in queues)
+    for queue in queues:
+        cells = []
+        for number, line in enumerate(queue.read_text().splitlines(), start=1):
+            if not line.strip() or line.lstrip().startswith("#"):
+                continue
+            words = line.split()
+            while words and "=" in words[0] and words[0].split("=")[0].isidentifier():
+                words = words[1:]
+            where = f"{queue.name}:{number}: {line}"
+            assert words and (SESSION.parent / words[0]).is_file(), where
+            if words[0] == "cell.sh":
+                assert len(words) >= 5, where
+                wave, target, method, seed = words[1:5]
+                assert target in targets and method in METHODS and seed.isdigit(), where
+                cells.append((wave, target, method, seed))
+            elif words[0] == "dev.sh":
+                assert words[1] in targets and words[2].isdigit(), where
+        assert len(cells) == len(set(cells)), f"{queue.name} names a cell twice"
