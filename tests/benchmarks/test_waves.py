@@ -280,7 +280,11 @@ def test_a_goal_cell_refuses_a_cell_that_has_not_finished(tmp_path):
 
 
 AFTER_CELL = SESSION.parent / "after_cell.sh"
-RETRIEVAL_HEADER = "kitchen,target,method,seed,rank,trajectory,phase,progress\n"
+RETRIEVAL_HEADER = ("store,run,goal,target,method,seed,features,searched,successes,best_success_rank,success_ranks,"
+                    "success_offsets,top1,top2\n")
+ALAN_0 = "data/goals16/fridge-alan-0,1,1,fridge,alan,0,change,150,0,,,,7,9\n"
+ALAN_1 = "data/goals16/fridge-alan-1,1,1,fridge,alan,1,change,150,1,2,2,0.4,3,8\n"
+LEXA_0 = "data/goals16/fridge-lexa-0,1,1,fridge,lexa,0,change,150,3,1,1 2 5,0.0 0.1 0.0,4,6\n"
 
 
 def _after_lab(tmp_path: Path, new_retrieval: str) -> tuple[Path, Path, dict[str, str]]:
@@ -297,8 +301,7 @@ def _after_lab(tmp_path: Path, new_retrieval: str) -> tuple[Path, Path, dict[str
     results.mkdir(parents=True)
     (results / "exploration.csv").write_text("kitchen,target,method,seed\nkitchen2,fridge,lexa,0,\nkitchen2,fridge,"
                                              "lexa,10,\n")
-    (results / "goal_retrieval38.csv").write_text(RETRIEVAL_HEADER + "kitchen2,fridge,alan,0,1,7,explore,0.5\n"
-                                                  "kitchen2,fridge,alan,0,2,9,random,0.1\n")
+    (results / "goal_retrieval38.csv").write_text(RETRIEVAL_HEADER + ALAN_0 + ALAN_1)
     (lab / "retrieval.new").write_text(new_retrieval)
     python = lab / ".venv" / "bin" / "python"
     python.write_text(f"""#!/usr/bin/env bash
@@ -323,8 +326,7 @@ def _modules(lab: Path) -> list[str]:
 
 
 def test_after_cell_runs_a_finished_cells_steps_in_order_and_adds_retrieval_rows(tmp_path):
-    committed = "kitchen2,fridge,alan,0,1,7,explore,0.5\nkitchen2,fridge,alan,0,2,9,random,0.1\n"
-    lab, cell, env = _after_lab(tmp_path, RETRIEVAL_HEADER + committed + "kitchen2,fridge,lexa,0,1,3,explore,0.2\n")
+    lab, cell, env = _after_lab(tmp_path, RETRIEVAL_HEADER + ALAN_0 + ALAN_1 + LEXA_0)
     done = _after_cell(cell, env)
     assert done.returncode == 0, done.stderr
     assert _modules(lab) == ["benchmarks.merge_cells", "benchmarks.grid_figure", "benchmarks.dense_figures",
@@ -337,21 +339,20 @@ def test_after_cell_runs_a_finished_cells_steps_in_order_and_adds_retrieval_rows
     assert "kitchen2,fridge,lexa,0," in done.stdout and "kitchen2,fridge,lexa,10," not in done.stdout
     assert done.stdout.rstrip().endswith("done: 1 new retrieval rows")
     table = lab / "docs" / "results" / "goal_retrieval38.csv"
-    assert table.read_text().endswith("kitchen2,fridge,lexa,0,1,3,explore,0.2\n")
+    assert table.read_text() == RETRIEVAL_HEADER + ALAN_0 + ALAN_1 + LEXA_0
     assert not (lab / "data" / "goal_retrieval38.new.csv").exists()
     assert (lab / "data" / "goals16" / "fridge-lexa-0" / "log").read_text().rstrip().endswith(" exit 0")
 
 
 def test_after_cell_keeps_the_committed_retrieval_table_when_a_committed_row_changed(tmp_path):
-    changed = RETRIEVAL_HEADER + ("kitchen2,fridge,alan,0,1,7,explore,0.4\nkitchen2,fridge,alan,0,2,9,random,0.1\n"
-                                  "kitchen2,fridge,lexa,0,1,3,explore,0.2\n")
+    changed = RETRIEVAL_HEADER + ALAN_0.replace(",7,9", ",7,8") + ALAN_1 + LEXA_0
     lab, cell, env = _after_lab(tmp_path, changed)
     table = lab / "docs" / "results" / "goal_retrieval38.csv"
     before = table.read_text()
     done = _after_cell(cell, env)
     assert done.returncode == 1
     assert "1 committed retrieval rows differ or are gone" in done.stderr
-    assert "kitchen2,fridge,alan,0,1,7,explore,0.5" in done.stderr, "names the row"
+    assert ALAN_0.strip() in done.stderr, "names the row"
     assert table.read_text() == before
     assert (lab / "data" / "goal_retrieval38.new.csv").read_text() == changed
 
