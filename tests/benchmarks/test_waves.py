@@ -299,8 +299,9 @@ def _after_lab(tmp_path: Path, new_retrieval: str) -> tuple[Path, Path, dict[str
     (cell / "log").write_text("2026-12-25T10:00:00Z start abc\n2026-12-25T12:00:00Z exit 0\n")
     results = lab / "docs" / "results"
     results.mkdir(parents=True)
-    (results / "exploration.csv").write_text("kitchen,target,method,seed\nkitchen2,fridge,lexa,0,\nkitchen2,fridge,"
-                                             "lexa,10,\n")
+    (results / "exploration.csv").write_text("kitchen,target,method,seed,preset,explored,successes,wall_s\n"
+                                             "kitchen2,fridge,lexa,0,paper,125,3,6000\n"
+                                             "kitchen2,fridge,lexa,10,paper,125,1,6100\n")
     (results / "goal_retrieval38.csv").write_text(RETRIEVAL_HEADER + ALAN_0 + ALAN_1)
     (lab / "retrieval.new").write_text(new_retrieval)
     python = lab / ".venv" / "bin" / "python"
@@ -399,5 +400,5 @@ def test_every_committed_queue_line_names_a_script_here_and_a_known_cell():
                 assert target in targets and method in METHODS and seed.isdigit(), where
                 cells.append((wave, target, method, seed))
             elif words[0] == "dev.sh":
-                assert words[1] in targets and words[2].isdigit(), where
+                assert len(words) >= 4 and words[1] in targets and words[2].isdigit(), where
         assert len(cells) == len(set(cells)), f"{queue.name} names a cell twice"
